@@ -1,0 +1,7 @@
+# aniso_core: particle frames, errors, neighbour search, timing. No OpenVDB, no HDF5.
+add_library(aniso_core STATIC
+  NeighbourGrid.cc
+  StageTimer.cc
+  ResourceUsage.cc)
+target_include_directories(aniso_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(aniso_core PUBLIC Eigen3::Eigen TBB::tbb Threads::Threads)

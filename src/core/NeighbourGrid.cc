@@ -1,0 +1,80 @@
+#include "core/NeighbourGrid.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace aniso {
+
+NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize) : mCellSize(cellSize) {
+    if (!(cellSize > 0) || !std::isfinite(cellSize))
+        throw std::invalid_argument("NeighbourGrid: cell size must be positive, got " + std::to_string(cellSize));
+    const std::size_t n = positions.size();
+    if (n > std::size_t(0xffffffffu)) throw std::invalid_argument("NeighbourGrid: more than 2^32 particles");
+    if (n == 0) { mCellStart.push_back(0); return; }
+
+    // 1. Bounds (the lowest corner becomes the origin of cell coordinates).
+    struct Box {
+        Vec3d lo = Vec3d::Constant(INFINITY), hi = Vec3d::Constant(-INFINITY);
+        bool finite = true;
+    };
+    const Box box = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 4096), Box(),
+        [&](const tbb::blocked_range<std::size_t>& r, Box b) {
+            for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                b.finite = b.finite && positions[i].allFinite();
+                b.lo = b.lo.cwiseMin(positions[i]);
+                b.hi = b.hi.cwiseMax(positions[i]);
+            }
+            return b;
+        },
+        [](const Box& a, const Box& b) {
+            return Box{a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi), a.finite && b.finite};
+        });
+    if (!box.finite) throw std::invalid_argument("NeighbourGrid: non-finite particle position");
+    mOrigin = box.lo;
+    const Vec3d cells = (box.hi - box.lo) / cellSize;
+    if (cells.maxCoeff() >= double(kMaxCell))
+        throw std::invalid_argument("NeighbourGrid: particles span more than 2^21 cells of size " +
+                                    std::to_string(cellSize) + " along an axis");
+
+    // 2. Cell key of every particle, then sort by (key, index): a total order, so the result
+    //    does not depend on the thread count.
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            const Vec3d c = (positions[i] - mOrigin) / cellSize;
+            keyed[i] = {key(std::int64_t(c.x()), std::int64_t(c.y()), std::int64_t(c.z())), std::uint32_t(i)};
+        }
+    });
+    tbb::parallel_sort(keyed.begin(), keyed.end());
+
+    // 3. Occupied cells and particle runs.
+    mSortedIndex.resize(n);
+    mSortedPosition.resize(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t s = r.begin(); s < r.end(); ++s) {
+            mSortedIndex[s] = keyed[s].second;
+            mSortedPosition[s] = positions[keyed[s].second];
+        }
+    });
+    for (std::size_t s = 0; s < n; ++s) {
+        if (s == 0 || keyed[s].first != keyed[s - 1].first) {
+            mCellKey.push_back(keyed[s].first);
+            mCellStart.push_back(std::uint32_t(s));
+        }
+    }
+    mCellStart.push_back(std::uint32_t(n));
+}
+
+std::size_t NeighbourGrid::lowerCell(std::uint64_t k) const {
+    return std::size_t(std::lower_bound(mCellKey.begin(), mCellKey.end(), k) - mCellKey.begin());
+}
+
+}  // namespace aniso

@@ -1,0 +1,41 @@
+// Wall-clock timing of named pipeline stages, printed as a table at the end of a run.
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace aniso {
+
+class StageTimer {
+public:
+    /// Times one stage while in scope: `{ auto t = timer.scope("neighbours"); ... }`.
+    class Scope {
+    public:
+        Scope(StageTimer& timer, std::string name);
+        ~Scope();
+        Scope(const Scope&) = delete;
+        Scope& operator=(const Scope&) = delete;
+    private:
+        StageTimer& mTimer;
+        std::string mName;
+        std::chrono::steady_clock::time_point mStart;
+    };
+
+    Scope scope(std::string name) { return Scope(*this, std::move(name)); }
+    /// Adds seconds to a stage (stages with the same name add up, in first-seen order).
+    void add(const std::string& name, double seconds);
+    /// Adds every stage of another timer.
+    void merge(const StageTimer& other);
+    double seconds(const std::string& name) const;  ///< 0 for an unknown stage
+    double total() const;
+    const std::vector<std::pair<std::string, double>>& stages() const { return mStages; }
+    /// A fixed-width table: stage, seconds, share of the total.
+    std::string table() const;
+
+private:
+    std::vector<std::pair<std::string, double>> mStages;
+};
+
+}  // namespace aniso

@@ -1,0 +1,36 @@
+// Reading particle frames from any supported file, detected by content, not by extension.
+#pragma once
+
+#include "core/ParticleFrame.h"
+
+#include <cstdint>
+#include <string>
+
+namespace aniso {
+
+enum class ParticleFormat {
+    Unknown,
+    H5Part,     ///< our cache layout (HDF5, Step#k groups); docs/cache_format.md
+    PySph,      ///< PySPH output (HDF5, /particles/<array>/arrays/<prop>)
+    BgeoV5,     ///< classic Houdini BGEO V5 (gzip or plain); partio / SPlisHSPlasH / .bhclassic
+    VtkLegacy,  ///< legacy VTK (ASCII or big-endian binary), POLYDATA or UNSTRUCTURED_GRID POINTS
+};
+
+const char* formatName(ParticleFormat format);
+
+/// Looks at the first bytes (HDF5 signature, gzip magic + "Bgeo", "# vtk DataFile"), and for
+/// HDF5 at the group layout. Throws InputError for a missing file or a directory.
+ParticleFormat detectParticleFormat(const std::string& path);
+
+struct ReadOptions {
+    /// Frame to read from a multi-step H5Part file (by `frame` attribute, else step index);
+    /// kNoFrame reads Step#0.
+    std::int64_t frame = ParticleFrame::kNoFrame;
+    /// PySPH: name of the particle array to read (empty: "fluid", else the only array).
+    std::string pysphArray;
+};
+
+/// Reads one frame from any supported format. Throws InputError naming the file and problem.
+ParticleFrame readParticleFile(const std::string& path, const ReadOptions& options = {});
+
+}  // namespace aniso

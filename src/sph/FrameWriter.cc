@@ -1,0 +1,160 @@
+#include "sph/FrameWriter.h"
+
+#include "cache/AtomicFile.h"
+#include "core/Errors.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace aniso::sph {
+
+double frameTime(std::int64_t frame, double fps) { return double(frame - 1) / fps; }
+
+ParticleFrame makeCacheFrame(WcsphSolver& solver, std::int64_t frame) {
+    solver.updateDensities();
+    const SceneConfig& s = solver.scene();
+    ParticleFrame f;
+    const std::size_t n = solver.fluidCount();
+    f.position = solver.positions();
+    f.id = solver.ids();
+    f.velocity.resize(n);
+    f.density.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        f.velocity[i] = solver.velocities()[i].cast<float>();
+        f.density[i] = float(solver.densities()[i]);
+    }
+    f.particle_radius = s.particleRadius;
+    f.rest_density = s.restDensity;
+    f.time = solver.time();
+    f.fps = s.fps;
+    f.frame = frame;
+    f.scene = s.name;
+    f.position_is_double = false;
+    return f;
+}
+
+namespace {
+void hashBytes(std::uint64_t& h, const void* data, std::size_t len) {
+    const unsigned char* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < len; ++i) {
+        h ^= p[i];
+        h *= 1099511628211ull;
+    }
+}
+void hashD(std::uint64_t& h, double d) { hashBytes(h, &d, sizeof d); }
+void hashV(std::uint64_t& h, const Vec3d& v) { for (int k = 0; k < 3; ++k) hashD(h, v[k]); }
+void hashBox(std::uint64_t& h, const Box& b) { hashV(h, b.min); hashV(h, b.max); }
+
+constexpr char kMagic[8] = {'A', 'S', 'P', 'H', 'C', 'K', 'P', '1'};
+}  // namespace
+
+std::uint64_t sceneFingerprint(const SceneConfig& s, const SolverOptions& o) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (double d : {s.particleRadius, s.restDensity, s.speedOfSound, s.gamma, s.viscosity, s.wallFriction, s.fps,
+                     s.cfl, s.maxTimeStep, double(o.resortInterval)})
+        hashD(h, d);
+    hashV(h, s.gravity);
+    hashBox(h, s.container);
+    for (const Box& b : s.fluid) hashBox(h, b);
+    hashD(h, -1);
+    for (const Box& b : s.obstacles) hashBox(h, b);
+    hashD(h, -2);
+    for (const auto& r : s.rigid) {
+        hashBox(h, r.box);
+        hashD(h, r.density);
+        hashV(h, r.velocity);
+        hashV(h, r.rotationDeg);
+    }
+    return h;
+}
+
+std::string defaultCheckpointPath(const std::string& pattern) {
+    const std::size_t slash = pattern.find_last_of('/');
+    const std::string dir = slash == std::string::npos ? std::string(".") : pattern.substr(0, slash);
+    std::string name = slash == std::string::npos ? pattern : pattern.substr(slash + 1);
+    for (char& ch : name)
+        if (ch == '$' || ch == '#' || ch == '%') ch = '_';
+    return dir + "/." + name + ".resume";
+}
+
+void writeCheckpoint(const std::string& path, const WcsphSolver& solver, std::int64_t frame, std::uint64_t fp) {
+    ensureParentDirectory(path);
+    AtomicFile file(path);
+    {
+        std::ofstream out(file.tempPath(), std::ios::binary | std::ios::trunc);
+        if (!out) throw OutputError(path + ": cannot write the checkpoint (" + std::strerror(errno) + ")");
+        auto put = [&](const void* p, std::size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); };
+        put(kMagic, sizeof kMagic);
+        put(&fp, sizeof fp);
+        put(&frame, sizeof frame);
+        const double t = solver.time();
+        const std::int64_t steps = solver.steps();
+        put(&t, sizeof t);
+        put(&steps, sizeof steps);
+        const std::uint64_t n = solver.fluidCount();
+        put(&n, sizeof n);
+        put(solver.positions().data(), n * sizeof(Vec3d));
+        put(solver.velocities().data(), n * sizeof(Vec3d));
+        put(solver.ids().data(), n * sizeof(std::int64_t));
+        const std::uint64_t nb = solver.bodies().size();
+        put(&nb, sizeof nb);
+        for (const RigidBody& b : solver.bodies()) {
+            put(b.position.data(), 3 * sizeof(double));
+            put(b.orientation.coeffs().data(), 4 * sizeof(double));
+            put(b.velocity.data(), 3 * sizeof(double));
+            put(b.omega.data(), 3 * sizeof(double));
+        }
+        put(kMagic, sizeof kMagic);
+        out.flush();
+        if (!out) throw OutputError(path + ": cannot write the checkpoint (disk full?)");
+    }
+    file.commit();
+}
+
+std::int64_t readCheckpoint(const std::string& path, WcsphSolver& solver, std::uint64_t fp) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path + ": cannot open the checkpoint");
+    auto get = [&](void* p, std::size_t n) {
+        in.read(static_cast<char*>(p), std::streamsize(n));
+        if (!in) throw InputError(path + ": checkpoint is truncated or unreadable");
+    };
+    char magic[8];
+    get(magic, sizeof magic);
+    if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw InputError(path + ": not an aniso_sph checkpoint");
+    std::uint64_t fileFp = 0;
+    get(&fileFp, sizeof fileFp);
+    if (fileFp != fp)
+        throw InputError(path + ": checkpoint was written for another scene or particle radius; "
+                                "run without --resume to start over");
+    std::int64_t frame = 0, steps = 0;
+    double t = 0;
+    get(&frame, sizeof frame);
+    get(&t, sizeof t);
+    get(&steps, sizeof steps);
+    std::uint64_t n = 0;
+    get(&n, sizeof n);
+    if (n != solver.fluidCount())
+        throw InputError(path + ": checkpoint holds " + std::to_string(n) + " particles, the scene " +
+                         std::to_string(solver.fluidCount()));
+    get(solver.positions().data(), n * sizeof(Vec3d));
+    get(solver.velocities().data(), n * sizeof(Vec3d));
+    get(solver.ids().data(), n * sizeof(std::int64_t));
+    std::uint64_t nb = 0;
+    get(&nb, sizeof nb);
+    if (nb != solver.bodies().size()) throw InputError(path + ": checkpoint rigid body count differs from the scene");
+    for (RigidBody& b : solver.bodies()) {
+        get(b.position.data(), 3 * sizeof(double));
+        get(b.orientation.coeffs().data(), 4 * sizeof(double));
+        get(b.velocity.data(), 3 * sizeof(double));
+        get(b.omega.data(), 3 * sizeof(double));
+    }
+    get(magic, sizeof magic);
+    if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw InputError(path + ": checkpoint is corrupt (no end mark)");
+    solver.setClock(t, steps);
+    return frame;
+}
+
+}  // namespace aniso::sph

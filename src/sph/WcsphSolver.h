@@ -1,0 +1,113 @@
+// Weakly compressible SPH (Becker & Teschner 2007) with Akinci et al. 2012 boundaries and
+// two-way coupled rigid boxes. Double precision throughout (positions, velocities, sums).
+//
+// One step:
+//  1. every `resortInterval` steps, fluid particles are re-sorted in Z-order (ids move along);
+//  2. neighbour search on a uniform grid (core/NeighbourGrid, cell = h), rebuilt every step,
+//     into compact CSR lists (fluid-fluid and fluid-boundary);
+//  3. density by summation over fluid and boundary neighbours; Tait pressure, negative clamped;
+//  4. accelerations: gravity, symmetric pressure force, artificial viscosity (alpha), boundary
+//     pressure (Akinci's p_i / rho_i^2 term) and wall friction (sigma); on rigid particles the opposite forces;
+//  5. adaptive time step (TimeStep.h), symplectic Euler, rigid-body integration, checks.
+#pragma once
+
+#include "core/NeighbourGrid.h"
+#include "sph/Kernels.h"
+#include "sph/RigidBody.h"
+#include "sph/SceneConfig.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace aniso::sph {
+
+struct SolverOptions {
+    int resortInterval = 32;  ///< steps between Z-order re-sorts
+};
+
+struct StepStats {
+    double dt = 0;
+    const char* limitedBy = "";
+    double maxSpeed = 0;      ///< m/s, after the step
+    std::size_t clamped = 0;  ///< particles put back inside the container this step (last resort)
+};
+
+class WcsphSolver {
+public:
+    explicit WcsphSolver(const SceneConfig& scene, SolverOptions options = {});
+
+    const SceneConfig& scene() const { return mScene; }
+    std::size_t fluidCount() const { return mX.size(); }
+    std::size_t boundaryCount() const { return mBx.size() + mRx.size(); }
+    double particleMass() const { return mMass; }
+    const CubicKernel& kernel() const { return mKernel; }
+
+    // --- state (arrays in the current particle order; ids identify particles) ---
+    double time() const { return mTime; }
+    std::int64_t steps() const { return mSteps; }
+    std::vector<Vec3d>& positions() { return mX; }
+    std::vector<Vec3d>& velocities() { return mV; }
+    std::vector<std::int64_t>& ids() { return mId; }
+    std::vector<RigidBody>& bodies() { return mBodies; }
+    const std::vector<Vec3d>& positions() const { return mX; }
+    const std::vector<Vec3d>& velocities() const { return mV; }
+    const std::vector<std::int64_t>& ids() const { return mId; }
+    const std::vector<RigidBody>& bodies() const { return mBodies; }
+    /// Restores time and step counter (resume).
+    void setClock(double time, std::int64_t steps) { mTime = time; mSteps = steps; }
+
+    /// Densities and pressures of the current positions (recomputes neighbours). For output.
+    void updateDensities();
+    const std::vector<double>& densities() const { return mRho; }
+    const std::vector<double>& pressures() const { return mP; }
+
+    /// One step that ends at or before `tTarget` (landing exactly on it when it is the limit;
+    /// a step just short of the target is split in two halves, so no sliver step is taken).
+    /// Throws SimulationError on a blow-up.
+    StepStats step(double tTarget);
+    /// Steps until time() == tEnd exactly (the last step is shortened). Returns the step count.
+    std::int64_t advanceTo(double tEnd);
+    const StepStats& lastStats() const { return mStats; }
+
+private:
+    void resort();
+    void updateRigidParticles();
+    void buildNeighbours();
+    void computeDensityPressure();
+    void computeAccelerations();
+    void computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3d>& torque);
+    void checkAndClamp();
+
+    SceneConfig mScene;
+    SolverOptions mOptions;
+    CubicKernel mKernel;
+    double mR = 0, mD = 0, mH = 0, mMass = 0, mB = 0;
+
+    // fluid
+    std::vector<Vec3d> mX, mV, mA;
+    std::vector<std::int64_t> mId;
+    std::vector<double> mRho, mP;
+    // static boundary
+    std::vector<Vec3d> mBx;
+    std::vector<double> mBpsi;
+    // rigid boundary particles (world), body index and psi
+    std::vector<RigidBody> mBodies;
+    std::vector<Vec3d> mRx, mRv;
+    std::vector<double> mRpsi;
+    std::vector<std::uint32_t> mRbody;
+    std::vector<std::uint32_t> mBodyStart;  ///< first rigid particle of each body (+ end)
+
+    NeighbourGrid mFluidGrid, mStaticGrid, mRigidGrid;
+    std::vector<std::vector<std::uint32_t>> mChunkF, mChunkB;
+    // neighbour lists (CSR); boundary indices >= mBx.size() are rigid particles
+    std::vector<std::uint32_t> mFOff, mFNb, mBOff, mBNb;
+
+    double mTime = 0;
+    std::int64_t mSteps = 0;
+    bool mNeighboursFresh = false;
+    StepStats mStats;
+    double mContactK = 0;  ///< penalty stiffness per unit particle mass, 1/s^2
+};
+
+}  // namespace aniso::sph

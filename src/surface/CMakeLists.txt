@@ -1,0 +1,10 @@
+# aniso_surface: the math of the method (stages 1-4 inputs), settings and mesh output.
+# No OpenVDB here, so its tests build in seconds.
+add_library(aniso_surface STATIC
+  SurfaceSettings.cc
+  NeighbourhoodStats.cc
+  AnisotropicKernel.cc
+  Classification.cc
+  FieldSplats.cc
+  ObjWriter.cc)
+target_link_libraries(aniso_surface PUBLIC aniso_core aniso_cache)

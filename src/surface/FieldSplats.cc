@@ -1,0 +1,132 @@
+#include "surface/FieldSplats.h"
+
+#include "core/NeighbourGrid.h"
+#include "surface/AnisotropicKernel.h"
+#include "surface/Classification.h"
+#include "surface/CubicSpline.h"
+#include "surface/NeighbourhoodStats.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace aniso {
+
+std::vector<double> particleVolumes(const ParticleFrame& frame, const ResolvedSettings& s) {
+    std::vector<double> v(frame.size(), s.particleVolume);
+    if (frame.mass.size() == frame.size() && frame.density.size() == frame.size()) {
+        for (std::size_t i = 0; i < v.size(); ++i) {
+            const double m = frame.mass[i], rho = frame.density[i];
+            if (std::isfinite(m) && std::isfinite(rho) && m > 0 && rho > 0) v[i] = m / rho;
+        }
+    }
+    return v;
+}
+
+namespace {
+
+Splat kernelSplat(const Vec3d& centre, const KernelMatrix& k, double volume) {
+    Splat s;
+    s.centre = centre;
+    s.g = k.g.cast<float>();
+    s.halfExtent = k.halfExtent.cast<float>();
+    s.amplitude = float(volume * 8.0 / kPi * k.det);
+    return s;
+}
+
+Splat constantSplat(const Vec3d& centre, double radius, double value) {
+    Splat s;
+    s.centre = centre;
+    s.g = Eigen::Matrix3f::Identity() / float(radius);
+    s.halfExtent = Eigen::Vector3f::Constant(float(radius));
+    s.amplitude = float(value);
+    s.constant = true;
+    return s;
+}
+
+}  // namespace
+
+FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+    FieldSplats out;
+    const std::size_t n = frame.size();
+    if (n == 0) return out;
+    const std::vector<double> volumes = particleVolumes(frame, s);
+
+    if (s.method == SurfaceMethod::Isotropic) {
+        // No neighbourhood needed: W_iso(., h) at every particle, in cell order for locality.
+        auto t = timer.scope("kernels");
+        const KernelMatrix k = isotropicKernelMatrix(s.kernelRadius);
+        NeighbourGrid grid(frame.position, s.kernelRadius);
+        const auto& order = grid.cellOrder();
+        out.splats.resize(n);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t q = r.begin(); q < r.end(); ++q)
+                out.splats[q] = kernelSplat(frame.position[order[q]], k, volumes[order[q]]);
+        });
+        out.nearSurface = n;
+        return out;
+    }
+
+    // 1. Neighbour search.
+    NeighbourGrid grid;
+    {
+        auto t = timer.scope("neighbours");
+        grid = NeighbourGrid(frame.position, std::max(s.neighbourRadius, s.kernelRadius));
+    }
+    // 2. Statistics and eigen-analysis.
+    std::vector<NeighbourhoodStats> stats;
+    {
+        auto t = timer.scope("statistics");
+        StatsOptions o;
+        o.neighbourRadius = s.neighbourRadius;
+        o.kernelRadius = s.kernelRadius;
+        o.lambda = s.lambda;
+        o.eigenSolver = s.eigenSolver;
+        stats = computeNeighbourhoodStats(frame.position, volumes, grid, o);
+    }
+    // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).
+    std::vector<std::uint8_t> near(n, 1);
+    if (s.method == SurfaceMethod::Wang) {
+        auto t = timer.scope("classification");
+        near = classifyParticles(stats, s.eta, s.nEps);
+    }
+    // 4. Kernel matrices, in cell order.
+    {
+        auto t = timer.scope("kernels");
+        const auto& order = grid.cellOrder();
+        out.splats.resize(n);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t q = r.begin(); q < r.end(); ++q) {
+                const std::uint32_t i = order[q];
+                const NeighbourhoodStats& st = stats[i];
+                if (s.method == SurfaceMethod::YuTurk) {
+                    out.splats[q] = kernelSplat(st.smoothedCentre, yuTurkKernel(st, s), volumes[i]);
+                } else if (near[i]) {
+                    out.splats[q] = kernelSplat(st.smoothedCentre, wangKernel(st, s), volumes[i]);
+                } else {
+                    out.splats[q] = constantSplat(frame.position[i], s.kernelRadius,
+                                                  st.colourValue / double(st.neighboursH));
+                }
+            }
+        });
+        out.nearSurface = std::size_t(std::count(near.begin(), near.end(), std::uint8_t(1)));
+        out.interior = n - out.nearSurface;
+    }
+    return out;
+}
+
+double evaluateField(const FieldSplats& fs, const Vec3d& x) {
+    double sum = 0;
+    for (const Splat& s : fs.splats) {
+        const Eigen::Vector3d r = s.g.cast<double>() * (x - s.centre);
+        const double q = r.norm();
+        if (q >= 1) continue;
+        sum += s.constant ? double(s.amplitude) : double(s.amplitude) * splineShape(q);
+    }
+    return sum;
+}
+
+}  // namespace aniso

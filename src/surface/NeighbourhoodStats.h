@@ -1,0 +1,52 @@
+// Stage 1 of the method (../shared/ALGORITHM.md): per-particle neighbourhood statistics.
+//
+//   w_ij  = W_iso(x_j - x_i, l)                         (j over neighbours and i itself)
+//   xw_i  = sum_j w_ij x_j / sum_j w_ij                  weighted mean
+//   xs_i  = (1 - lambda) x_i + lambda xw_i               smoothed centre (Yu & Turk)
+//   C_i   = sum_j w_ij (x_j - xw_i)(x_j - xw_i)^T / sum_j w_ij = R diag(s1,s2,s3) R^T
+//   L_i   = sum_j V_j W_iso(x_i - x_j, h)                isotropic colour field at x_i (j incl. i)
+//
+// Sums are accumulated in double precision relative to x_i, in the neighbour grid's fixed
+// order, so a scene far from the origin and any thread count give the same values.
+#pragma once
+
+#include "core/NeighbourGrid.h"
+#include "core/ParticleFrame.h"
+#include "surface/SurfaceSettings.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace aniso {
+
+struct NeighbourhoodStats {
+    Vec3d smoothedCentre = Vec3d::Zero();   ///< xs_i, world units
+    Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  ///< s1 >= s2 >= s3 >= 0, length^2
+    Eigen::Matrix3d eigenvectors = Eigen::Matrix3d::Identity();  ///< R: column k for s_k
+    std::int32_t neighboursL = 0;  ///< N_i: neighbours j != i with |x_j - x_i| < l
+    std::int32_t neighboursH = 0;  ///< neighbours j != i with |x_j - x_i| < h
+    double colourValue = 0;        ///< L_i (dimensionless)
+};
+
+/// Options of stage 1 (a subset of ResolvedSettings).
+struct StatsOptions {
+    double neighbourRadius = 0;  ///< l, world units
+    double kernelRadius = 0;     ///< h, world units
+    double lambda = 0.9;
+    EigenSolver eigenSolver = EigenSolver::Iterative;
+};
+
+/// Eigen-decomposition of a symmetric 3x3 matrix, eigenvalues descending, clamped >= 0.
+void symmetricEigen(const Eigen::Matrix3d& c, EigenSolver solver, Eigen::Vector3d& values,
+                    Eigen::Matrix3d& vectors);
+
+/// Computes stage 1 for every particle (parallel). `grid` must have been built on `positions`
+/// with cell size >= max(l, h). `volumes` are V_j in world units^3 (one per particle).
+std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<Vec3d>& positions,
+                                                          const std::vector<double>& volumes,
+                                                          const NeighbourGrid& grid,
+                                                          const StatsOptions& options);
+
+}  // namespace aniso

@@ -1,0 +1,160 @@
+// Wavefront OBJ output. Lines are formatted in parallel, block by block, and written in order,
+// so the bytes do not depend on the thread count. Floats use std::to_chars (shortest text that
+// reads back as the same float).
+#include "surface/Mesh.h"
+
+#include "cache/AtomicFile.h"
+#include "core/Errors.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace aniso {
+
+namespace {
+
+constexpr std::size_t kLinesPerBlock = 1 << 15;  // lines formatted by one task
+constexpr std::size_t kBlocksPerBatch = 16;      // blocks in memory at once: at most ~42 MB
+/// Longest line: "f a//a b//b c//c\n" with 10-digit indices is 71 bytes; "vn x y z\n" with
+/// 15-character floats ("-1.17549435e-38") is 51.
+constexpr std::size_t kMaxLine = 80;
+
+/// Appends to a preallocated block (not zero-filled); each line needs at most kMaxLine bytes.
+class LineBuffer {
+public:
+    explicit LineBuffer(std::size_t lines) : mData(new char[lines * kMaxLine + 64]) {}
+    void clear() { mSize = 0; }
+    void put(const char* text, std::size_t n) {
+        std::memcpy(mData.get() + mSize, text, n);
+        mSize += n;
+    }
+    void put(char c) { mData[mSize++] = c; }
+    void putFloat(float x) { advance(std::to_chars(end(), end() + 32, x).ptr); }
+    void putIndex(std::uint64_t i) { advance(std::to_chars(end(), end() + 24, i).ptr); }
+    char* end() { return mData.get() + mSize; }
+    const char* data() const { return mData.get(); }
+    std::size_t size() const { return mSize; }
+
+private:
+    void advance(const char* newEnd) { mSize = static_cast<std::size_t>(newEnd - mData.get()); }
+    std::unique_ptr<char[]> mData;
+    std::size_t mSize = 0;
+};
+
+class ObjFile {
+public:
+    ObjFile(const std::string& tempPath, const std::string& finalPath) : mFinalPath(finalPath) {
+        mFile = std::fopen(tempPath.c_str(), "wb");
+        if (!mFile) throw OutputError(finalPath + ": cannot create: " + std::strerror(errno));
+        std::setvbuf(mFile, nullptr, _IONBF, 0);  // blocks are large: write them directly
+    }
+    ~ObjFile() {
+        if (mFile) std::fclose(mFile);
+    }
+    ObjFile(const ObjFile&) = delete;
+    ObjFile& operator=(const ObjFile&) = delete;
+
+    void write(const char* data, std::size_t n) {
+        if (n && std::fwrite(data, 1, n, mFile) != n)
+            throw OutputError(mFinalPath + ": cannot write: " + std::strerror(errno));
+    }
+    void write(const std::string& text) { write(text.data(), text.size()); }
+    void close() {
+        std::FILE* f = mFile;
+        mFile = nullptr;
+        if (std::fclose(f) != 0) throw OutputError(mFinalPath + ": cannot write: " + std::strerror(errno));
+    }
+
+private:
+    std::FILE* mFile = nullptr;
+    std::string mFinalPath;
+};
+
+/// Formats lines [0, count) with `formatLine(buffer, i)` in parallel blocks and writes them in order.
+template <class FormatLine>
+void writeLines(ObjFile& file, std::size_t count, const FormatLine& formatLine) {
+    const std::size_t blocks = (count + kLinesPerBlock - 1) / kLinesPerBlock;
+    std::vector<std::unique_ptr<LineBuffer>> buffers(std::min(kBlocksPerBatch, blocks));
+    for (std::size_t first = 0; first < blocks; first += kBlocksPerBatch) {
+        const std::size_t batch = std::min(kBlocksPerBatch, blocks - first);
+        tbb::parallel_for(std::size_t(0), batch, [&](std::size_t b) {
+            const std::size_t begin = (first + b) * kLinesPerBlock;
+            const std::size_t end = std::min(count, begin + kLinesPerBlock);
+            if (!buffers[b]) buffers[b] = std::make_unique<LineBuffer>(kLinesPerBlock);
+            buffers[b]->clear();
+            for (std::size_t i = begin; i < end; ++i) formatLine(*buffers[b], i);
+        });
+        for (std::size_t b = 0; b < batch; ++b) file.write(buffers[b]->data(), buffers[b]->size());
+    }
+}
+
+void putVector(LineBuffer& out, const char* prefix, std::size_t prefixLength, const Eigen::Vector3f& v) {
+    out.put(prefix, prefixLength);
+    out.putFloat(v.x());
+    out.put(' ');
+    out.putFloat(v.y());
+    out.put(' ');
+    out.putFloat(v.z());
+    out.put('\n');
+}
+
+void checkMesh(const TriangleMesh& mesh, const std::string& path) {
+    if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
+        throw std::invalid_argument(path + ": mesh has " + std::to_string(mesh.normals.size()) + " normals for " +
+                                    std::to_string(mesh.vertices.size()) + " vertices");
+    const std::size_t n = mesh.vertices.size();
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        for (std::uint32_t i : mesh.triangles[t])
+            if (i >= n)
+                throw std::invalid_argument(path + ": triangle " + std::to_string(t) + " refers to vertex " +
+                                            std::to_string(i) + " of " + std::to_string(n));
+}
+
+}  // namespace
+
+void writeObj(const TriangleMesh& mesh, const std::string& path) {
+    checkMesh(mesh, path);
+    AtomicFile atomic(path);
+    {
+        ObjFile file(atomic.tempPath(), path);
+        const bool withNormals = !mesh.normals.empty();
+        if (mesh.triangles.empty() && mesh.vertices.empty()) {
+            file.write("# vdb_aniso_mesh: empty mesh (0 vertices, 0 triangles)\n");
+        } else {
+            file.write("# vdb_aniso_mesh: " + std::to_string(mesh.vertices.size()) + " vertices, " +
+                       std::to_string(mesh.triangles.size()) + " triangles\n");
+        }
+        writeLines(file, mesh.vertices.size(),
+                   [&](LineBuffer& out, std::size_t i) { putVector(out, "v ", 2, mesh.vertices[i]); });
+        if (withNormals)
+            writeLines(file, mesh.normals.size(),
+                       [&](LineBuffer& out, std::size_t i) { putVector(out, "vn ", 3, mesh.normals[i]); });
+        writeLines(file, mesh.triangles.size(), [&](LineBuffer& out, std::size_t t) {
+            out.put('f');
+            for (std::uint32_t i : mesh.triangles[t]) {
+                out.put(' ');
+                char* index = out.end();
+                out.putIndex(std::uint64_t(i) + 1);  // OBJ indices are 1-based
+                if (withNormals) {
+                    const std::size_t digits = static_cast<std::size_t>(out.end() - index);
+                    out.put("//", 2);
+                    out.put(index, digits);
+                }
+            }
+            out.put('\n');
+        });
+        file.close();
+    }
+    atomic.commit();
+}
+
+}  // namespace aniso

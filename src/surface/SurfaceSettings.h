@@ -1,0 +1,106 @@
+// Every parameter of the surfacing method (../shared/ALGORITHM.md), with its default, unit,
+// valid range and cost. Lengths are given either in world units or in multiples of the
+// particle radius r; resolveSettings() is the one place that converts them.
+#pragma once
+
+#include <limits>
+#include <string>
+
+namespace aniso {
+
+enum class SurfaceMethod {
+    Isotropic,   ///< Mueller et al. 2003 colour field, W_iso for every particle
+    ZhuBridson,  ///< OpenVDB points::rasterizeSmoothSpheres (Zhu & Bridson 2005), library baseline
+    YuTurk,      ///< Yu & Turk 2013: smoothing + anisotropic kernel G for every particle
+    Wang,        ///< Wang et al. 2016: classification; G' near the surface, L/N fill inside
+};
+enum class KernelScale {
+    VolumePreserving,  ///< T = diag(t) / (t1 t2 t3)^(1/3): det T = 1, integrates to 1 at any scale
+    YuTurkKs,          ///< T = k_s diag(t) (Yu & Turk's constant; only suits their scene units)
+};
+enum class EigenSolver {
+    Iterative,  ///< Eigen SelfAdjointEigenSolver (QL): robust for nearly equal eigenvalues
+    Direct,     ///< Eigen computeDirect (closed form): faster, less accurate near coincidence
+};
+
+const char* methodName(SurfaceMethod m);
+SurfaceMethod parseMethod(const std::string& name);  ///< throws UsageError listing the names
+
+/// A length in world units, or in multiples of the particle radius ("0.5r").
+struct Length {
+    double value = 0;
+    bool inRadii = true;
+    double resolve(double particleRadius) const { return inRadii ? value * particleRadius : value; }
+    /// "0.5r" or "0.5R" (radii), "0.0125" (world units). Throws UsageError.
+    static Length parse(const std::string& text);
+    std::string str() const;
+};
+
+struct SurfaceSettings {
+    SurfaceMethod method = SurfaceMethod::Wang;
+    /// Particle radius r, world units; NaN: take `particle_radius` from the cache. > 0.
+    double particleRadius = std::numeric_limits<double>::quiet_NaN();
+    /// Voxel edge. Default 0.5 r; > 0. Cost and memory grow as 1/voxel^3 (volume) or 1/voxel^2 (surface).
+    Length voxelSize{0.5, true};
+    /// h: support radius of the isotropic kernel. Default 4 r (two spacings); > 0.
+    Length kernelRadius{4.0, true};
+    /// l: neighbourhood radius for smoothing and covariance. Default 8 r (= 2h, the paper); > 0.
+    /// Neighbour count and cost of stage 1 grow as l^3.
+    Length neighbourRadius{8.0, true};
+    /// c: iso value of the colour field; (0, 1). NaN (default): per method, 0.5 for isotropic
+    /// (a flat face lands on the particles' cell faces) and 0.3 for yu-turk and wang, whose
+    /// flattened kernels fall off faster along the normal (README "Choice of defaults").
+    /// Lower: fatter surface.
+    double isoValue = std::numeric_limits<double>::quiet_NaN();
+    /// k_r: largest ratio of kernel axes (clamp); >= 1. Default 4.
+    double kr = 4.0;
+    /// k_n: isotropic kernel scale for particles with few neighbours; > 0. Default 0.5.
+    double kn = 0.5;
+    /// N_eps: fewer neighbours within l than this gives an isotropic kernel; >= 0. Default 25.
+    int nEps = 25;
+    /// lambda: Laplacian smoothing weight of particle centres; [0, 1]. Default 0.3. The paper's
+    /// 0.9 pulls a flat face in by 1.1 r with l = 8 r (18 % of a sphere's volume lost, measured).
+    double lambda = 0.3;
+    /// eta: eigenvalue ratio s1/s3 above which a particle is near-surface; >= 1. Default 1.1.
+    double eta = 1.1;
+    KernelScale scale = KernelScale::VolumePreserving;
+    /// k_s: Yu & Turk's kernel scale, used with KernelScale::YuTurkKs only; > 0. Default 1400.
+    double ks = 1400.0;
+    EigenSolver eigenSolver = EigenSolver::Iterative;
+    /// Mesh adaptivity of volumeToMesh; [0, 1]. 0: uniform triangles; higher: fewer polygons.
+    double adaptivity = 0.0;
+    /// Half width of the narrow-band level set, in voxels; >= 1. Default 3.
+    double halfWidthVoxels = 3.0;
+    /// Refuse a frame whose estimated active voxel count exceeds this (memory guard); > 0.
+    double maxVoxels = 2.0e9;
+};
+
+/// Settings with every length in world units: what the stages read.
+struct ResolvedSettings {
+    SurfaceMethod method = SurfaceMethod::Wang;
+    double particleRadius = 0;   ///< r, world units
+    double particleVolume = 0;   ///< V = (2r)^3 when the cache has no mass/density, world units^3
+    double voxelSize = 0;        ///< world units
+    double kernelRadius = 0;     ///< h, world units
+    double neighbourRadius = 0;  ///< l, world units
+    double isoValue = 0.5;
+    double kr = 4, kn = 0.5;
+    int nEps = 25;
+    double lambda = 0.3, eta = 1.1;
+    KernelScale scale = KernelScale::VolumePreserving;
+    double ks = 1400;
+    EigenSolver eigenSolver = EigenSolver::Iterative;
+    double adaptivity = 0, halfWidthVoxels = 3, maxVoxels = 2e9;
+};
+
+/// The iso value used when SurfaceSettings::isoValue is NaN: 0.5 isotropic, 0.3 yu-turk / wang.
+double defaultIsoValue(SurfaceMethod method);
+
+/// Checks every range above; throws UsageError naming the parameter, its value and its range.
+void validateSettings(const SurfaceSettings& settings);
+
+/// Converts lengths to world units with r = settings.particleRadius if given, else
+/// `cacheRadius`. Throws UsageError when neither is a positive finite number.
+ResolvedSettings resolveSettings(const SurfaceSettings& settings, double cacheRadius);
+
+}  // namespace aniso

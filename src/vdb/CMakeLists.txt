@@ -1,0 +1,9 @@
+# aniso_vdb: the OpenVDB stages (rasterise, mesh, level set, .vdb output) and the pipeline.
+# OpenVDB headers are slow to compile (~50 s a TU on 2 cores): they stay in these few files.
+add_library(aniso_vdb STATIC
+  RasteriseField.cc
+  MeshField.cc
+  ZhuBridson.cc
+  SurfacePipeline.cc
+  VdbWriter.cc)
+target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)

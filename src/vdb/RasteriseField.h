@@ -1,0 +1,23 @@
+// Stage 4: the colour field phi = sum of splats, sampled at voxel centres of a sparse FloatGrid.
+//
+// Per-leaf gather: every splat is binned to the 8^3-voxel leaves its bounding box touches,
+// the (leaf, splat) pairs are sorted, and each leaf sums its splats in splat order in a local
+// buffer. No locks, no per-voxel atomics, and the result does not depend on the thread count.
+// Only leaves inside some splat's support exist: memory follows the fluid.
+#pragma once
+
+#include "surface/FieldSplats.h"
+
+#include <openvdb/openvdb.h>
+
+namespace aniso {
+
+struct RasteriseOptions {
+    double voxelSize = 0;    ///< world units
+    double maxVoxels = 2e9;  ///< refuse (UsageError) a field with more allocated voxels than this
+};
+
+/// Rasterises the splats into a fog volume named "density" (background 0, active where phi > 0).
+openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& splats, const RasteriseOptions& options);
+
+}  // namespace aniso

@@ -1,0 +1,67 @@
+#include "vdb/SurfacePipeline.h"
+
+#include "surface/FieldSplats.h"
+#include "vdb/MeshField.h"
+#include "vdb/RasteriseField.h"
+#include "vdb/SurfaceGrids.h"
+#include "vdb/ZhuBridson.h"
+
+#include <mutex>
+
+namespace aniso {
+
+namespace {
+void initialiseOpenVdb() {
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+}  // namespace
+
+SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+    initialiseOpenVdb();
+    SurfaceResult result;
+    result.particles = frame.size();
+    result.grids = std::make_shared<SurfaceGrids>();
+    const openvdb::math::Transform::Ptr xform = surfaceTransform(s.voxelSize);
+
+    if (s.method == SurfaceMethod::ZhuBridson) {
+        {
+            auto t = timer.scope("rasterise");
+            ZhuBridsonOptions o;
+            o.voxelSize = s.voxelSize;
+            o.sphereRadius = s.particleRadius;
+            o.searchRadius = s.kernelRadius;
+            o.halfWidthVoxels = s.halfWidthVoxels;
+            result.grids->surface = zhuBridsonLevelSet(frame, o);
+        }
+        auto t = timer.scope("mesh");
+        result.mesh = meshIsoSurface(*result.grids->surface, 0.0, s.adaptivity);
+        result.nearSurfaceParticles = frame.size();
+        result.activeVoxels = result.grids->surface->activeVoxelCount();
+        result.leafNodes = result.grids->surface->tree().leafCount();
+        return result;
+    }
+
+    const FieldSplats splats = buildFieldSplats(frame, s, timer);
+    result.nearSurfaceParticles = splats.nearSurface;
+    {
+        auto t = timer.scope("rasterise");
+        RasteriseOptions o;
+        o.voxelSize = s.voxelSize;
+        o.maxVoxels = s.maxVoxels;
+        result.grids->density = rasteriseField(splats, o);
+    }
+    result.activeVoxels = result.grids->density->activeVoxelCount();
+    result.leafNodes = result.grids->density->tree().leafCount();
+    {
+        auto t = timer.scope("mesh");
+        result.mesh = meshIsoSurface(*result.grids->density, s.isoValue, s.adaptivity);
+    }
+    {
+        auto t = timer.scope("level set");
+        result.grids->surface = meshToSurfaceLevelSet(result.mesh, *xform, s.halfWidthVoxels);
+    }
+    return result;
+}
+
+}  // namespace aniso

@@ -1,0 +1,45 @@
+// The surfacing pipeline, from a particle frame to a level set and a mesh.
+// This header is free of OpenVDB: the grids stay behind an opaque handle.
+//
+// Stages (each timed under its name in the StageTimer):
+//   1. "neighbours"      uniform-grid neighbour search              (core/NeighbourGrid)
+//   2. "statistics"      weighted mean, covariance, eigen-analysis  (surface/NeighbourhoodStats)
+//   3. "kernels"         kernel matrices G or G'                    (surface/AnisotropicKernel)
+//   4. "classification"  near-surface / interior                    (surface/Classification)
+//   5. "rasterise"       colour field into a sparse FloatGrid       (vdb/RasteriseField)
+//   6. "mesh"            volumeToMesh at the iso value              (vdb/MeshField)
+//   7. "level set"       narrow-band signed distance                (vdb/MeshField)
+#pragma once
+
+#include "core/ParticleFrame.h"
+#include "core/StageTimer.h"
+#include "surface/Mesh.h"
+#include "surface/SurfaceSettings.h"
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace aniso {
+
+struct SurfaceGrids;  // OpenVDB grids (vdb/SurfaceGrids.h), opaque here
+
+struct SurfaceResult {
+    TriangleMesh mesh;
+    std::shared_ptr<SurfaceGrids> grids;
+    std::size_t particles = 0;
+    std::size_t nearSurfaceParticles = 0;  ///< all particles for isotropic / yu-turk / zhu-bridson
+    std::size_t activeVoxels = 0;          ///< of the colour field (the level set for zhu-bridson)
+    std::size_t leafNodes = 0;
+};
+
+/// Runs every stage on `frame` with `settings`. An empty frame gives an empty result.
+/// Throws UsageError when the estimated voxel count exceeds settings.maxVoxels or the frame
+/// exceeds the 32-bit index range of VDB at this voxel size.
+SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);
+
+/// Writes the grids: `surface` (narrow-band SDF, GRID_LEVEL_SET, negative inside) and, if
+/// `withDensity`, `density` (the colour field, GRID_FOG_VOLUME), atomically. Throws OutputError.
+void writeVdb(const SurfaceResult& result, const std::string& path, bool withDensity);
+
+}  // namespace aniso

@@ -1,0 +1,21 @@
+# One test folder per library module; each adds its own GoogleTest executables.
+# aniso_add_test(NAME SOURCES... LIBS ...) builds NAME and registers its tests with ctest.
+function(aniso_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    ANISO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ANISO_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    ANISO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(module ${ANISO_MODULES} tools)
+  if(module STREQUAL "tools" AND NOT "vdb_aniso_mesh" IN_LIST ANISO_TOOLS)
+    continue()
+  endif()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

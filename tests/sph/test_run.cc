@@ -1,0 +1,129 @@
+// The run driver: per-frame caches with every attribute, exact TimeValue, resume after a kill
+// reproduces the uninterrupted frames, a blow-up keeps the frames already written.
+#include "SphTestUtil.h"
+
+#include "cache/FramePattern.h"
+#include "cache/H5PartCache.h"
+#include "core/Errors.h"
+#include "sph/FrameWriter.h"
+#include "sph/Simulation.h"
+#include "sph/SphErrors.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <sys/stat.h>
+
+using namespace aniso;
+using namespace aniso::sph;
+
+namespace {
+SceneConfig smallDam() {
+    SceneConfig s = sphtest::tankScene(Vec3d(0.5, 0.3, 0.1), Vec3d(0.15, 0.2, 0.1), 0.0125);
+    s.name = "small_dam";
+    return s;
+}
+bool exists(const std::string& p) {
+    struct stat st;
+    return ::stat(p.c_str(), &st) == 0;
+}
+}  // namespace
+
+TEST(SphRun, WritesFramesWithAttributesAndExactTimes) {
+    const std::string dir = sphtest::scratchDir("attrs");
+    SceneConfig s = smallDam();
+    s.fps = 24;
+    RunOptions o;
+    o.outPattern = dir + "/c.$F4.h5part";
+    o.frames = parseFrameRange("1-5");
+    const RunResult r = runSimulation(s, o);
+    EXPECT_EQ(r.framesWritten, 5);
+    const WcsphSolver ref(s);
+    for (int f = 1; f <= 5; ++f) {
+        const ParticleFrame pf = readH5PartStep(expandFramePattern(o.outPattern, f), 0);
+        EXPECT_EQ(pf.frame, f);
+        EXPECT_EQ(pf.time, double(f - 1) / 24.0);
+        EXPECT_EQ(pf.size(), ref.fluidCount());
+        EXPECT_EQ(pf.id.size(), pf.size());
+        EXPECT_EQ(pf.velocity.size(), pf.size());
+        EXPECT_EQ(pf.density.size(), pf.size());
+        EXPECT_DOUBLE_EQ(pf.particle_radius, 0.0125);
+        EXPECT_DOUBLE_EQ(pf.rest_density, 1000);
+        EXPECT_DOUBLE_EQ(pf.fps, 24);
+        EXPECT_EQ(pf.scene, "small_dam");
+        EXPECT_FALSE(pf.position_is_double);
+    }
+}
+
+TEST(SphRun, ResumeAfterKillReproducesFrames) {
+    const std::string a = sphtest::scratchDir("resume_a"), b = sphtest::scratchDir("resume_b");
+    const SceneConfig s = smallDam();
+    RunOptions full;
+    full.outPattern = a + "/c.$F4.h5part";
+    full.frames = parseFrameRange("1-8");
+    full.solver.resortInterval = 7;  // re-sorts fall between frames too
+    runSimulation(s, full);
+
+    // "Kill" the second run during frame 5 (after frame 4 is complete).
+    RunOptions killed = full;
+    killed.outPattern = b + "/c.$F4.h5part";
+    std::atomic<bool> stop{false};
+    killed.interrupt = &stop;
+    killed.progress = [&](const Progress& p) {
+        if (p.frame == 4) stop = true;
+    };
+    EXPECT_THROW(runSimulation(s, killed), Interrupted);
+    EXPECT_TRUE(exists(b + "/c.0004.h5part"));
+    EXPECT_FALSE(exists(b + "/c.0005.h5part"));
+
+    RunOptions resumed = full;
+    resumed.outPattern = killed.outPattern;
+    resumed.resume = true;
+    const RunResult r = runSimulation(s, resumed);
+    EXPECT_TRUE(r.resumed);
+    EXPECT_EQ(r.resumedFrom, 4);
+    EXPECT_EQ(r.framesWritten, 4);
+    for (int f = 1; f <= 8; ++f) {
+        SCOPED_TRACE(f);
+        const ParticleFrame x = readH5PartStep(expandFramePattern(full.outPattern, f));
+        const ParticleFrame y = readH5PartStep(expandFramePattern(resumed.outPattern, f));
+        ASSERT_EQ(x.size(), y.size());
+        EXPECT_EQ(x.time, y.time);
+        EXPECT_EQ(x.id, y.id);
+        bool same = true;
+        for (std::size_t i = 0; i < x.size(); ++i)
+            same = same && x.position[i] == y.position[i] && x.velocity[i] == y.velocity[i] && x.density[i] == y.density[i];
+        EXPECT_TRUE(same) << "frame " << f << " differs";
+    }
+    // Resuming a finished run does nothing; a checkpoint of another scene is refused.
+    EXPECT_EQ(runSimulation(s, resumed).framesWritten, 0);
+    SceneConfig other = s;
+    other.viscosity *= 2;
+    EXPECT_THROW(runSimulation(other, resumed), InputError);
+}
+
+TEST(SphRun, BlowUpKeepsWrittenFrames) {
+    const std::string dir = sphtest::scratchDir("blowup");
+    SceneConfig s = smallDam();
+    s.speedOfSound = 0.2;
+    RunOptions o;
+    o.outPattern = dir + "/c.$F4.h5part";
+    o.frames = parseFrameRange("1-50");
+    try {
+        runSimulation(s, o);
+        FAIL() << "no blow-up";
+    } catch (const SimulationError& e) {
+        EXPECT_NE(std::string(e.what()).find("blew up"), std::string::npos);
+    }
+    ASSERT_TRUE(exists(dir + "/c.0001.h5part"));
+    EXPECT_EQ(readH5PartStep(dir + "/c.0001.h5part").frame, 1);
+}
+
+TEST(SphRun, UsageErrors) {
+    RunOptions o;
+    o.outPattern = "/tmp/no_token.h5part";
+    o.frames = {1, 2};
+    EXPECT_THROW(runSimulation(smallDam(), o), UsageError);
+    o.frames = {0};
+    EXPECT_THROW(runSimulation(smallDam(), o), UsageError);
+}

@@ -1,0 +1,62 @@
+// Validation at coarse resolution: Martin & Moyce dam-break front, floating block draft.
+#include "SphTestUtil.h"
+
+#include "sph/SceneConfig.h"
+#include "sph/WcsphSolver.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+using namespace aniso;
+using namespace aniso::sph;
+
+namespace {
+struct Point { double T, Z; };
+std::vector<Point> martinMoyce() {
+    std::ifstream in(std::string(ANISO_SHARED_DIR) + "/data/validation/martin_moyce_1952_front.csv");
+    std::vector<Point> out;
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#' || line[0] == 'T') continue;
+        Point p;
+        char comma;
+        std::istringstream(line) >> p.T >> comma >> p.Z;
+        out.push_back(p);
+    }
+    return out;
+}
+}  // namespace
+
+// The scene scenes/martin_moyce.json (column a = 0.1 m wide, 2a high) at r = 5 mm.
+// Front = largest x + r among particles of density >= 0.5 rho0 (ignores lone spray).
+// Tolerance: |Z_sph - Z_exp| <= 0.15 Z_exp + 0.25 at every experimental point with T <= 6
+// (the experiment's gate lift delays its early front; SPH at this resolution runs ahead).
+TEST(SphValidation, MartinMoyceFront) {
+    SceneConfig s = loadScene(std::string(ANISO_SOURCE_DIR) + "/scenes/martin_moyce.json");
+    s.particleRadius = 0.005;
+    validateScene(s);
+    WcsphSolver solver(s);
+    const double a = s.fluid[0].max.x() - s.fluid[0].min.x();
+    const double x0 = s.fluid[0].min.x();
+    const double scale = std::sqrt(2 * 9.81 / a);
+    double worst = 0;
+    for (const Point& p : martinMoyce()) {
+        if (p.T > 6) break;
+        solver.advanceTo(p.T / scale);
+        solver.updateDensities();
+        double front = 0;
+        for (std::size_t i = 0; i < solver.fluidCount(); ++i)
+            if (solver.densities()[i] >= 0.5 * s.restDensity)
+                front = std::max(front, solver.positions()[i].x() + s.particleRadius);
+        const double Z = (front - x0) / a;
+        const double err = std::abs(Z - p.Z) / p.Z;
+        worst = std::max(worst, err);
+        std::printf("[martin-moyce] T %.3f  Z_exp %.3f  Z_sph %.3f  (%+.1f%%)\n", p.T, p.Z, Z, 100 * (Z - p.Z) / p.Z);
+        EXPECT_LE(std::abs(Z - p.Z), 0.15 * p.Z + 0.25) << "T = " << p.T;
+    }
+    std::printf("[martin-moyce] %zu particles, worst relative error %.1f%%\n", solver.fluidCount(), 100 * worst);
+}

@@ -1,0 +1,32 @@
+# Tests of the vdb_aniso_mesh command and of its surface-library parts (settings, OBJ output).
+
+# Unit tests: SurfaceSettings.cc and ObjWriter.cc (no OpenVDB: builds in seconds).
+aniso_add_test(test_settings
+  SOURCES test_settings.cc test_obj_writer.cc
+  LIBS aniso_surface)
+
+# End-to-end tests: run the built binary on tiny caches written by make_test_cache.
+# The driver is cli_test.py; each test runs in its own folder under cli_work/.
+# Golden --help text: golden/help.txt. After an intended change of the help text, regenerate:
+#   <build>/tools/vdb_aniso_mesh/vdb_aniso_mesh --help > tests/tools/golden/help.txt
+if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
+  find_package(Python3 COMPONENTS Interpreter)
+  add_executable(make_test_cache make_test_cache.cc)
+  target_link_libraries(make_test_cache PRIVATE aniso_cache)
+  if(Python3_Interpreter_FOUND)
+    set(cli_tests
+      help help-golden version usage-errors missing-input unwritable-output mesh-lattice
+      frame-pattern multistep-file skip-existing stats-json stats-on-failure empty-frame
+      missing-radius interrupt)
+    foreach(name IN LISTS cli_tests)
+      add_test(NAME cli_${name}
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
+          --exe $<TARGET_FILE:vdb_aniso_mesh>
+          --maker $<TARGET_FILE:make_test_cache>
+          --golden ${CMAKE_CURRENT_SOURCE_DIR}/golden/help.txt
+          --work ${CMAKE_CURRENT_BINARY_DIR}/cli_work/${name}
+          ${name})
+      set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600 LABELS cli)
+    endforeach()
+  endif()
+endif()

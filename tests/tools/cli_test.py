@@ -1,0 +1,343 @@
+#!/usr/bin/env python3
+"""End-to-end tests of the vdb_aniso_mesh command (registered with ctest by CMakeLists.txt).
+
+    cli_test.py --exe vdb_aniso_mesh --maker make_test_cache --work DIR --golden help.txt TEST
+
+Each TEST runs the built binary in a fresh folder DIR and checks exit codes, messages and
+outputs. Regenerate the --help golden file after an intended change of the help text:
+
+    build/tools/vdb_aniso_mesh/vdb_aniso_mesh --help > tests/tools/golden/help.txt
+or  python3 tests/tools/cli_test.py --exe build/tools/vdb_aniso_mesh/vdb_aniso_mesh \
+        --golden tests/tools/golden/help.txt --work /tmp/x regenerate-golden
+"""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+OPTIONS = [
+    "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
+    "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
+    "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
+    "--max-voxels", "--threads", "--verbose", "-v", "--quiet", "-q", "--skip-existing",
+    "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
+]
+FRAME_FIELDS = [
+    "frame", "input", "status", "particles", "dropped", "near_surface_particles", "active_voxels",
+    "leaf_nodes", "vertices", "triangles", "stage_seconds", "total_seconds", "peak_memory_mib",
+]
+SETTINGS_FIELDS = [
+    "method", "particle_radius", "particle_volume", "voxel_size", "kernel_radius", "neighbour_radius",
+    "iso", "kr", "kn", "neps", "lambda", "eta", "kernel_scale", "ks", "eigen", "adaptivity",
+    "half_width_voxels", "max_voxels",
+]
+
+
+class Failure(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise Failure(message)
+
+
+class Context:
+    def __init__(self, args):
+        self.exe = os.path.abspath(args.exe)
+        self.maker = os.path.abspath(args.maker) if args.maker else None
+        self.golden = args.golden
+        self.work = os.path.abspath(args.work)
+
+    def path(self, *parts):
+        return os.path.join(self.work, *parts)
+
+    def run(self, *args, expect=None, timeout=300):
+        proc = subprocess.run([self.exe, *args], cwd=self.work, capture_output=True, text=True, timeout=timeout)
+        print(f"$ vdb_aniso_mesh {' '.join(args)}\n-> exit {proc.returncode}")
+        if proc.stdout.strip():
+            print("stdout:", proc.stdout[:3000])
+        if proc.stderr.strip():
+            print("stderr:", proc.stderr[:3000])
+        if expect is not None:
+            check(proc.returncode == expect, f"exit code {proc.returncode}, expected {expect}")
+        return proc
+
+    def cache(self, name, *options):
+        """Writes a lattice cache (10x10x10, radius 0.025, spacing 0.05 unless options say otherwise)."""
+        path = self.path(name)
+        subprocess.run([self.maker, path, *options], check=True)
+        return path
+
+
+def nonempty(path):
+    return os.path.isfile(path) and os.path.getsize(path) > 0
+
+
+def obj_counts(path):
+    counts = {"v": 0, "vn": 0, "f": 0}
+    with open(path) as f:
+        for line in f:
+            tag = line.split(" ", 1)[0]
+            if tag in counts:
+                counts[tag] += 1
+            else:
+                check(tag.startswith("#"), f"{path}: unexpected line {line!r}")
+    return counts
+
+
+# --- tests ---------------------------------------------------------------------------------
+
+def test_help(c):
+    proc = c.run("--help", expect=0)
+    for option in OPTIONS:
+        check(option in proc.stdout, f"--help does not mention {option}")
+    for word in ["Exit codes", "world units", "Default", "$F4", "####", "%04d", "Examples"]:
+        check(word in proc.stdout, f"--help does not mention {word!r}")
+    c.run("-h", expect=0)
+
+
+def test_help_golden(c):
+    proc = c.run("--help", expect=0)
+    with open(c.golden) as f:
+        golden = f.read()
+    if proc.stdout != golden:
+        import difflib
+        diff = "".join(difflib.unified_diff(golden.splitlines(True), proc.stdout.splitlines(True),
+                                            "golden/help.txt", "vdb_aniso_mesh --help"))
+        raise Failure("--help differs from the golden file (regenerate it if intended):\n" + diff)
+
+
+def regenerate_golden(c):
+    proc = c.run("--help", expect=0)
+    with open(c.golden, "w") as f:
+        f.write(proc.stdout)
+    print("wrote", c.golden)
+
+
+def test_version(c):
+    proc = c.run("--version", expect=0)
+    check(proc.stdout.startswith("vdb_aniso_mesh "), "--version does not name the program")
+
+
+def test_usage_errors(c):
+    cache = c.cache("lattice.h5part")
+    cases = [
+        (["--no-such-option"], "--no-such-option"),
+        ([cache], "output"),                                  # no output at all
+        ([cache, "--obj", "a.obj", "--eta", "0.9"], "--eta 0.9: must be >= 1"),
+        ([cache, "--obj", "a.obj", "--iso", "1.5"], "--iso 1.5"),
+        ([cache, "--obj", "a.obj", "--voxel-size", "-0.5r"], "-0.5r"),
+        ([cache, "--obj", "a.obj", "--kernel-radius", "abc"], "abc"),
+        ([cache, "--obj", "a.obj", "--radius", "nan"], "--radius"),
+        ([cache, "--obj", "a.obj", "--method", "marching"], "marching"),
+        ([cache, "--obj", "a.obj", "--eigen", "qr"], "qr"),
+        ([cache, "--obj", "a.obj", "--kernel-scale", "big"], "big"),
+        ([cache, "--obj", "a.obj", "--threads", "-1"], "--threads"),
+        ([cache, "--obj", "a.obj", "--frame", "1", "--frames", "1-3"], "--frame"),
+        ([cache, "--obj", "a.obj", "--frames", "3-1"], "3-1"),
+        ([cache, "--obj", "a.obj", "--frames", "1-3"], "a.obj"),  # 3 frames, one output name
+        ([cache, "--vdb", "a.vdb", "--obj", "a.obj", "-q", "-v"], "--quiet"),
+        ([cache, "--obj", "a.obj", "--density"], "--density"),    # needs --vdb
+        ([cache, "--obj", cache], "input"),                       # output == input
+        ([cache, "--vdb", "x.vdb", "--obj", "./x.vdb"], "same"),
+        (["c.$F4.h5part", "--obj", "o.$F4.obj"], "--frame"),      # pattern without frames
+    ]
+    for args, needle in cases:
+        proc = c.run(*args, expect=2)
+        check("vdb_aniso_mesh: error: " in proc.stderr, f"{args}: no 'vdb_aniso_mesh: error:' line")
+        check(needle in proc.stderr, f"{args}: message does not mention {needle!r}")
+    check(not os.path.exists(c.path("a.obj")), "a usage error wrote an output")
+
+
+def test_missing_input(c):
+    missing = c.path("no", "such", "cache.h5part")
+    proc = c.run(missing, "--obj", "out.obj", expect=3)
+    check(missing in proc.stderr, "the message does not name the missing file")
+    proc = c.run(c.path("fluid.$F4.h5part"), "--frame", "7", "--obj", "out.$F4.obj", expect=3)
+    check(c.path("fluid.0007.h5part") in proc.stderr and "frame 7" in proc.stderr,
+          "the message does not name the file and the frame")
+
+
+def test_unwritable_output(c):
+    cache = c.cache("lattice.h5part")
+    with open(c.path("blocker"), "w") as f:
+        f.write("a regular file, not a folder\n")
+    proc = c.run(cache, "--obj", c.path("blocker", "mesh.obj"), expect=4)
+    check("blocker" in proc.stderr, "the message does not name the output")
+
+
+def test_mesh_lattice(c):
+    cache = c.cache("lattice.h5part")
+    c.run(cache, "--vdb", "out/lattice.vdb", "--obj", "out/lattice.obj", "--density", expect=0)
+    check(nonempty(c.path("out", "lattice.vdb")), "no .vdb written")
+    counts = obj_counts(c.path("out", "lattice.obj"))
+    check(counts["v"] > 0 and counts["f"] > 0 and counts["vn"] == counts["v"], f"bad OBJ: {counts}")
+    leftovers = [n for n in os.listdir(c.path("out")) if n.startswith(".")]
+    check(not leftovers, f"temporary files left: {leftovers}")
+    vdb_print = shutil.which("vdb_print")
+    if vdb_print:
+        out = subprocess.run([vdb_print, c.path("out", "lattice.vdb")], capture_output=True, text=True).stdout
+        print(out)
+        check("surface" in out and "density" in out, "the .vdb lacks the surface or density grid")
+    for method in ["isotropic", "yu-turk", "zhu-bridson"]:
+        c.run(cache, "--method", method, "--obj", f"{method}.obj", "-q", expect=0)
+        check(obj_counts(c.path(f"{method}.obj"))["f"] > 0, f"{method}: empty OBJ")
+
+
+def test_frame_pattern(c):
+    for frame in (1, 2, 3):
+        c.cache(f"fluid.{frame:04d}.h5part", "--frame", str(frame))
+    proc = c.run("fluid.$F4.h5part", "--frames", "1-3", "--obj", "mesh/fluid.####.obj",
+                 "--vdb", "mesh/fluid.%04d.vdb", expect=0)
+    for frame in (1, 2, 3):
+        check(nonempty(c.path("mesh", f"fluid.{frame:04d}.obj")), f"frame {frame}: no OBJ")
+        check(nonempty(c.path("mesh", f"fluid.{frame:04d}.vdb")), f"frame {frame}: no VDB")
+    check("[3/3]" in proc.stderr and "ETA" in proc.stderr, "no progress lines")
+    check("3 done" in proc.stderr, "no summary")
+    proc = c.run("fluid.$F4.h5part", "--frames", "1-3", "--obj", "q.$F.obj", "-q", expect=0)
+    check(proc.stderr == "", "-q printed something")
+    check(nonempty(c.path("q.2.obj")), "$F not expanded")
+
+
+def test_multistep_file(c):
+    c.cache("steps.h5part", "--steps", "3")
+    c.run("steps.h5part", "--frame", "2", "--obj", "step.$F4.obj", expect=0)
+    check(nonempty(c.path("step.0002.obj")), "--frame on a multi-step file wrote nothing")
+    c.run("steps.h5part", "--frames", "1-3", "--obj", "all.$F.obj", expect=0)
+    for frame in (1, 2, 3):
+        check(nonempty(c.path(f"all.{frame}.obj")), f"frame {frame} of the multi-step file missing")
+
+
+def test_skip_existing(c):
+    for frame in (1, 2):
+        c.cache(f"fluid.{frame}.h5part", "--frame", str(frame))
+    c.run("fluid.$F.h5part", "--frames", "1-2", "--obj", "m.$F.obj", expect=0)
+    before = {f: os.stat(c.path(f"m.{f}.obj")).st_mtime_ns for f in (1, 2)}
+    os.truncate(c.path("m.2.obj"), 0)  # an empty output does not count as done
+    proc = c.run("fluid.$F.h5part", "--frames", "1-2", "--obj", "m.$F.obj", "--skip-existing",
+                 "--stats", "s.json", expect=0)
+    check(os.stat(c.path("m.1.obj")).st_mtime_ns == before[1], "frame 1 was redone")
+    check(nonempty(c.path("m.2.obj")), "the empty frame 2 output was not redone")
+    check("skipped" in proc.stderr and "1 skipped" in proc.stderr, "the skip is not reported")
+    with open(c.path("s.json")) as f:
+        stats = json.load(f)
+    check([fr["status"] for fr in stats["frames"]] == ["skipped", "done"], "stats status wrong")
+    c.run("fluid.$F.h5part", "--frames", "1-2", "--obj", "m.$F.obj", "--no-clobber", expect=0)
+
+
+def test_stats_json(c):
+    cache = c.cache("lattice.h5part")
+    c.run(cache, "--frame", "1", "--obj", "o.obj", "--vdb", "o.vdb", "--stats", "stats/run.json", "-v", expect=0)
+    subprocess.run([sys.executable, "-m", "json.tool", c.path("stats", "run.json")], check=True,
+                   stdout=subprocess.DEVNULL)
+    with open(c.path("stats", "run.json")) as f:
+        stats = json.load(f)
+    for field in SETTINGS_FIELDS:
+        check(field in stats["settings"], f"settings lack {field}")
+    check(stats["settings"]["method"] == "wang", "method not recorded")
+    check(abs(stats["settings"]["voxel_size"] - 0.0125) < 1e-12, "voxel size not in world units")
+    check(abs(stats["settings"]["particle_radius"] - 0.025) < 1e-12, "radius not from the cache")
+    check(len(stats["frames"]) == 1, "one frame expected")
+    frame = stats["frames"][0]
+    for field in FRAME_FIELDS:
+        check(field in frame, f"frame record lacks {field}")
+    check(frame["frame"] == 1 and frame["particles"] == 1000 and frame["triangles"] > 0, f"bad record {frame}")
+    check(frame["stage_seconds"], "no stage timings")
+    check(stats["exit_code"] == 0, "exit code not recorded")
+
+
+def test_stats_on_failure(c):
+    c.cache("f.1.h5part", "--frame", "1")
+    c.cache("f.3.h5part", "--frame", "3", "--nan", "2")
+    proc = c.run("f.$F.h5part", "--frames", "1-3", "--obj", "o.$F.obj", "--continue-on-error",
+                 "--stats", "s.json", expect=3)
+    check(nonempty(c.path("o.1.obj")), "frame 1 not done after later failures")
+    check("f.2.h5part" in proc.stderr and "f.3.h5part" in proc.stderr, "failed frames not named")
+    check("2 failed (2, 3)" in proc.stderr, "the summary does not list the failed frames")
+    with open(c.path("s.json")) as f:
+        stats = json.load(f)
+    check([fr["status"] for fr in stats["frames"]] == ["done", "failed", "failed"], "statuses")
+    check(stats["exit_code"] == 3, "exit code not recorded")
+    # Without --continue-on-error the run stops at frame 2, and the stats are still valid JSON.
+    c.run("f.$F.h5part", "--frames", "1-3", "--obj", "p.$F.obj", "--stats", "t.json", expect=3)
+    with open(c.path("t.json")) as f:
+        stats = json.load(f)
+    check(len(stats["frames"]) == 2 and not os.path.exists(c.path("p.3.obj")), "did not stop at frame 2")
+    # --drop-invalid meshes frame 3 and counts the dropped particles.
+    c.run("f.$F.h5part", "--frame", "3", "--obj", "d.obj", "--drop-invalid", "--stats", "d.json", expect=0)
+    with open(c.path("d.json")) as f:
+        frame = json.load(f)["frames"][0]
+    check(frame["dropped"] == 2 and frame["particles"] == 998, f"drop counts wrong: {frame}")
+
+
+def test_empty_frame(c):
+    cache = c.cache("empty.h5part", "--empty")
+    proc = c.run(cache, "--obj", "e.obj", "--vdb", "e.vdb", expect=0)
+    check("no particles" in proc.stderr, "the empty frame is not reported")
+    check(os.path.isfile(c.path("e.obj")) and obj_counts(c.path("e.obj"))["v"] == 0, "bad empty OBJ")
+    check(nonempty(c.path("e.vdb")), "no empty VDB")
+
+
+def test_interrupt(c):
+    """SIGINT stops between frames: exit 5, finished frames kept, no temporary file left."""
+    import signal
+    cache = c.cache("lattice.h5part")
+    frames = 400
+    for frame in range(1, frames + 1):
+        os.symlink(cache, c.path(f"in.{frame}.h5part"))
+    proc = subprocess.Popen([c.exe, "in.$F.h5part", "--frames", f"1-{frames}", "--obj", "out/o.$F.obj",
+                             "--stats", "s.json"], cwd=c.work, stderr=subprocess.PIPE, text=True)
+    first = proc.stderr.readline()  # the progress line of frame 1
+    print("first line:", first.strip())
+    proc.send_signal(signal.SIGINT)
+    rest = proc.stderr.read()
+    code = proc.wait(timeout=300)
+    print("exit", code, "\n" + rest[-2000:])
+    check(code == 5, f"exit code {code}, expected 5")
+    done = sorted(n for n in os.listdir(c.path("out")) if n.endswith(".obj"))
+    check(0 < len(done) < frames, f"{len(done)} frames written")
+    check(not [n for n in os.listdir(c.path("out")) if n.startswith(".")], "temporary files left")
+    for name in done:
+        check(obj_counts(c.path("out", name))["f"] > 0, f"{name} is incomplete")
+    with open(c.path("s.json")) as f:
+        stats = json.load(f)
+    check(stats["interrupted"] is True and stats["exit_code"] == 5, "stats do not say interrupted")
+    check(stats["frames_done"] == len(done), "stats and outputs disagree")
+
+
+def test_missing_radius(c):
+    cache = c.cache("noradius.h5part", "--no-radius")
+    proc = c.run(cache, "--obj", "n.obj", expect=2)
+    check("--radius" in proc.stderr, "the message does not suggest --radius")
+    c.run(cache, "--obj", "n.obj", "--radius", "0.025", "-q", expect=0)
+
+
+TESTS = {name[5:].replace("_", "-"): fn for name, fn in globals().items() if name.startswith("test_")}
+TESTS["regenerate-golden"] = regenerate_golden
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--exe", required=True)
+    parser.add_argument("--maker")
+    parser.add_argument("--golden")
+    parser.add_argument("--work", required=True)
+    parser.add_argument("test", choices=sorted(TESTS))
+    args = parser.parse_args()
+    c = Context(args)
+    shutil.rmtree(c.work, ignore_errors=True)
+    os.makedirs(c.work)
+    try:
+        TESTS[args.test](c)
+    except Failure as e:
+        print("FAILED:", e)
+        return 1
+    print("PASSED")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

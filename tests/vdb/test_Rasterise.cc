@@ -1,0 +1,72 @@
+// The optimised per-leaf rasteriser against the naive reference (a brute-force sum of splats).
+#include "support/Lattice.h"
+#include "core/Errors.h"
+#include "vdb/RasteriseField.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace aniso;
+
+namespace {
+ResolvedSettings defaults(SurfaceMethod m, double r) {
+    SurfaceSettings s;
+    s.method = m;
+    return resolveSettings(s, r);
+}
+}  // namespace
+
+TEST(Rasterise, MatchesNaiveReference) {
+    openvdb::initialize();
+    const double r = 0.025;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> jitter(-0.3 * r, 0.3 * r);
+    ParticleFrame f = shapes::latticeFrame(r, 6, [&](const Vec3d& p) { return p.norm() < 10 * r; });
+    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
+        const ResolvedSettings s = defaults(m, r);
+        StageTimer t;
+        const FieldSplats splats = buildFieldSplats(f, s, t);
+        const auto grid = rasteriseField(splats, {s.voxelSize, s.maxVoxels});
+        auto acc = grid->getConstAccessor();
+        std::uniform_int_distribution<int> u(-30, 30);
+        double maxErr = 0;
+        for (int k = 0; k < 2000; ++k) {
+            const openvdb::Coord ijk(u(rng), u(rng), u(rng));
+            const double ref = evaluateField(splats, Vec3d(ijk.x(), ijk.y(), ijk.z()) * s.voxelSize);
+            maxErr = std::max(maxErr, std::fabs(double(acc.getValue(ijk)) - ref));
+            if (ref > 1e-6) { EXPECT_TRUE(acc.isValueOn(ijk)); }
+        }
+        EXPECT_LT(maxErr, 1e-4) << methodName(m);
+    }
+}
+
+// Two droplets far apart allocate two small patches of voxels, not the box between them.
+TEST(Rasterise, MemoryFollowsTheFluid) {
+    openvdb::initialize();
+    const double r = 0.025;
+    ParticleFrame a = shapes::latticeFrame(r, 3, [&](const Vec3d& p) { return p.norm() < 3 * 2 * r; });
+    const ParticleFrame b = shapes::latticeFrame(r, 3, [&](const Vec3d& p) { return p.norm() < 3 * 2 * r; },
+                                                  Vec3d(50, 30, -20));
+    const std::size_t one = a.size();
+    a.position.insert(a.position.end(), b.position.begin(), b.position.end());
+    const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
+    StageTimer t;
+    const auto grid = rasteriseField(buildFieldSplats(a, s, t), {s.voxelSize, s.maxVoxels});
+    // Each droplet spans about (2 * (6r + h)) / voxel = 40 voxels: at most 6^3 leaves each.
+    EXPECT_LE(grid->tree().leafCount(), 2u * 216u);
+    EXPECT_GT(one, 50u);
+    // The box between them would need (50 / 0.0125)^3 / 512 leaves.
+    EXPECT_LT(grid->memUsage(), std::size_t(64) << 20);
+}
+
+TEST(Rasterise, RefusesTooManyVoxels) {
+    openvdb::initialize();
+    const double r = 0.025;
+    const ParticleFrame f = shapes::paperCube(r);
+    ResolvedSettings s = defaults(SurfaceMethod::Isotropic, r);
+    s.maxVoxels = 1e5;
+    StageTimer t;
+    EXPECT_THROW(rasteriseField(buildFieldSplats(f, s, t), {s.voxelSize, s.maxVoxels}), UsageError);
+}

@@ -1,0 +1,14 @@
+# vdb_aniso_mesh: the command-line surfacer (see main.cc and --help).
+add_executable(vdb_aniso_mesh
+  main.cc
+  Options.cc
+  FrameLoop.cc
+  StatsJson.cc
+  Interrupt.cc)
+# aniso_formats is named too: the readers are used here directly (readParticleFile).
+target_link_libraries(vdb_aniso_mesh PRIVATE aniso_vdb aniso_formats)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(vdb_aniso_mesh PRIVATE CLI11::CLI11)
+endif()
+target_compile_definitions(vdb_aniso_mesh PRIVATE ANISO_VERSION="${PROJECT_VERSION}")
+install(TARGETS vdb_aniso_mesh RUNTIME DESTINATION bin)

@@ -1,0 +1,307 @@
+#include "FrameLoop.h"
+
+#include "Interrupt.h"
+#include "StatsJson.h"
+
+#include "cache/AtomicFile.h"
+#include "cache/FramePattern.h"
+#include "cache/ParticleValidation.h"
+#include "core/Errors.h"
+#include "core/ResourceUsage.h"
+#include "formats/ParticleFileReader.h"
+#include "surface/Mesh.h"
+#include "vdb/SurfacePipeline.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+namespace aniso::tool {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string formatDuration(double seconds) {
+    char text[32];
+    if (seconds < 60) {
+        std::snprintf(text, sizeof text, "%.2f s", seconds);
+    } else if (seconds < 3600) {
+        const long s = std::lround(seconds);
+        std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
+    } else {
+        const long m = std::lround(seconds / 60);
+        std::snprintf(text, sizeof text, "%ldh%02ldm", m / 60, m % 60);
+    }
+    return text;
+}
+
+std::string frameLabel(const FrameRecord& record) {
+    return record.frame ? "frame " + std::to_string(*record.frame) : record.input;
+}
+
+/// Prefixes `message` with the frame and (for input problems) the input file, unless it names
+/// them already. Output errors name their output file themselves.
+std::string withContext(const std::string& message, const FrameRecord& record, bool nameInput = true) {
+    std::string out = message;
+    if (record.frame && out.find("frame " + std::to_string(*record.frame)) == std::string::npos)
+        out = "frame " + std::to_string(*record.frame) + ": " + out;
+    if (nameInput && out.find(record.input) == std::string::npos) out = record.input + ": " + out;
+    return out;
+}
+
+struct FramePaths {
+    std::string input, vdb, obj;
+};
+
+bool nonEmptyFile(const std::string& path) {
+    std::error_code ec;
+    return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0 && !ec;
+}
+
+class FrameRunner {
+public:
+    explicit FrameRunner(const Options& options) : mOptions(options) {
+        mReport.given = options.settings;
+        mReport.framesRequested = options.frames.empty() ? 1 : options.frames.size();
+        if (!options.statsPath.empty() && !options.frames.empty())
+            mStatsPath = expandFramePattern(options.statsPath, options.frames.front());
+        else
+            mStatsPath = options.statsPath;
+    }
+
+    int run();
+
+private:
+    FramePaths pathsOf(const std::optional<std::int64_t>& frame) const;
+    void doFrame(FrameRecord& record, const FramePaths& paths);
+    ParticleFrame read(FrameRecord& record, const FramePaths& paths);
+    ResolvedSettings resolve(const ParticleFrame& frame);
+    void write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result);
+    void checkInterrupt() const {
+        if (interruptRequested()) throw Interrupted("interrupted by signal " + std::to_string(interruptSignal()));
+    }
+    void reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const;
+    void reportSummary() const;
+    void writeStats() {
+        if (!mStatsPath.empty()) writeStatsJson(mStatsPath, mReport);
+    }
+    bool quiet() const { return mOptions.quiet; }
+    /// Ends the run on the last frame's error: writes the stats, throws the matching error type.
+    [[noreturn]] void stop(Clock::time_point start, int exitCode);
+
+    const Options& mOptions;
+    RunReport mReport;
+    std::string mStatsPath;
+    double mLastRadius = std::numeric_limits<double>::quiet_NaN();
+};
+
+FramePaths FrameRunner::pathsOf(const std::optional<std::int64_t>& frame) const {
+    if (!frame) return {mOptions.input, mOptions.vdbPath, mOptions.objPath};
+    return {expandFramePattern(mOptions.input, *frame), expandFramePattern(mOptions.vdbPath, *frame),
+            expandFramePattern(mOptions.objPath, *frame)};
+}
+
+ParticleFrame FrameRunner::read(FrameRecord& record, const FramePaths& paths) {
+    auto scope = record.timer.scope("read");
+    std::error_code ec;
+    if (!fs::exists(paths.input, ec)) throw InputError(withContext("no such file", record));
+    ReadOptions readOptions;
+    if (record.frame && !hasFramePattern(mOptions.input)) readOptions.frame = *record.frame;
+    return readParticleFile(paths.input, readOptions);
+}
+
+ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
+    double cacheRadius = frame.particle_radius;
+    // An empty frame without a radius still writes valid (empty) grids: borrow the last radius.
+    if (frame.empty() && !frame.hasRadius() && std::isnan(mOptions.settings.particleRadius))
+        cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
+    ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius);
+    mLastRadius = resolved.particleRadius;
+    if (!mReport.resolved) mReport.resolved = resolved;
+    return resolved;
+}
+
+void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result) {
+    if (!paths.vdb.empty()) {
+        auto scope = record.timer.scope("write vdb");
+        ensureParentDirectory(paths.vdb);
+        writeVdb(result, paths.vdb, mOptions.density);
+    }
+    if (!paths.obj.empty()) {
+        auto scope = record.timer.scope("write obj");
+        ensureParentDirectory(paths.obj);
+        writeObj(result.mesh, paths.obj);
+    }
+}
+
+void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
+    ParticleFrame frame = read(record, paths);
+    {
+        auto scope = record.timer.scope("validate");
+        record.dropped = validateFrame(frame, paths.input, mOptions.dropInvalid);
+    }
+    record.particles = frame.size();
+    const ResolvedSettings settings = resolve(frame);
+    record.particleRadius = settings.particleRadius;
+    record.voxelSize = settings.voxelSize;
+    if (frame.empty() && !quiet())
+        std::cerr << "vdb_aniso_mesh: " << frameLabel(record) << ": no particles: writing empty outputs\n";
+    checkInterrupt();
+
+    const SurfaceResult result = reconstructSurface(frame, settings, record.timer);
+    record.nearSurfaceParticles = result.nearSurfaceParticles;
+    record.activeVoxels = result.activeVoxels;
+    record.leafNodes = result.leafNodes;
+    record.vertices = result.mesh.vertices.size();
+    record.triangles = result.mesh.triangles.size();
+    checkInterrupt();
+
+    write(record, paths, result);
+}
+
+void FrameRunner::reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const {
+    if (quiet()) return;
+    std::ostringstream line;
+    line << "vdb_aniso_mesh: [" << k << "/" << mReport.framesRequested << "] " << frameLabel(record) << ": ";
+    switch (record.status) {
+        case FrameStatus::Skipped: line << "skipped (outputs exist)"; break;
+        case FrameStatus::Failed: line << "FAILED: " << record.error; break;
+        case FrameStatus::Interrupted: line << "abandoned (interrupted)"; break;
+        case FrameStatus::Done:
+            line << record.particles << " particles";
+            if (record.dropped) line << " (" << record.dropped << " invalid dropped)";
+            line << ", " << record.triangles << " triangles, " << formatDuration(record.seconds);
+            break;
+    }
+    const std::size_t remaining = mReport.framesRequested - k;
+    if (remaining > 0 && worked > 0) line << ", ETA " << formatDuration(elapsed / worked * remaining);
+    std::cerr << line.str() << "\n";
+    if (mOptions.verbose && record.status == FrameStatus::Done && mReport.framesRequested > 1)
+        std::cerr << record.timer.table();
+}
+
+void FrameRunner::reportSummary() const {
+    if (quiet()) return;
+    std::size_t done = 0, skipped = 0, failed = 0;
+    std::string failedList;
+    for (const FrameRecord& r : mReport.frames) {
+        done += r.status == FrameStatus::Done;
+        skipped += r.status == FrameStatus::Skipped;
+        if (r.status == FrameStatus::Failed) {
+            ++failed;
+            failedList += (failedList.empty() ? "" : ", ") + (r.frame ? std::to_string(*r.frame) : r.input);
+        }
+    }
+    std::cerr << "vdb_aniso_mesh: " << mReport.framesRequested << (mReport.framesRequested == 1 ? " frame: " : " frames: ")
+              << done << " done, " << skipped << " skipped, " << failed << " failed";
+    if (failed) std::cerr << " (" << failedList << ")";
+    if (mReport.interrupted) std::cerr << ", interrupted";
+    std::cerr << ", " << formatDuration(mReport.seconds) << " in total\n";
+    if (!mReport.stages.stages().empty()) std::cerr << mReport.stages.table();
+}
+
+void FrameRunner::stop(Clock::time_point start, int exitCode) {
+    FrameRecord& record = mReport.frames.back();
+    record.seconds = record.timer.total();
+    record.peakMemoryMiB = peakMemoryMiB();
+    mReport.stages.merge(record.timer);
+    mReport.seconds = secondsSince(start);
+    mReport.exitCode = exitCode;
+    writeStats();
+    switch (exitCode) {
+        case kExitInput: throw InputError(record.error);
+        case kExitUsage: throw UsageError(record.error);
+        case kExitOutput: throw OutputError(record.error);
+        default: throw std::runtime_error(record.error);
+    }
+}
+
+int FrameRunner::run() {
+    const auto start = Clock::now();
+    std::vector<std::optional<std::int64_t>> frames;
+    if (mOptions.frames.empty()) frames.push_back(std::nullopt);
+    for (std::int64_t f : mOptions.frames) frames.push_back(f);
+
+    std::size_t worked = 0;  // frames not skipped: the basis of the ETA
+    double workSeconds = 0;
+    for (std::size_t k = 0; k < frames.size() && !interruptRequested(); ++k) {
+        const FramePaths paths = pathsOf(frames[k]);
+        FrameRecord& record = mReport.frames.emplace_back();
+        record.frame = frames[k];
+        record.input = paths.input;
+        const auto frameStart = Clock::now();
+        if (mOptions.skipExisting && (paths.vdb.empty() || nonEmptyFile(paths.vdb)) &&
+            (paths.obj.empty() || nonEmptyFile(paths.obj))) {
+            record.status = FrameStatus::Skipped;
+        } else {
+            try {
+                doFrame(record, paths);
+                record.status = FrameStatus::Done;
+            } catch (const Interrupted& e) {
+                record.status = FrameStatus::Interrupted;
+                record.error = e.what();
+            } catch (const InputError& e) {
+                record.status = FrameStatus::Failed;
+                record.error = withContext(e.what(), record);
+                if (!mOptions.continueOnError) stop(start, kExitInput);
+            } catch (const UsageError& e) {
+                record.status = FrameStatus::Failed;
+                record.error = withContext(e.what(), record);
+                stop(start, kExitUsage);
+            } catch (const OutputError& e) {
+                record.status = FrameStatus::Failed;
+                record.error = withContext(e.what(), record, false);
+                stop(start, kExitOutput);
+            } catch (const std::exception& e) {
+                record.status = FrameStatus::Failed;
+                record.error = withContext(e.what(), record);
+                stop(start, kExitFailure);
+            }
+            ++worked;
+            record.seconds = secondsSince(frameStart);
+            workSeconds += record.seconds;
+            mReport.stages.merge(record.timer);
+        }
+        record.peakMemoryMiB = peakMemoryMiB();
+        mReport.seconds = secondsSince(start);
+        reportFrame(k + 1, record, workSeconds, worked);
+        writeStats();
+    }
+
+    mReport.interrupted = interruptRequested();
+    bool anyFailed = false;
+    for (const FrameRecord& r : mReport.frames) anyFailed |= r.status == FrameStatus::Failed;
+    mReport.exitCode = mReport.interrupted ? kExitInterrupted : anyFailed ? kExitInput : kExitOk;
+    mReport.seconds = secondsSince(start);
+    writeStats();
+    reportSummary();
+    return mReport.exitCode;
+}
+
+}  // namespace
+
+const char* statusName(FrameStatus status) {
+    switch (status) {
+        case FrameStatus::Done: return "done";
+        case FrameStatus::Skipped: return "skipped";
+        case FrameStatus::Failed: return "failed";
+        case FrameStatus::Interrupted: return "interrupted";
+    }
+    return "unknown";
+}
+
+int runFrames(const Options& options) {
+    FrameRunner runner(options);
+    return runner.run();
+}
+
+}  // namespace aniso::tool

@@ -1,0 +1,38 @@
+#include "Interrupt.h"
+
+#include <signal.h>
+
+#include <csignal>
+
+namespace aniso::tool {
+
+namespace {
+
+// The program's only global state: written by the handler, read between frames.
+volatile std::sig_atomic_t gSignal = 0;
+
+extern "C" void onSignal(int signal) {
+    if (gSignal != 0) {  // second request: stop now, the default way
+        std::signal(signal, SIG_DFL);
+        std::raise(signal);
+        return;
+    }
+    gSignal = signal;
+}
+
+}  // namespace
+
+void installInterruptHandlers() {
+    struct sigaction action {};
+    action.sa_handler = onSignal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART;  // let writes in progress complete
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+}
+
+bool interruptRequested() { return gSignal != 0; }
+
+int interruptSignal() { return gSignal; }
+
+}  // namespace aniso::tool

@@ -1,0 +1,285 @@
+#include "Options.h"
+
+#include "cache/FramePattern.h"
+#include "core/Errors.h"
+
+#include <CLI/CLI.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+namespace aniso::tool {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kDescription =
+    "vdb_aniso_mesh " ANISO_VERSION
+    ": turns SPH particle caches into smooth surfaces (an OpenVDB level set and/or an OBJ mesh)\n"
+    "with anisotropic kernels (Yu & Turk 2013; Wang et al. 2016 by default).";
+
+const char* const kFooter = R"(Inputs: H5Part caches (our format), PySPH HDF5 output, Houdini BGEO V5 and legacy VTK
+point files, detected by content.
+
+Lengths (--radius, --voxel-size, --kernel-radius, --neighbour-radius) are in world units
+(the cache's units, metres in our scenes), or in multiples of the particle radius r when
+written with a trailing 'r' ("0.5r"). r is --radius if given, else the cache's
+particle_radius attribute; without either, the run stops with exit code 2.
+
+Frame patterns (in INPUT, --vdb, --obj, --stats): $F (not padded), $F4 (zero-padded to
+4 digits, $F2..$F9), #### (one digit per '#'), %04d or %d. Quote them in the shell.
+Frames: --frames 1-240, 1-240x2 (every 2nd), 1-10,20,30-40; --frame N for one frame (one
+farm task). INPUT without a pattern and --frame N: frame N of a multi-step file (by its
+frame attribute, else step index); without --frame: its first step.
+
+Outputs are written atomically (a temporary file, then a rename); missing folders are
+created. An empty frame (no particles) writes an empty OBJ and a VDB with an empty
+surface grid; it is not an error.
+
+Exit codes:
+  0  every requested frame was written (or skipped by --skip-existing)
+  1  internal error (a bug: please report it with the command line)
+  2  bad command line or settings; nothing was read
+  3  an input file is missing, unreadable or invalid (with --continue-on-error:
+     reported at the end, after the other frames were done)
+  4  an output could not be written (permissions, disk full)
+  5  interrupted by SIGINT/SIGTERM; frames finished before are kept
+
+Examples:
+  vdb_aniso_mesh 'cache/fluid.$F4.h5part' --frames 1-240 --vdb 'mesh/fluid.$F4.vdb' \
+      --obj 'mesh/fluid.$F4.obj' --stats mesh/stats.json --skip-existing
+  vdb_aniso_mesh fluid.h5part --frame 12 --method yu-turk --voxel-size 0.0125 \
+      --kernel-radius 4r --obj fluid.0012.obj --threads 8 -v)";
+
+/// Option values CLI11 stores as text; converted and checked after parsing.
+struct RawOptions {
+    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames;
+    std::int64_t frame = 0;
+};
+
+std::string defaultText(const std::string& text) { return " Default: " + text + "."; }
+
+/// CLI11's layout with only the value name after an option (no "Excludes:", "Needs:" noise:
+/// the descriptions say it).
+class HelpFormatter : public CLI::Formatter {
+public:
+    std::string make_option_opts(const CLI::Option* opt) const override {
+        if (opt->get_type_size() == 0 || opt->get_type_name().empty()) return "";
+        return " " + opt->get_type_name();
+    }
+};
+
+void addInputOutputOptions(CLI::App& app, Options& o, RawOptions& raw) {
+    app.add_option("INPUT", o.input, "Particle cache file or frame pattern (see below).")->type_name("PATH");
+    auto* frames = app.add_option("--frames", raw.frames,
+                                  "Frames to do: 1-240, 1-240x2, 1-10,20. Needs a frame pattern in the outputs.")
+                       ->type_name("LIST");
+    app.add_option("--frame", raw.frame, "One frame (a farm task); also picks the frame of a multi-step file (excludes --frames).")
+        ->type_name("N")
+        ->excludes(frames);
+    auto* vdb = app.add_option("--vdb", o.vdbPath, "Write the level set grid 'surface' to this .vdb file.")
+                    ->type_name("PATH");
+    app.add_option("--obj", o.objPath, "Write the triangle mesh to this .obj file (world units).")->type_name("PATH");
+    app.add_flag("--density", o.density, "Also write the colour field as the fog grid 'density' (needs --vdb).")
+        ->needs(vdb);
+    app.add_option("--stats", o.statsPath,
+                   "Write per-frame statistics and the resolved settings (world units) to this JSON file.")
+        ->type_name("FILE.json");
+}
+
+void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
+    const SurfaceSettings d;
+    SurfaceSettings& s = o.settings;
+    app.add_option("--method", raw.method,
+                   "Surfacing method: isotropic, zhu-bridson, yu-turk or wang." + defaultText(methodName(d.method)))
+        ->type_name("NAME");
+    app.add_option("--radius", s.particleRadius,
+                   "Particle radius r, world units, > 0. Default: the cache's particle_radius.")
+        ->type_name("LENGTH");
+    app.add_option("--voxel-size", raw.voxelSize, "Voxel edge, > 0." + defaultText(d.voxelSize.str()))
+        ->type_name("LENGTH");
+    app.add_option("--kernel-radius", raw.kernelRadius,
+                   "h: support radius of the isotropic kernel, > 0." + defaultText(d.kernelRadius.str()))
+        ->type_name("LENGTH");
+    app.add_option("--neighbour-radius", raw.neighbourRadius,
+                   "l: neighbourhood radius for smoothing and covariance, > 0; cost grows as l^3." +
+                       defaultText(d.neighbourRadius.str()))
+        ->type_name("LENGTH");
+    app.add_option("--iso", s.isoValue,
+                   "c: iso value of the colour field, in (0, 1); lower is fatter." + defaultText(formatNumber(d.isoValue)))
+        ->type_name("VALUE");
+    app.add_option("--kr", s.kr, "k_r: largest ratio of kernel axes, >= 1." + defaultText(formatNumber(d.kr)))
+        ->type_name("RATIO");
+    app.add_option("--kn", s.kn,
+                   "k_n: isotropic kernel scale of particles with few neighbours, > 0." + defaultText(formatNumber(d.kn)))
+        ->type_name("SCALE");
+    app.add_option("--neps", s.nEps,
+                   "N_eps: fewer neighbours than this gives an isotropic kernel, >= 0." +
+                       defaultText(std::to_string(d.nEps)))
+        ->type_name("COUNT");
+    app.add_option("--lambda", s.lambda,
+                   "lambda: smoothing weight of particle centres, in [0, 1]." + defaultText(formatNumber(d.lambda)))
+        ->type_name("WEIGHT");
+    app.add_option("--eta", s.eta,
+                   "eta: eigenvalue ratio s1/s3 above which a particle is near-surface (wang), >= 1." +
+                       defaultText(formatNumber(d.eta)))
+        ->type_name("RATIO");
+    app.add_option("--kernel-scale", raw.kernelScale,
+                   "Kernel scale: volume (det T = 1) or ks (Yu & Turk's constant k_s)." +
+                       defaultText(kernelScaleName(d.scale)))
+        ->type_name("volume|ks");
+    app.add_option("--ks", s.ks, "k_s: Yu & Turk's kernel scale, with --kernel-scale ks, > 0." +
+                                     defaultText(formatNumber(d.ks)))
+        ->type_name("SCALE");
+    app.add_option("--eigen", raw.eigen,
+                   "Eigen solver: iterative (robust) or direct (closed form, faster)." +
+                       defaultText(eigenSolverName(d.eigenSolver)))
+        ->type_name("iterative|direct");
+    app.add_option("--adaptivity", s.adaptivity,
+                   "Mesh adaptivity, in [0, 1]; 0: uniform triangles, higher: fewer." +
+                       defaultText(formatNumber(d.adaptivity)))
+        ->type_name("VALUE");
+    app.add_option("--half-width", s.halfWidthVoxels,
+                   "Narrow-band half width of the level set, voxels, >= 1." + defaultText(formatNumber(d.halfWidthVoxels)))
+        ->type_name("VOXELS");
+    app.add_option("--max-voxels", s.maxVoxels,
+                   "Refuse a frame estimated above this many active voxels (memory guard), > 0." +
+                       defaultText(formatNumber(d.maxVoxels)))
+        ->type_name("COUNT");
+}
+
+void addRunOptions(CLI::App& app, Options& o) {
+    app.add_option("--threads", o.threads, "Worker threads, >= 0; 0: every core. Default: 0.")->type_name("N");
+    auto* verbose = app.add_flag("-v,--verbose", o.verbose, "Print a table of seconds per stage for every frame.");
+    app.add_flag("-q,--quiet", o.quiet, "Print errors only: no progress line, no summary (excludes -v).")
+        ->excludes(verbose);
+    app.add_flag("--skip-existing,--no-clobber", o.skipExisting,
+                 "Skip a frame whose every requested output exists and is not empty.");
+    app.add_flag("--continue-on-error", o.continueOnError,
+                 "On a missing or invalid input frame, report it and go on; exit code 3 at the end.");
+    app.add_flag("--drop-invalid", o.dropInvalid,
+                 "Drop particles with NaN/Inf positions (counted in the stats). Default: such a frame is an error.");
+    app.set_version_flag("--version", std::string("vdb_aniso_mesh ") + ANISO_VERSION, "Print the version and exit.");
+}
+
+KernelScale parseKernelScale(const std::string& text) {
+    if (text == "volume") return KernelScale::VolumePreserving;
+    if (text == "ks") return KernelScale::YuTurkKs;
+    throw UsageError("--kernel-scale " + text + ": expected volume or ks");
+}
+
+EigenSolver parseEigenSolver(const std::string& text) {
+    if (text == "iterative") return EigenSolver::Iterative;
+    if (text == "direct") return EigenSolver::Direct;
+    throw UsageError("--eigen " + text + ": expected iterative or direct");
+}
+
+Length parseLengthOption(const char* option, const std::string& text, Length fallback) {
+    if (text.empty()) return fallback;
+    try {
+        return Length::parse(text);
+    } catch (const UsageError& e) {
+        throw UsageError(std::string(option) + ": " + e.what());
+    }
+}
+
+void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
+    SurfaceSettings& s = o.settings;
+    if (!raw.method.empty()) s.method = parseMethod(raw.method);
+    if (!raw.kernelScale.empty()) s.scale = parseKernelScale(raw.kernelScale);
+    if (!raw.eigen.empty()) s.eigenSolver = parseEigenSolver(raw.eigen);
+    s.voxelSize = parseLengthOption("--voxel-size", raw.voxelSize, s.voxelSize);
+    s.kernelRadius = parseLengthOption("--kernel-radius", raw.kernelRadius, s.kernelRadius);
+    s.neighbourRadius = parseLengthOption("--neighbour-radius", raw.neighbourRadius, s.neighbourRadius);
+    if (app.count("--radius") && std::isnan(s.particleRadius))
+        throw UsageError("--radius nan: must be > 0");
+    validateSettings(s);
+    if (o.threads < 0) throw UsageError("--threads " + std::to_string(o.threads) + ": must be >= 0");
+
+    if (app.count("--frames")) o.frames = parseFrameRange(raw.frames);
+    if (app.count("--frame")) o.frames = {raw.frame};
+}
+
+/// Same file: equal after making both absolute and resolving symbolic links where they exist.
+bool samePath(const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
+    const fs::path ca = fs::weakly_canonical(fs::absolute(a), ec);
+    const fs::path cb = fs::weakly_canonical(fs::absolute(b), ec);
+    return ca.lexically_normal() == cb.lexically_normal();
+}
+
+void checkPattern(const char* what, const std::string& path, const Options& o) {
+    if (path.empty()) return;
+    if (hasFramePattern(path) && o.frames.empty())
+        throw UsageError(std::string(what) + " " + path + ": has a frame pattern; give --frame N or --frames LIST");
+    if (!hasFramePattern(path) && o.frames.size() > 1 && std::string(what) != "INPUT" &&
+        std::string(what) != "--stats")
+        throw UsageError(std::string(what) + " " + path + ": has no frame pattern, but " +
+                         std::to_string(o.frames.size()) + " frames are requested (every frame would overwrite it)");
+}
+
+void checkPaths(const Options& o) {
+    if (o.input.empty()) throw UsageError("no INPUT given (run with --help for the usage)");
+    if (o.vdbPath.empty() && o.objPath.empty()) throw UsageError("no output given: use --vdb PATH and/or --obj PATH");
+    checkPattern("INPUT", o.input, o);
+    checkPattern("--vdb", o.vdbPath, o);
+    checkPattern("--obj", o.objPath, o);
+    checkPattern("--stats", o.statsPath, o);
+    if (hasFramePattern(o.statsPath) && o.frames.size() > 1)
+        throw UsageError("--stats " + o.statsPath + ": a frame pattern here needs a single --frame");
+
+    const std::vector<std::int64_t> frames = o.frames.empty() ? std::vector<std::int64_t>{0} : o.frames;
+    for (std::int64_t f : frames) {
+        const std::string in = expandFramePattern(o.input, f);
+        const std::string vdb = expandFramePattern(o.vdbPath, f);
+        const std::string obj = expandFramePattern(o.objPath, f);
+        const std::string stats = expandFramePattern(o.statsPath, f);
+        for (const auto& [option, out] : {std::pair{"--vdb", vdb}, {"--obj", obj}, {"--stats", stats}})
+            if (!out.empty() && samePath(in, out))
+                throw UsageError(std::string(option) + " " + out + ": is the input file; refusing to overwrite it");
+        if (!vdb.empty() && !obj.empty() && samePath(vdb, obj))
+            throw UsageError("--vdb and --obj are the same file: " + vdb);
+    }
+}
+
+}  // namespace
+
+std::string formatNumber(double value) {
+    char buffer[64];
+    return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
+}
+
+const char* kernelScaleName(KernelScale scale) {
+    return scale == KernelScale::VolumePreserving ? "volume" : "ks";
+}
+
+const char* eigenSolverName(EigenSolver solver) { return solver == EigenSolver::Iterative ? "iterative" : "direct"; }
+
+std::optional<int> parseCommandLine(int argc, const char* const* argv, Options& options) {
+    CLI::App app(kDescription, "vdb_aniso_mesh");
+    app.footer(kFooter);
+    auto formatter = std::make_shared<HelpFormatter>();
+    formatter->column_width(30);
+    app.formatter(formatter);
+    RawOptions raw;
+    addInputOutputOptions(app, options, raw);
+    addSurfaceOptions(app, options, raw);
+    addRunOptions(app, options);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::Success& e) {  // --help, --version
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::cerr << "vdb_aniso_mesh: error: " << e.what() << " (run with --help for the usage)\n";
+        return kExitUsage;
+    }
+    applyRawOptions(app, raw, options);
+    checkPaths(options);
+    return std::nullopt;
+}
+
+}  // namespace aniso::tool

@@ -1,0 +1,41 @@
+// Command line of vdb_aniso_mesh: what to read, what to write, and the surfacing settings.
+#pragma once
+
+#include "surface/SurfaceSettings.h"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace aniso::tool {
+
+struct Options {
+    std::string input;    ///< a cache file or a frame pattern
+    std::string vdbPath;  ///< empty: no .vdb output
+    std::string objPath;  ///< empty: no .obj output
+    std::string statsPath;
+    bool density = false;
+    bool verbose = false;
+    bool quiet = false;
+    bool skipExisting = false;
+    bool continueOnError = false;
+    bool dropInvalid = false;
+    int threads = 0;  ///< 0: every core
+    SurfaceSettings settings;
+    /// Frames to do, in order. Empty: one frame without a number (Step#0 of INPUT).
+    std::vector<std::int64_t> frames;
+};
+
+/// Parses and checks the command line (settings ranges, frame patterns, outputs distinct
+/// from inputs). Returns an exit code when the program should stop at once (--help,
+/// --version: 0; a CLI11 parse error: kExitUsage, message printed), nullopt to go on.
+/// Throws UsageError for every other mistake.
+std::optional<int> parseCommandLine(int argc, const char* const* argv, Options& options);
+
+const char* kernelScaleName(KernelScale scale);  ///< "volume", "ks"
+const char* eigenSolverName(EigenSolver solver);  ///< "iterative", "direct"
+/// Shortest text that reads back as the same double.
+std::string formatNumber(double value);
+
+}  // namespace aniso::tool

@@ -1,0 +1,147 @@
+#include "StatsJson.h"
+
+#include "cache/AtomicFile.h"
+#include "core/Errors.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+namespace aniso::tool {
+
+namespace {
+
+std::string quoted(const std::string& text) {
+    std::string out = "\"";
+    for (const char c : text) {
+        switch (c) {
+            case '"': out += "\\\""; break;
+            case '\\': out += "\\\\"; break;
+            case '\n': out += "\\n"; break;
+            case '\t': out += "\\t"; break;
+            case '\r': out += "\\r"; break;
+            default:
+                if (static_cast<unsigned char>(c) < 0x20) {
+                    char escape[8];
+                    std::snprintf(escape, sizeof escape, "\\u%04x", c);
+                    out += escape;
+                } else {
+                    out += c;
+                }
+        }
+    }
+    return out + "\"";
+}
+
+std::string number(double value) { return std::isfinite(value) ? formatNumber(value) : "null"; }
+
+/// Writes `"key": value` pairs, separated by commas, at one indentation.
+class JsonObject {
+public:
+    JsonObject(std::ostringstream& out, int indent) : mOut(out), mIndent(indent) { mOut << "{"; }
+    JsonObject& raw(const char* key, const std::string& json) {
+        mOut << (mFirst ? "\n" : ",\n") << std::string(mIndent + 2, ' ') << quoted(key) << ": " << json;
+        mFirst = false;
+        return *this;
+    }
+    JsonObject& str(const char* key, const std::string& value) { return raw(key, quoted(value)); }
+    JsonObject& num(const char* key, double value) { return raw(key, number(value)); }
+    JsonObject& count(const char* key, std::size_t value) { return raw(key, std::to_string(value)); }
+    void close() { mOut << (mFirst ? "}" : "\n" + std::string(mIndent, ' ') + "}"); }
+
+private:
+    std::ostringstream& mOut;
+    int mIndent;
+    bool mFirst = true;
+};
+
+std::string stagesJson(const StageTimer& timer) {
+    std::string out = "{";
+    for (const auto& [name, seconds] : timer.stages())
+        out += (out.size() > 1 ? ", " : "") + quoted(name) + ": " + number(seconds);
+    return out + "}";
+}
+
+void writeSettings(std::ostringstream& out, const RunReport& report) {
+    const SurfaceSettings& g = report.given;
+    JsonObject o(out, 2);
+    o.str("method", methodName(g.method));
+    o.str("voxel_size_given", g.voxelSize.str());
+    o.str("kernel_radius_given", g.kernelRadius.str());
+    o.str("neighbour_radius_given", g.neighbourRadius.str());
+    if (report.resolved) {
+        const ResolvedSettings& s = *report.resolved;
+        o.num("particle_radius", s.particleRadius);
+        o.num("particle_volume", s.particleVolume);
+        o.num("voxel_size", s.voxelSize);
+        o.num("kernel_radius", s.kernelRadius);
+        o.num("neighbour_radius", s.neighbourRadius);
+    }
+    o.num("iso", g.isoValue).num("kr", g.kr).num("kn", g.kn).count("neps", std::size_t(g.nEps));
+    o.num("lambda", g.lambda).num("eta", g.eta).str("kernel_scale", kernelScaleName(g.scale)).num("ks", g.ks);
+    o.str("eigen", eigenSolverName(g.eigenSolver)).num("adaptivity", g.adaptivity);
+    o.num("half_width_voxels", g.halfWidthVoxels).num("max_voxels", g.maxVoxels);
+    o.close();
+}
+
+void writeFrame(std::ostringstream& out, const FrameRecord& r) {
+    out << "    ";
+    JsonObject o(out, 4);
+    o.raw("frame", r.frame ? std::to_string(*r.frame) : "null");
+    o.str("input", r.input).str("status", statusName(r.status));
+    if (!r.error.empty()) o.str("error", r.error);
+    o.count("particles", r.particles).count("dropped", r.dropped);
+    o.count("near_surface_particles", r.nearSurfaceParticles);
+    o.count("active_voxels", r.activeVoxels).count("leaf_nodes", r.leafNodes);
+    o.count("vertices", r.vertices).count("triangles", r.triangles);
+    o.num("particle_radius", r.particleRadius).num("voxel_size", r.voxelSize);
+    o.raw("stage_seconds", stagesJson(r.timer));
+    o.num("total_seconds", r.seconds).num("peak_memory_mib", r.peakMemoryMiB);
+    o.close();
+}
+
+}  // namespace
+
+std::string statsJson(const RunReport& report) {
+    std::ostringstream out;
+    JsonObject o(out, 0);
+    o.str("program", "vdb_aniso_mesh").str("version", ANISO_VERSION);
+    o.raw("settings", "");
+    writeSettings(out, report);
+    o.count("frames_requested", report.framesRequested);
+    std::size_t counts[4] = {0, 0, 0, 0};
+    for (const FrameRecord& r : report.frames) ++counts[static_cast<int>(r.status)];
+    o.count("frames_done", counts[static_cast<int>(FrameStatus::Done)]);
+    o.count("frames_skipped", counts[static_cast<int>(FrameStatus::Skipped)]);
+    o.count("frames_failed", counts[static_cast<int>(FrameStatus::Failed)]);
+    o.raw("frames", "[");
+    for (std::size_t i = 0; i < report.frames.size(); ++i) {
+        out << (i ? ",\n" : "\n");
+        writeFrame(out, report.frames[i]);
+    }
+    out << (report.frames.empty() ? "]" : "\n  ]");
+    o.raw("stage_seconds", stagesJson(report.stages));
+    o.num("total_seconds", report.seconds);
+    o.raw("interrupted", report.interrupted ? "true" : "false");
+    o.count("exit_code", std::size_t(report.exitCode));
+    o.close();
+    out << "\n";
+    return out.str();
+}
+
+void writeStatsJson(const std::string& path, const RunReport& report) {
+    const std::string text = statsJson(report);
+    ensureParentDirectory(path);
+    AtomicFile atomic(path);
+    std::FILE* file = std::fopen(atomic.tempPath().c_str(), "wb");
+    if (!file) throw OutputError(path + ": cannot create: " + std::strerror(errno));
+    const bool written = std::fwrite(text.data(), 1, text.size(), file) == text.size();
+    const int writeErrno = errno;
+    if (std::fclose(file) != 0 || !written)
+        throw OutputError(path + ": cannot write: " + std::strerror(written ? errno : writeErrno));
+    atomic.commit();
+}
+
+}  // namespace aniso::tool
