@@ -31,7 +31,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # Library modules, one folder a pipeline concern. Only src/vdb includes OpenVDB headers.
 # ANISO_MODULES lets a developer configure a subset while other modules are being written.
 set(ANISO_MODULES "core;cache;formats;surface;vdb;sph" CACHE STRING "Library modules to build")
-set(ANISO_TOOLS "vdb_aniso_mesh;aniso_sph;aniso_convert;bench" CACHE STRING "Programs to build")
+set(ANISO_TOOLS "vdb_aniso_mesh;aniso_sph;aniso_convert;mesh_bench;bench" CACHE STRING "Programs to build")
 foreach(module ${ANISO_MODULES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})

@@ -240,7 +240,7 @@ ParticleFrame readBgeo(const std::string& path) {
     // --- point records, in chunks; arrays grow with the data actually read -----------------
     ParticleFrame frame;
     frame.position_is_double = false;
-    const std::size_t reserve = std::min<std::size_t>(std::size_t(nPoints), 1u << 20);
+    const std::size_t reserve = std::min<std::size_t>(std::size_t(nPoints), 1u << 16);  // grows past that
     frame.position.reserve(reserve);
     if (haveVelocity) frame.velocity.reserve(reserve);
     if (haveId) frame.id.reserve(reserve);

@@ -96,6 +96,19 @@ bool extraNameAllowed(const std::string& name) {
     return true;
 }
 
+/// Ids arrive as doubles; only exact integers in int64 range are ids (else the array is dropped).
+bool idsFromDoubles(const std::vector<double>& v, std::vector<std::int64_t>& out) {
+    out.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!(std::abs(v[i]) < 9.2e18) || v[i] != std::floor(v[i])) {
+            out.clear();
+            return false;
+        }
+        out[i] = static_cast<std::int64_t>(v[i]);
+    }
+    return true;
+}
+
 double median(std::vector<double> v) {
     if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
     const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -142,7 +155,8 @@ std::vector<std::string> pysphArrayNames(const std::string& path) {
     silenceHdf5();
     try {
         H5::H5File file(path, H5F_ACC_RDONLY);
-        if (!linkExists(file, "particles")) throw InputError(path + ": no /particles group (not PySPH output)");
+        if (!linkExists(file, "particles"))
+            throw InputError(path + ": no /particles group (not PySPH output)");
         return groupMembers(file.openGroup("particles"), H5G_GROUP);
     } catch (const H5::Exception& e) {
         throw InputError(path + ": cannot read PySPH file: " + e.getDetailMsg());
@@ -154,7 +168,8 @@ ParticleFrame readPySph(const std::string& path, const std::string& arrayName) {
     silenceHdf5();
     try {
         H5::H5File file(path, H5F_ACC_RDONLY);
-        if (!linkExists(file, "particles")) throw InputError(path + ": no /particles group (not PySPH output)");
+        if (!linkExists(file, "particles"))
+            throw InputError(path + ": no /particles group (not PySPH output)");
         const H5::Group particles = file.openGroup("particles");
         const std::vector<std::string> names = groupMembers(particles, H5G_GROUP);
 
@@ -192,7 +207,8 @@ ParticleFrame readPySph(const std::string& path, const std::string& arrayName) {
             auto it = props.find(name);
             if (it == props.end()) return {};
             if (it->second.size() != n)
-                throw InputError(where + ": property '" + name + "' has " + std::to_string(it->second.size()) +
+                throw InputError(where + ": property '" + name + "' has " +
+                                 std::to_string(it->second.size()) +
                                  " values for " + std::to_string(n) + " particles");
             std::vector<double> v = std::move(it->second);
             props.erase(it);
@@ -214,23 +230,22 @@ ParticleFrame readPySph(const std::string& path, const std::string& arrayName) {
         const std::vector<double> u = take("u"), v = take("v"), w = take("w");
         if (!u.empty() && !v.empty() && !w.empty()) {
             frame.velocity.resize(n);
-            for (std::size_t i = 0; i < n; ++i) frame.velocity[i] = Vec3f(float(u[i]), float(v[i]), float(w[i]));
+            for (std::size_t i = 0; i < n; ++i)
+                frame.velocity[i] = Vec3f(float(u[i]), float(v[i]), float(w[i]));
         }
         const std::vector<double> rho = take("rho"), m = take("m");
         frame.density.assign(rho.begin(), rho.end());
         frame.mass.assign(m.begin(), m.end());
         std::vector<double> gid = take("gid");
         if (gid.empty()) gid = take("id");  // user-added integer ids, when there is no gid
-        if (!gid.empty()) {
-            frame.id.resize(n);
-            for (std::size_t i = 0; i < n; ++i) frame.id[i] = static_cast<std::int64_t>(gid[i]);
-        }
+        if (!gid.empty()) idsFromDoubles(gid, frame.id);
         // h stays in `extra` (kept for round trips) and feeds the radius fallback.
         std::vector<double> h;
         if (props.count("h") && props["h"].size() == n) h = props["h"];
         frame.particle_radius = pysphRadiusEstimate(m, rho, h, twoD);
         for (auto& kv : props)
-            if (kv.second.size() == n && extraNameAllowed(kv.first)) frame.extra[kv.first] = std::move(kv.second);
+            if (kv.second.size() == n && extraNameAllowed(kv.first))
+                frame.extra[kv.first] = std::move(kv.second);
 
         if (linkExists(file, "solver_data")) {
             const H5::Group solver = file.openGroup("solver_data");

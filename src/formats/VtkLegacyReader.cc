@@ -41,6 +41,19 @@ bool extraNameAllowed(const std::string& name) {
     return true;
 }
 
+/// Ids arrive as doubles; only exact integers in int64 range are ids (else the array is dropped).
+bool idsFromDoubles(const std::vector<double>& v, std::vector<std::int64_t>& out) {
+    out.resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!(std::abs(v[i]) < 9.2e18) || v[i] != std::floor(v[i])) {
+            out.clear();
+            return false;
+        }
+        out[i] = static_cast<std::int64_t>(v[i]);
+    }
+    return true;
+}
+
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
 
 std::vector<std::string> split(const std::string& line) {
@@ -289,8 +302,8 @@ void Parser::readAttribute(const std::vector<std::string>& tok, const std::strin
     if (arr.components > 0 && tuples > std::numeric_limits<std::uint64_t>::max() / arr.components)
         fail(what + ": count overflow");
     const std::uint64_t count = tuples * arr.components;
-    const bool keep = points && type.bytes > 0 && (arr.components == 1 || arr.components == 3) && kw != "NORMALS" &&
-                      kw != "COLOR_SCALARS" && kw != "PEDIGREE_IDS";
+    const bool keep = points && type.bytes > 0 && (arr.components == 1 || arr.components == 3) &&
+                      kw != "NORMALS" && kw != "COLOR_SCALARS" && kw != "PEDIGREE_IDS";
     if (!keep) {
         skipValues(type, count, what);
         return;
@@ -462,8 +475,7 @@ ParticleFrame Parser::parse() {
             frame.mass.assign(a.values.begin(), a.values.end());
         } else if (frame.id.empty() && a.integral &&
                    (key == "id" || key == "ids" || key == "particle_id" || key == "global_ids")) {
-            frame.id.resize(n);
-            for (std::size_t i = 0; i < n; ++i) frame.id[i] = static_cast<std::int64_t>(a.values[i]);
+            idsFromDoubles(a.values, frame.id);
         } else if (!frame.extra.count(a.name) && extraNameAllowed(a.name)) {
             frame.extra[a.name] = std::move(a.values);
         }

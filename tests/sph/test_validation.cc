@@ -33,8 +33,11 @@ std::vector<Point> martinMoyce() {
 
 // The scene scenes/martin_moyce.json (column a = 0.1 m wide, 2a high) at r = 5 mm.
 // Front = largest x + r among particles of density >= 0.5 rho0 (ignores lone spray).
-// Tolerance: |Z_sph - Z_exp| <= 0.15 Z_exp + 0.25 at every experimental point with T <= 6
-// (the experiment's gate lift delays its early front; SPH at this resolution runs ahead).
+// Tolerance on the relative error e = (Z_sph - Z_exp) / Z_exp, free-slip walls (wall_friction 0):
+//   T >= 2.5:  -5% <= e <= +25%  (measured at r = 5 mm: +10..+22%);
+//   T <  2.5:  -5% <= e <= +40%  (the experiment's front starts late: its column was released by
+//              lifting a gate, which SPH does not model; every SPH/MPS comparison shows the lead).
+// Points up to T = 6.5 (the front reaches x = 1 m; the channel is 1.6 m long).
 TEST(SphValidation, MartinMoyceFront) {
     SceneConfig s = loadScene(std::string(ANISO_SOURCE_DIR) + "/scenes/martin_moyce.json");
     s.particleRadius = 0.005;
@@ -45,7 +48,7 @@ TEST(SphValidation, MartinMoyceFront) {
     const double scale = std::sqrt(2 * 9.81 / a);
     double worst = 0;
     for (const Point& p : martinMoyce()) {
-        if (p.T > 6) break;
+        if (p.T > 6.5) break;
         solver.advanceTo(p.T / scale);
         solver.updateDensities();
         double front = 0;
@@ -56,7 +59,9 @@ TEST(SphValidation, MartinMoyceFront) {
         const double err = std::abs(Z - p.Z) / p.Z;
         worst = std::max(worst, err);
         std::printf("[martin-moyce] T %.3f  Z_exp %.3f  Z_sph %.3f  (%+.1f%%)\n", p.T, p.Z, Z, 100 * (Z - p.Z) / p.Z);
-        EXPECT_LE(std::abs(Z - p.Z), 0.15 * p.Z + 0.25) << "T = " << p.T;
+        const double e = (Z - p.Z) / p.Z;
+        EXPECT_GE(e, -0.05) << "T = " << p.T;
+        EXPECT_LE(e, p.T >= 2.5 ? 0.25 : 0.40) << "T = " << p.T;
     }
     std::printf("[martin-moyce] %zu particles, worst relative error %.1f%%\n", solver.fluidCount(), 100 * worst);
 }

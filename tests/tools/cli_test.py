@@ -132,6 +132,7 @@ def test_usage_errors(c):
         ([cache, "--obj", "a.obj", "--voxel-size", "-0.5r"], "-0.5r"),
         ([cache, "--obj", "a.obj", "--kernel-radius", "abc"], "abc"),
         ([cache, "--obj", "a.obj", "--radius", "nan"], "--radius"),
+        ([cache, "--obj", "a.obj", "--iso", "nan"], "--iso"),
         ([cache, "--obj", "a.obj", "--method", "marching"], "marching"),
         ([cache, "--obj", "a.obj", "--eigen", "qr"], "qr"),
         ([cache, "--obj", "a.obj", "--kernel-scale", "big"], "big"),
@@ -240,6 +241,7 @@ def test_stats_json(c):
     check(stats["settings"]["method"] == "wang", "method not recorded")
     check(abs(stats["settings"]["voxel_size"] - 0.0125) < 1e-12, "voxel size not in world units")
     check(abs(stats["settings"]["particle_radius"] - 0.025) < 1e-12, "radius not from the cache")
+    check(isinstance(stats["settings"]["iso"], float), "iso value not resolved")
     check(len(stats["frames"]) == 1, "one frame expected")
     frame = stats["frames"][0]
     for field in FRAME_FIELDS:

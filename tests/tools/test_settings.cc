@@ -109,7 +109,7 @@ TEST(Validate, EveryRangeIsChecked) {
         {"--kernel-radius", [](SurfaceSettings& s) { s.kernelRadius = Length{0, true}; }},
         {"--neighbour-radius", [](SurfaceSettings& s) { s.neighbourRadius = Length{-1, true}; }},
         {"--iso", [](SurfaceSettings& s) { s.isoValue = 0; }},
-        {"--iso", [](SurfaceSettings& s) { s.isoValue = kNaN; }},
+        {"--iso", [](SurfaceSettings& s) { s.isoValue = -0.5; }},
         {"--kr", [](SurfaceSettings& s) { s.kr = 0.99; }},
         {"--kn", [](SurfaceSettings& s) { s.kn = 0; }},
         {"--neps", [](SurfaceSettings& s) { s.nEps = -1; }},
@@ -152,6 +152,19 @@ TEST(Resolve, RadiusMultiplesBecomeWorldUnits) {
     EXPECT_DOUBLE_EQ(r.kernelRadius, 0.08);
     EXPECT_DOUBLE_EQ(r.neighbourRadius, 0.16);
     EXPECT_DOUBLE_EQ(r.particleVolume, 0.04 * 0.04 * 0.04);
+}
+
+TEST(Resolve, IsoValueDefaultsPerMethod) {
+    SurfaceSettings s;  // isoValue NaN: the method's default
+    for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
+                            SurfaceMethod::Wang}) {
+        s.method = m;
+        EXPECT_EQ(resolveSettings(s, 0.02).isoValue, defaultIsoValue(m)) << methodName(m);
+    }
+    EXPECT_EQ(defaultIsoValue(SurfaceMethod::Isotropic), 0.5);
+    EXPECT_EQ(defaultIsoValue(SurfaceMethod::Wang), 0.3);
+    s.isoValue = 0.42;
+    EXPECT_EQ(resolveSettings(s, 0.02).isoValue, 0.42);
 }
 
 TEST(Resolve, AbsoluteValuesUntouched) {

@@ -109,7 +109,9 @@ void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
                        defaultText(d.neighbourRadius.str()))
         ->type_name("LENGTH");
     app.add_option("--iso", s.isoValue,
-                   "c: iso value of the colour field, in (0, 1); lower is fatter." + defaultText(formatNumber(d.isoValue)))
+                   "c: iso value of the colour field, in (0, 1); lower is fatter. Default: " +
+                       formatNumber(defaultIsoValue(SurfaceMethod::Isotropic)) + " for isotropic and zhu-bridson, " +
+                       formatNumber(defaultIsoValue(SurfaceMethod::Wang)) + " for yu-turk and wang.")
         ->type_name("VALUE");
     app.add_option("--kr", s.kr, "k_r: largest ratio of kernel axes, >= 1." + defaultText(formatNumber(d.kr)))
         ->type_name("RATIO");
@@ -194,8 +196,9 @@ void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     s.voxelSize = parseLengthOption("--voxel-size", raw.voxelSize, s.voxelSize);
     s.kernelRadius = parseLengthOption("--kernel-radius", raw.kernelRadius, s.kernelRadius);
     s.neighbourRadius = parseLengthOption("--neighbour-radius", raw.neighbourRadius, s.neighbourRadius);
-    if (app.count("--radius") && std::isnan(s.particleRadius))
-        throw UsageError("--radius nan: must be > 0");
+    // NaN means "not given" in SurfaceSettings: refuse it as an explicit value.
+    if (app.count("--radius") && std::isnan(s.particleRadius)) throw UsageError("--radius nan: must be > 0");
+    if (app.count("--iso") && std::isnan(s.isoValue)) throw UsageError("--iso nan: must be in (0, 1)");
     validateSettings(s);
     if (o.threads < 0) throw UsageError("--threads " + std::to_string(o.threads) + ": must be >= 0");
 
@@ -203,13 +206,19 @@ void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     if (app.count("--frame")) o.frames = {raw.frame};
 }
 
-/// Same file: equal after making both absolute and resolving symbolic links where they exist.
+/// `path` made absolute, with symbolic links resolved as far as the path exists.
+fs::path normalised(const std::string& path) {
+    std::error_code ec;
+    const fs::path absolute = fs::absolute(path, ec).lexically_normal();
+    const fs::path canonical = fs::weakly_canonical(absolute, ec);
+    return ec ? absolute : canonical.lexically_normal();
+}
+
+/// Same file: the same inode where both exist, else the same normalised path.
 bool samePath(const std::string& a, const std::string& b) {
     std::error_code ec;
     if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-    const fs::path ca = fs::weakly_canonical(fs::absolute(a), ec);
-    const fs::path cb = fs::weakly_canonical(fs::absolute(b), ec);
-    return ca.lexically_normal() == cb.lexically_normal();
+    return normalised(a) == normalised(b);
 }
 
 void checkPattern(const char* what, const std::string& path, const Options& o) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 namespace aniso::tool {
@@ -65,24 +66,32 @@ std::string stagesJson(const StageTimer& timer) {
 }
 
 void writeSettings(std::ostringstream& out, const RunReport& report) {
+    // The resolved values (world units, per-method defaults filled in) once a frame was
+    // resolved; before that, the values as given.
+    ResolvedSettings s;
     const SurfaceSettings& g = report.given;
+    if (report.resolved) {
+        s = *report.resolved;
+    } else {
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        s.method = g.method;
+        s.particleRadius = s.particleVolume = s.voxelSize = s.kernelRadius = s.neighbourRadius = nan;
+        s.isoValue = std::isnan(g.isoValue) ? defaultIsoValue(g.method) : g.isoValue;
+        s.kr = g.kr, s.kn = g.kn, s.nEps = g.nEps, s.lambda = g.lambda, s.eta = g.eta;
+        s.scale = g.scale, s.ks = g.ks, s.eigenSolver = g.eigenSolver;
+        s.adaptivity = g.adaptivity, s.halfWidthVoxels = g.halfWidthVoxels, s.maxVoxels = g.maxVoxels;
+    }
     JsonObject o(out, 2);
-    o.str("method", methodName(g.method));
+    o.str("method", methodName(s.method));
     o.str("voxel_size_given", g.voxelSize.str());
     o.str("kernel_radius_given", g.kernelRadius.str());
     o.str("neighbour_radius_given", g.neighbourRadius.str());
-    if (report.resolved) {
-        const ResolvedSettings& s = *report.resolved;
-        o.num("particle_radius", s.particleRadius);
-        o.num("particle_volume", s.particleVolume);
-        o.num("voxel_size", s.voxelSize);
-        o.num("kernel_radius", s.kernelRadius);
-        o.num("neighbour_radius", s.neighbourRadius);
-    }
-    o.num("iso", g.isoValue).num("kr", g.kr).num("kn", g.kn).count("neps", std::size_t(g.nEps));
-    o.num("lambda", g.lambda).num("eta", g.eta).str("kernel_scale", kernelScaleName(g.scale)).num("ks", g.ks);
-    o.str("eigen", eigenSolverName(g.eigenSolver)).num("adaptivity", g.adaptivity);
-    o.num("half_width_voxels", g.halfWidthVoxels).num("max_voxels", g.maxVoxels);
+    o.num("particle_radius", s.particleRadius).num("particle_volume", s.particleVolume);
+    o.num("voxel_size", s.voxelSize).num("kernel_radius", s.kernelRadius).num("neighbour_radius", s.neighbourRadius);
+    o.num("iso", s.isoValue).num("kr", s.kr).num("kn", s.kn).count("neps", std::size_t(s.nEps));
+    o.num("lambda", s.lambda).num("eta", s.eta).str("kernel_scale", kernelScaleName(s.scale)).num("ks", s.ks);
+    o.str("eigen", eigenSolverName(s.eigenSolver)).num("adaptivity", s.adaptivity);
+    o.num("half_width_voxels", s.halfWidthVoxels).num("max_voxels", s.maxVoxels);
     o.close();
 }
 
