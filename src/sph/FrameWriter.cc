@@ -54,7 +54,7 @@ constexpr char kMagic[8] = {'A', 'S', 'P', 'H', 'C', 'K', 'P', '1'};
 std::uint64_t sceneFingerprint(const SceneConfig& s, const SolverOptions& o) {
     std::uint64_t h = 1469598103934665603ull;
     for (double d : {s.particleRadius, s.restDensity, s.speedOfSound, s.gamma, s.viscosity, s.wallFriction, s.fps,
-                     s.cfl, s.maxTimeStep, double(o.resortInterval)})
+                     s.cfl, s.maxTimeStep, double(o.resortInterval), o.skin})
         hashD(h, d);
     hashV(h, s.gravity);
     hashBox(h, s.container);

@@ -76,6 +76,7 @@ RunResult runSimulation(const SceneConfig& scene, const RunOptions& opt) {
     for (std::int64_t f = frame + 1; f <= last; ++f) {
         const double tEnd = frameTime(f, scene.fps);
         std::size_t clamped = 0;
+        solver.invalidateNeighbours();
         while (solver.time() < tEnd) {
             if (opt.interrupt && opt.interrupt->load())
                 throw Interrupted("interrupted at t = " + std::to_string(solver.time()) + " s; frames up to " +

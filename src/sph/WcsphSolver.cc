@@ -39,6 +39,7 @@ WcsphSolver::WcsphSolver(const SceneConfig& scene, SolverOptions options) : mSce
     mR = mScene.particleRadius;
     mD = 2 * mR;
     mH = 4 * mR;
+    mSkin = mOptions.skin * mH;
     mKernel = CubicKernel(mH);
     const double rho0 = mScene.restDensity;
     mB = rho0 * mScene.speedOfSound * mScene.speedOfSound / mScene.gamma;
@@ -109,16 +110,26 @@ void WcsphSolver::updateRigidParticles() {
             mRv[k] = b.pointVelocity(mRx[k]);
         }
     }
-    if (!mRx.empty()) mRigidGrid = NeighbourGrid(mRx, mH);
+}
+
+bool WcsphSolver::needsStaticQuery(const Vec3d& x) const {
+    const double reach = mH + mSkin;
+    const Box& c = mScene.container;
+    if ((x.array() < c.min.array() + reach).any() || (x.array() > c.max.array() - reach).any()) return true;
+    for (const Box& b : mScene.obstacles)
+        if ((x.array() > b.min.array() - reach).all() && (x.array() < b.max.array() + reach).all()) return true;
+    return false;
 }
 
 void WcsphSolver::buildNeighbours() {
     const std::size_t n = mX.size();
+    const double reach = mH + mSkin;
     try {
-        mFluidGrid = NeighbourGrid(mX, mH);
+        mFluidGrid = NeighbourGrid(mX, reach);
     } catch (const std::invalid_argument& e) {
         throw SimulationError(std::string("simulation blew up at t = ") + std::to_string(mTime) + " s: " + e.what());
     }
+    if (!mRx.empty()) mRigidGrid = NeighbourGrid(mRx, reach);
     const std::size_t nChunks = (n + kChunk - 1) / kChunk;
     mChunkF.resize(nChunks);
     mChunkB.resize(nChunks);
@@ -135,12 +146,13 @@ void WcsphSolver::buildNeighbours() {
             for (std::size_t i = c * kChunk, e = std::min(n, (c + 1) * kChunk); i < e; ++i) {
                 const std::size_t f0 = fb.size(), b0 = bb.size();
                 const Vec3d xi = mX[i];
-                mFluidGrid.forEachWithin(xi, mH, [&](std::uint32_t j, const Vec3d&) {
+                mFluidGrid.forEachWithin(xi, reach, [&](std::uint32_t j, const Vec3d&) {
                     if (j != i) fb.push_back(j);
                 });
-                mStaticGrid.forEachWithin(xi, mH, [&](std::uint32_t j, const Vec3d&) { bb.push_back(j); });
+                if (needsStaticQuery(xi))
+                    mStaticGrid.forEachWithin(xi, reach, [&](std::uint32_t j, const Vec3d&) { bb.push_back(j); });
                 if (rigid)
-                    mRigidGrid.forEachWithin(xi, mH, [&](std::uint32_t j, const Vec3d&) { bb.push_back(nStatic + j); });
+                    mRigidGrid.forEachWithin(xi, reach, [&](std::uint32_t j, const Vec3d&) { bb.push_back(nStatic + j); });
                 mFOff[i + 1] = std::uint32_t(fb.size() - f0);
                 mBOff[i + 1] = std::uint32_t(bb.size() - b0);
             }
@@ -158,6 +170,35 @@ void WcsphSolver::buildNeighbours() {
             std::copy(mChunkB[c].begin(), mChunkB[c].end(), mBNb.begin() + mBOff[c * kChunk]);
         }
     });
+    // Transposed lists rigid particle -> fluid particles (in fluid order: deterministic).
+    if (rigid) {
+        const std::size_t nr = mRx.size();
+        mROff.assign(nr + 1, 0);
+        for (std::uint32_t b : mBNb)
+            if (b >= nStatic) ++mROff[b - nStatic + 1];
+        for (std::size_t k = 0; k < nr; ++k) mROff[k + 1] += mROff[k];
+        mRNb.resize(mROff[nr]);
+        std::vector<std::uint32_t> fill(mROff.begin(), mROff.end() - 1);
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::uint32_t s = mBOff[i]; s < mBOff[i + 1]; ++s)
+                if (mBNb[s] >= nStatic) mRNb[fill[mBNb[s] - nStatic]++] = std::uint32_t(i);
+    }
+    mXBuild = mX;
+    mRxBuild = mRx;
+    mListsValid = true;
+}
+
+double WcsphSolver::maxDisplacementSinceBuild() const {
+    const std::size_t n = mX.size();
+    double d2 = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 4096), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& rg, double m) {
+            for (std::size_t i = rg.begin(); i < rg.end(); ++i) m = std::max(m, (mX[i] - mXBuild[i]).squaredNorm());
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); });
+    for (std::size_t k = 0; k < mRx.size(); ++k) d2 = std::max(d2, (mRx[k] - mRxBuild[k]).squaredNorm());
+    return std::sqrt(d2);
 }
 
 void WcsphSolver::computeDensityPressure() {
@@ -193,6 +234,7 @@ void WcsphSolver::updateDensities() {
     updateRigidParticles();
     buildNeighbours();
     computeDensityPressure();
+    mListsValid = false;  // the next step rebuilds, whether or not a frame was written
 }
 
 void WcsphSolver::computeAccelerations() {
@@ -265,9 +307,11 @@ void WcsphSolver::computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3
             const double psi = mRpsi[k];
             Vec3d fk = Vec3d::Zero();
             // Fluid on the particle: the opposite of the boundary terms of computeAccelerations.
-            mFluidGrid.forEachWithin(xk, h, [&](std::uint32_t i, const Vec3d& xi) {
-                const Vec3d r = xi - xk;
+            for (std::uint32_t s = mROff[k]; s < mROff[k + 1]; ++s) {
+                const std::uint32_t i = mRNb[s];
+                const Vec3d r = mX[i] - xk;
                 const double len = r.norm();
+                if (len >= h) continue;
                 const Vec3d gw = mKernel.gradW(r, len);
                 const double rhoi = mRho[i];
                 double coef = mP[i] / (rhoi * rhoi);
@@ -276,7 +320,7 @@ void WcsphSolver::computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3
                     if (vr < 0) coef += -(sigma * h * c / (2 * rhoi)) * vr / (len * len + eps);
                 }
                 fk += (m * psi * coef) * gw;
-            });
+            }
             // Penalty contacts with static boundary particles and other bodies' particles.
             const RigidBody& body = mBodies[mRbody[k]];
             const std::size_t nk = mBodyStart[mRbody[k] + 1] - mBodyStart[mRbody[k]];
@@ -296,7 +340,7 @@ void WcsphSolver::computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3
             };
             mStaticGrid.forEachWithin(xk, contact, [&](std::uint32_t, const Vec3d& xo) { spring(xo, Vec3d::Zero(), mk); });
             if (mBodies.size() > 1)
-                mRigidGrid.forEachWithin(xk, contact, [&](std::uint32_t o, const Vec3d& xo) {
+                mContactGrid.forEachWithin(xk, contact, [&](std::uint32_t o, const Vec3d& xo) {
                     if (mRbody[o] == mRbody[k]) return;
                     const RigidBody& ob = mBodies[mRbody[o]];
                     const std::size_t no = mBodyStart[mRbody[o] + 1] - mBodyStart[mRbody[o]];
@@ -317,13 +361,23 @@ void WcsphSolver::computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3
 }
 
 StepStats WcsphSolver::step(double tTarget) {
-    if (mOptions.resortInterval > 0 && mSteps % mOptions.resortInterval == 0) resort();
+    if (mOptions.resortInterval > 0 && mSteps % mOptions.resortInterval == 0) {
+        resort();
+        mListsValid = false;
+    }
     updateRigidParticles();
-    buildNeighbours();
+    // Verlet lists: reuse while no particle moved more than half the skin since they were built.
+    if (!mListsValid || 2 * maxDisplacementSinceBuild() > mSkin) {
+        buildNeighbours();
+        ++mRebuilds;
+    }
     computeDensityPressure();
     computeAccelerations();
     std::vector<Vec3d> bodyForce, bodyTorque;
-    if (!mBodies.empty()) computeRigidForces(bodyForce, bodyTorque);
+    if (!mBodies.empty()) {
+        if (mBodies.size() > 1) mContactGrid = NeighbourGrid(mRx, 2 * mR);
+        computeRigidForces(bodyForce, bodyTorque);
+    }
 
     // Time step from the current velocities and accelerations.
     struct VA { double v2 = 0, a2 = 0; };

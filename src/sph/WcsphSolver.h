@@ -3,8 +3,9 @@
 //
 // One step:
 //  1. every `resortInterval` steps, fluid particles are re-sorted in Z-order (ids move along);
-//  2. neighbour search on a uniform grid (core/NeighbourGrid, cell = h), rebuilt every step,
-//     into compact CSR lists (fluid-fluid and fluid-boundary);
+//  2. neighbour search on a uniform grid (core/NeighbourGrid, cell = h + skin) into compact CSR
+//     Verlet lists (fluid-fluid, fluid-boundary, rigid-fluid), rebuilt when a particle has moved
+//     more than half the skin, after a re-sort and at every frame start;
 //  3. density by summation over fluid and boundary neighbours; Tait pressure, negative clamped;
 //  4. accelerations: gravity, symmetric pressure force, artificial viscosity (alpha), boundary
 //     pressure (Akinci's p_i / rho_i^2 term) and wall friction (sigma); on rigid particles the opposite forces;
@@ -24,6 +25,7 @@ namespace aniso::sph {
 
 struct SolverOptions {
     int resortInterval = 32;  ///< steps between Z-order re-sorts
+    double skin = 0.1;        ///< Verlet skin of the neighbour lists, in units of h (0: rebuild every step)
 };
 
 struct StepStats {
@@ -69,6 +71,10 @@ public:
     /// Steps until time() == tEnd exactly (the last step is shortened). Returns the step count.
     std::int64_t advanceTo(double tEnd);
     const StepStats& lastStats() const { return mStats; }
+    /// Forces a rebuild of the neighbour lists at the next step (the driver calls it at every frame
+    /// start, so runs resumed from a checkpoint rebuild at the same steps as uninterrupted runs).
+    void invalidateNeighbours() { mListsValid = false; }
+    std::int64_t neighbourRebuilds() const { return mRebuilds; }
 
 private:
     void resort();
@@ -78,6 +84,8 @@ private:
     void computeAccelerations();
     void computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3d>& torque);
     void checkAndClamp();
+    bool needsStaticQuery(const Vec3d& x) const;
+    double maxDisplacementSinceBuild() const;
 
     SceneConfig mScene;
     SolverOptions mOptions;
@@ -98,7 +106,12 @@ private:
     std::vector<std::uint32_t> mRbody;
     std::vector<std::uint32_t> mBodyStart;  ///< first rigid particle of each body (+ end)
 
-    NeighbourGrid mFluidGrid, mStaticGrid, mRigidGrid;
+    NeighbourGrid mFluidGrid, mStaticGrid, mRigidGrid, mContactGrid;
+    double mSkin = 0;
+    bool mListsValid = false;
+    std::int64_t mRebuilds = 0;
+    std::vector<Vec3d> mXBuild, mRxBuild;          ///< positions when the lists were built
+    std::vector<std::uint32_t> mROff, mRNb;        ///< rigid particle -> fluid neighbours (CSR)
     std::vector<std::vector<std::uint32_t>> mChunkF, mChunkB;
     // neighbour lists (CSR); boundary indices >= mBx.size() are rigid particles
     std::vector<std::uint32_t> mFOff, mFNb, mBOff, mBNb;
