@@ -1,5 +1,6 @@
 #include "sph/Simulation.h"
 
+#include "cache/AtomicFile.h"
 #include "cache/FramePattern.h"
 #include "cache/H5PartCache.h"
 #include "core/Errors.h"
@@ -52,7 +53,9 @@ RunResult runSimulation(const SceneConfig& scene, const RunOptions& opt) {
     auto emit = [&](std::int64_t f, std::size_t clamped) {
         const bool write = wanted.count(f) > 0;
         if (write) {
-            writeH5Part(expandFramePattern(opt.outPattern, f), makeCacheFrame(solver, f));
+            const std::string path = expandFramePattern(opt.outPattern, f);
+            ensureParentDirectory(path);
+            writeH5Part(path, makeCacheFrame(solver, f));
             ++res.framesWritten;
         }
         writeCheckpoint(checkpoint, solver, f, fp);

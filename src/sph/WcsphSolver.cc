@@ -206,17 +206,23 @@ void WcsphSolver::computeDensityPressure() {
     mRho.resize(n);
     mP.resize(n);
     const double rho0 = mScene.restDensity, gamma = mScene.gamma;
+    const double h2 = mH * mH;
+    mDp.resize(n);
     const std::uint32_t nStatic = std::uint32_t(mBx.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& rg) {
         for (std::size_t i = rg.begin(); i < rg.end(); ++i) {
             const Vec3d xi = mX[i];
             double fluid = mKernel.W0();
-            for (std::uint32_t s = mFOff[i], e = mFOff[i + 1]; s < e; ++s) fluid += mKernel.W((xi - mX[mFNb[s]]).norm());
+            for (std::uint32_t s = mFOff[i], e = mFOff[i + 1]; s < e; ++s) {
+                const double r2 = (xi - mX[mFNb[s]]).squaredNorm();
+                if (r2 < h2) fluid += mKernel.W(std::sqrt(r2));
+            }
             double rho = mMass * fluid;
             for (std::uint32_t s = mBOff[i], e = mBOff[i + 1]; s < e; ++s) {
                 const std::uint32_t b = mBNb[s];
-                if (b < nStatic) rho += mBpsi[b] * mKernel.W((xi - mBx[b]).norm());
-                else rho += mRpsi[b - nStatic] * mKernel.W((xi - mRx[b - nStatic]).norm());
+                const bool st = b < nStatic;
+                const double r2 = (xi - (st ? mBx[b] : mRx[b - nStatic])).squaredNorm();
+                if (r2 < h2) rho += (st ? mBpsi[b] : mRpsi[b - nStatic]) * mKernel.W(std::sqrt(r2));
             }
             mRho[i] = rho;
             const double q = rho / rho0;
@@ -226,6 +232,7 @@ void WcsphSolver::computeDensityPressure() {
                 qg = q2 * q2 * q2 * q;
             } else qg = std::pow(q, gamma);
             mP[i] = std::max(0.0, mB * (qg - 1));
+            mDp[i] = mP[i] / (rho * rho);
         }
     });
 }
@@ -242,22 +249,24 @@ void WcsphSolver::computeAccelerations() {
     mA.resize(n);
     const double rho0 = mScene.restDensity, c = mScene.speedOfSound, h = mH, m = mMass;
     const double alpha = mScene.viscosity, sigma = mScene.wallFriction;
-    const double eps = 0.01 * h * h;
+    const double eps = 0.01 * h * h, h2 = h * h;
     const Vec3d g = mScene.gravity;
     const std::uint32_t nStatic = std::uint32_t(mBx.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& rg) {
         for (std::size_t i = rg.begin(); i < rg.end(); ++i) {
             const Vec3d xi = mX[i], vi = mV[i];
             const double rhoi = mRho[i];
-            const double dpi = mP[i] / (rhoi * rhoi);
+            const double dpi = mDp[i];
             Vec3d a = g;
             for (std::uint32_t s = mFOff[i], e = mFOff[i + 1]; s < e; ++s) {
                 const std::uint32_t j = mFNb[s];
                 const Vec3d r = xi - mX[j];
-                const double len = r.norm();
+                const double r2 = r.squaredNorm();
+                if (r2 >= h2) continue;
+                const double len = std::sqrt(r2);
                 const Vec3d gw = mKernel.gradW(r, len);
                 const double rhoj = mRho[j];
-                double coef = dpi + mP[j] / (rhoj * rhoj);
+                double coef = dpi + mDp[j];
                 const double vr = (vi - mV[j]).dot(r);
                 if (vr < 0 && alpha > 0) {
                     const double nu = 2 * alpha * h * c / (rhoi + rhoj);
@@ -280,7 +289,9 @@ void WcsphSolver::computeAccelerations() {
                     vb = mRv[b - nStatic];
                     psi = mRpsi[b - nStatic];
                 }
-                const double len = r.norm();
+                const double r2 = r.squaredNorm();
+                if (r2 >= h2) continue;
+                const double len = std::sqrt(r2);
                 const Vec3d gw = mKernel.gradW(r, len);
                 double coef = dpb;
                 if (sigma > 0) {

@@ -95,7 +95,7 @@ private:
     // fluid
     std::vector<Vec3d> mX, mV, mA;
     std::vector<std::int64_t> mId;
-    std::vector<double> mRho, mP;
+    std::vector<double> mRho, mP, mDp;  ///< density, pressure, p / rho^2
     // static boundary
     std::vector<Vec3d> mBx;
     std::vector<double> mBpsi;

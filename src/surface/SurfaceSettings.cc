@@ -123,8 +123,10 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius) {
     double r = s.particleRadius;
     if (std::isnan(r)) {
         if (!cacheHasRadius)
-            throw UsageError("no particle radius: the cache has no valid particle_radius attribute (" +
-                             formatNumber(cacheRadius) + "); give --radius in world units");
+            throw UsageError(std::string("no particle radius: ") +
+                             (std::isnan(cacheRadius) ? "the cache has no particle_radius attribute"
+                                                      : "the cache's particle_radius is " + formatNumber(cacheRadius)) +
+                             "; give --radius in world units");
         r = cacheRadius;
     }
 

@@ -25,7 +25,7 @@ std::string usageMessage(const std::function<void()>& fn) {
     return "";
 }
 
-TEST(Method, NamesRoundTrip) {
+TEST(SettingsMethod, NamesRoundTrip) {
     for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
                             SurfaceMethod::Wang})
         EXPECT_EQ(parseMethod(methodName(m)), m);
@@ -35,7 +35,7 @@ TEST(Method, NamesRoundTrip) {
     EXPECT_STREQ(methodName(SurfaceMethod::Wang), "wang");
 }
 
-TEST(Method, UnknownNameListsTheChoices) {
+TEST(SettingsMethod, UnknownNameListsTheChoices) {
     const std::string message = usageMessage([] { parseMethod("marching"); });
     EXPECT_NE(message.find("marching"), std::string::npos) << message;
     EXPECT_NE(message.find("yu-turk"), std::string::npos) << message;
@@ -43,7 +43,7 @@ TEST(Method, UnknownNameListsTheChoices) {
     EXPECT_FALSE(usageMessage([] { parseMethod("Wang "); }).empty());
 }
 
-TEST(Length, ParsesRadiiAndWorldUnits) {
+TEST(SettingsLength, ParsesRadiiAndWorldUnits) {
     const Length a = Length::parse("0.5r");
     EXPECT_TRUE(a.inRadii);
     EXPECT_EQ(a.value, 0.5);
@@ -58,7 +58,7 @@ TEST(Length, ParsesRadiiAndWorldUnits) {
     EXPECT_EQ(Length::parse("0").value, 0.0);  // parses; validateSettings rejects it
 }
 
-TEST(Length, RejectsNegativeNanAndGarbageNamingTheText) {
+TEST(SettingsLength, RejectsNegativeNanAndGarbageNamingTheText) {
     for (const char* text : {"-0.5r", "-1", "-0", "nan", "NaNr", "inf", "-infr", "abc", "", "r", "R", "0.5x",
                              "0.5rr", " 0.5", "0.5 ", "0.5 r", "1,5", "0x10", "1e999", "0.5m"}) {
         const std::string message = usageMessage([&] { Length::parse(text); });
@@ -67,7 +67,7 @@ TEST(Length, RejectsNegativeNanAndGarbageNamingTheText) {
     }
 }
 
-TEST(Length, StrRoundTrips) {
+TEST(SettingsLength, StrRoundTrips) {
     EXPECT_EQ(Length::parse("0.5r").str(), "0.5r");
     EXPECT_EQ(Length::parse("0.0125").str(), "0.0125");
     for (const char* text : {"0.1", "0.3r", "1e-07", "123456.789r"}) {
@@ -78,9 +78,9 @@ TEST(Length, StrRoundTrips) {
     }
 }
 
-TEST(Validate, DefaultsAreValid) { EXPECT_NO_THROW(validateSettings(SurfaceSettings{})); }
+TEST(SettingsValidate, DefaultsAreValid) { EXPECT_NO_THROW(validateSettings(SurfaceSettings{})); }
 
-TEST(Validate, MessageNamesParameterValueAndRange) {
+TEST(SettingsValidate, MessageNamesParameterValueAndRange) {
     SurfaceSettings s;
     s.eta = 0.9;
     EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "--eta 0.9: must be >= 1");
@@ -96,7 +96,7 @@ TEST(Validate, MessageNamesParameterValueAndRange) {
     EXPECT_EQ(voxel.rfind("--voxel-size 0r: must be > 0", 0), 0u) << voxel;
 }
 
-TEST(Validate, EveryRangeIsChecked) {
+TEST(SettingsValidate, EveryRangeIsChecked) {
     struct Case {
         const char* option;
         std::function<void(SurfaceSettings&)> set;
@@ -130,7 +130,7 @@ TEST(Validate, EveryRangeIsChecked) {
     }
 }
 
-TEST(Validate, BoundariesAreInside) {
+TEST(SettingsValidate, BoundariesAreInside) {
     SurfaceSettings s;
     s.kr = 1;
     s.eta = 1;
@@ -144,7 +144,7 @@ TEST(Validate, BoundariesAreInside) {
     EXPECT_NO_THROW(validateSettings(s));
 }
 
-TEST(Resolve, RadiusMultiplesBecomeWorldUnits) {
+TEST(SettingsResolve, RadiusMultiplesBecomeWorldUnits) {
     SurfaceSettings s;  // 0.5r, 4r, 8r
     const ResolvedSettings r = resolveSettings(s, 0.02);
     EXPECT_DOUBLE_EQ(r.particleRadius, 0.02);
@@ -154,7 +154,7 @@ TEST(Resolve, RadiusMultiplesBecomeWorldUnits) {
     EXPECT_DOUBLE_EQ(r.particleVolume, 0.04 * 0.04 * 0.04);
 }
 
-TEST(Resolve, IsoValueDefaultsPerMethod) {
+TEST(SettingsResolve, IsoValueDefaultsPerMethod) {
     SurfaceSettings s;  // isoValue NaN: the method's default
     for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
                             SurfaceMethod::Wang}) {
@@ -167,7 +167,7 @@ TEST(Resolve, IsoValueDefaultsPerMethod) {
     EXPECT_EQ(resolveSettings(s, 0.02).isoValue, 0.42);
 }
 
-TEST(Resolve, AbsoluteValuesUntouched) {
+TEST(SettingsResolve, AbsoluteValuesUntouched) {
     SurfaceSettings s;
     s.voxelSize = Length::parse("0.0125");
     s.kernelRadius = Length::parse("0.3");
@@ -177,7 +177,7 @@ TEST(Resolve, AbsoluteValuesUntouched) {
     EXPECT_DOUBLE_EQ(r.neighbourRadius, 0.16);
 }
 
-TEST(Resolve, CommandLineRadiusWinsOverTheCache) {
+TEST(SettingsResolve, CommandLineRadiusWinsOverTheCache) {
     SurfaceSettings s;
     s.particleRadius = 0.1;
     const ResolvedSettings r = resolveSettings(s, 0.02);
@@ -187,7 +187,7 @@ TEST(Resolve, CommandLineRadiusWinsOverTheCache) {
     EXPECT_DOUBLE_EQ(resolveSettings(s, kNaN).particleRadius, 0.1);
 }
 
-TEST(Resolve, MissingRadiusIsAUsageError) {
+TEST(SettingsResolve, MissingRadiusIsAUsageError) {
     const SurfaceSettings s;
     for (double cache : {kNaN, 0.0, -0.02, std::numeric_limits<double>::infinity()}) {
         const std::string message = usageMessage([&] { resolveSettings(s, cache); });
@@ -195,7 +195,7 @@ TEST(Resolve, MissingRadiusIsAUsageError) {
     }
 }
 
-TEST(Resolve, ValidatesFirstAndCopiesScalars) {
+TEST(SettingsResolve, ValidatesFirstAndCopiesScalars) {
     SurfaceSettings s;
     s.method = SurfaceMethod::YuTurk;
     s.isoValue = 0.6;
@@ -228,7 +228,7 @@ TEST(Resolve, ValidatesFirstAndCopiesScalars) {
     EXPECT_FALSE(usageMessage([&] { resolveSettings(s, 1.0); }).empty());
 }
 
-TEST(Resolve, UnderflowToZeroIsRejected) {
+TEST(SettingsResolve, UnderflowToZeroIsRejected) {
     SurfaceSettings s;
     s.voxelSize = Length{1e-300, true};
     EXPECT_FALSE(usageMessage([&] { resolveSettings(s, 1e-300); }).empty());
