@@ -36,6 +36,35 @@ ParticleFrame makeCacheFrame(WcsphSolver& solver, std::int64_t frame) {
     return f;
 }
 
+void writeRigidBodies(const std::string& path, const WcsphSolver& solver, std::int64_t frame) {
+    AtomicFile file(path);
+    {
+        std::ofstream out(file.tempPath(), std::ios::trunc);
+        if (!out) throw OutputError(path + ": cannot write (" + std::strerror(errno) + ")");
+        out.precision(9);
+        auto v3 = [&](const Vec3d& v) { out << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]"; };
+        out << "{\"frame\": " << frame << ", \"time\": " << solver.time() << ", \"bodies\": [";
+        const auto& bodies = solver.bodies();
+        for (std::size_t i = 0; i < bodies.size(); ++i) {
+            const RigidBody& b = bodies[i];
+            out << (i ? ",\n  " : "\n  ") << "{\"index\": " << i << ", \"position\": ";
+            v3(b.position);
+            out << ", \"orientation\": [" << b.orientation.w() << ", " << b.orientation.x() << ", " << b.orientation.y()
+                << ", " << b.orientation.z() << "], \"velocity\": ";
+            v3(b.velocity);
+            out << ", \"angular_velocity\": ";
+            v3(b.omega);
+            out << ", \"size\": ";
+            v3(2 * b.halfExtent);
+            out << ", \"density\": " << b.mass / (8 * b.halfExtent.prod()) << "}";
+        }
+        out << "\n]}\n";
+        out.flush();
+        if (!out) throw OutputError(path + ": cannot write (disk full?)");
+    }
+    file.commit();
+}
+
 namespace {
 void hashBytes(std::uint64_t& h, const void* data, std::size_t len) {
     const unsigned char* p = static_cast<const unsigned char*>(data);

@@ -23,6 +23,12 @@ double frameTime(std::int64_t frame, double fps);
 /// attributes particle_radius, rest_density, fps, scene, TimeValue, frame. Updates densities.
 ParticleFrame makeCacheFrame(WcsphSolver& solver, std::int64_t frame);
 
+/// Rigid-body transforms of a frame as JSON beside the cache file (`<cache>.rigid.json`):
+/// {"frame": f, "time": t, "bodies": [{"index", "position" (centre, m), "orientation" (quaternion
+/// w x y z), "velocity" (m/s), "angular_velocity" (rad/s), "size" (box edges, m), "density"}]}.
+/// Written atomically. Throws OutputError.
+void writeRigidBodies(const std::string& path, const WcsphSolver& solver, std::int64_t frame);
+
 /// Fingerprint of everything that changes the simulated motion (scene values, radius, solver options).
 std::uint64_t sceneFingerprint(const SceneConfig& scene, const SolverOptions& options);
 

@@ -56,6 +56,7 @@ RunResult runSimulation(const SceneConfig& scene, const RunOptions& opt) {
             const std::string path = expandFramePattern(opt.outPattern, f);
             ensureParentDirectory(path);
             writeH5Part(path, makeCacheFrame(solver, f));
+            if (!solver.bodies().empty()) writeRigidBodies(path + ".rigid.json", solver, f);
             ++res.framesWritten;
         }
         writeCheckpoint(checkpoint, solver, f, fp);

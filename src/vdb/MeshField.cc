@@ -1,7 +1,14 @@
 #include "vdb/MeshField.h"
 
 #include <Eigen/Geometry>
-#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <cmath>
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <tbb/blocked_range.h>
@@ -46,27 +53,51 @@ TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, dou
     return mesh;
 }
 
-openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const openvdb::math::Transform& transform,
-                                              double halfWidthVoxels) {
-    std::vector<openvdb::Vec3s> points(mesh.vertices.size());
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        const Eigen::Vector3d w = mesh.vertices[i].cast<double>();
-        const openvdb::Vec3d idx = transform.worldToIndex(openvdb::Vec3d(w.x(), w.y(), w.z()));
-        points[i] = openvdb::Vec3s(float(idx.x()), float(idx.y()), float(idx.z()));  // index space
-    }
-    std::vector<openvdb::Vec3I> tris(mesh.triangles.size());
-    for (std::size_t i = 0; i < tris.size(); ++i)
-        tris[i] = openvdb::Vec3I(mesh.triangles[i][0], mesh.triangles[i][1], mesh.triangles[i][2]);
-    std::vector<openvdb::Vec4I> quads;
+openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, double isoValue, const TriangleMesh& mesh,
+                                             double halfWidthVoxels) {
+    const float voxel = float(fog.voxelSize()[0]);
     openvdb::FloatGrid::Ptr sdf;
-    if (tris.empty()) {
-        sdf = openvdb::createLevelSet<openvdb::FloatGrid>(transform.voxelSize()[0], float(halfWidthVoxels));
-        sdf->setTransform(transform.copy());
-    } else {
-        openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, tris);
-        sdf = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, transform, float(halfWidthVoxels),
-                                                               float(halfWidthVoxels));
+    if (!mesh.triangles.empty()) {
+        // 1. Band: the voxels around every mesh vertex, dilated to the half width.
+        openvdb::MaskGrid mask(false);
+        {
+            auto acc = mask.getAccessor();
+            const openvdb::math::Transform& xf = fog.transform();
+            for (const auto& v : mesh.vertices) {
+                const openvdb::Vec3d idx = xf.worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z()));
+                const openvdb::Coord lo = openvdb::Coord::floor(idx);
+                for (int dx = 0; dx <= 1; ++dx)
+                    for (int dy = 0; dy <= 1; ++dy)
+                        for (int dz = 0; dz <= 1; ++dz) acc.setValueOn(lo.offsetBy(dx, dy, dz));
+            }
+        }
+        openvdb::tools::dilateActiveValues(mask.tree(), int(std::ceil(halfWidthVoxels)),
+                                           openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+        // 2. The fog's values on the band (background 0 where the fog has no voxel).
+        openvdb::FloatGrid band(0.0f);
+        band.setTransform(fog.transform().copy());
+        band.setGridClass(openvdb::GRID_FOG_VOLUME);
+        band.tree().topologyUnion(mask.tree());
+        openvdb::tree::LeafManager<openvdb::FloatTree> leaves(band.tree());
+        leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+            auto acc = fog.getConstAccessor();
+            for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(acc.getValue(it.getCoord()));
+        });
+        // 3. Fast sweeping from the iso crossing: negative where fog > iso.
+        sdf = openvdb::tools::fogToSdf(band, float(isoValue));
+        // 4. A standard narrow band: |d| < w active, +w outside, -w inside (flood-filled).
+        const float w = voxel * float(halfWidthVoxels);
+        openvdb::tree::LeafManager<openvdb::FloatTree> sdfLeaves(sdf->tree());
+        sdfLeaves.foreach([w](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
+            for (auto it = leaf.beginValueOn(); it; ++it)
+                if (std::fabs(*it) >= w) leaf.setValueOff(it.pos(), *it > 0 ? w : -w);
+        });
+        openvdb::tools::changeLevelSetBackground(sdf->tree(), w);
+        openvdb::tools::signedFloodFill(sdf->tree());
+        openvdb::tools::pruneLevelSet(sdf->tree());
     }
+    if (!sdf) sdf = openvdb::createLevelSet<openvdb::FloatGrid>(voxel, float(halfWidthVoxels));
+    sdf->setTransform(fog.transform().copy());
     sdf->setGridClass(openvdb::GRID_LEVEL_SET);
     sdf->setName("surface");
     return sdf;

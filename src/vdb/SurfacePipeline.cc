@@ -22,7 +22,6 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     SurfaceResult result;
     result.particles = frame.size();
     result.grids = std::make_shared<SurfaceGrids>();
-    const openvdb::math::Transform::Ptr xform = surfaceTransform(s.voxelSize);
 
     if (s.method == SurfaceMethod::ZhuBridson) {
         {
@@ -59,7 +58,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     }
     {
         auto t = timer.scope("level set");
-        result.grids->surface = meshToSurfaceLevelSet(result.mesh, *xform, s.halfWidthVoxels);
+        result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, result.mesh, s.halfWidthVoxels);
     }
     return result;
 }

@@ -188,6 +188,17 @@ def test_mesh_lattice(c):
         check(obj_counts(c.path(f"{method}.obj"))["f"] > 0, f"{method}: empty OBJ")
 
 
+def test_deterministic(c):
+    """The same OBJ bytes with 1 thread, 2 threads and every core."""
+    cache = c.cache("lattice.h5part")
+    outputs = []
+    for threads in ("1", "2", "0"):
+        c.run(cache, "--obj", f"t{threads}.obj", "--threads", threads, "-q", expect=0)
+        with open(c.path(f"t{threads}.obj"), "rb") as f:
+            outputs.append(f.read())
+    check(outputs[0] == outputs[1] == outputs[2], "the OBJ depends on the thread count")
+
+
 def test_frame_pattern(c):
     for frame in (1, 2, 3):
         c.cache(f"fluid.{frame:04d}.h5part", "--frame", str(frame))
@@ -249,6 +260,13 @@ def test_stats_json(c):
     check(frame["frame"] == 1 and frame["particles"] == 1000 and frame["triangles"] > 0, f"bad record {frame}")
     check(frame["stage_seconds"], "no stage timings")
     check(stats["exit_code"] == 0, "exit code not recorded")
+    # Names that need escaping in JSON.
+    odd = c.path('odd "name" \\ dir', "lat tice.h5part")
+    os.makedirs(os.path.dirname(odd))
+    shutil.copy(cache, odd)
+    c.run(odd, "--obj", "odd.obj", "--stats", "odd.json", "-q", expect=0)
+    with open(c.path("odd.json")) as f:
+        check(json.load(f)["frames"][0]["input"] == odd, "the input path did not survive JSON escaping")
 
 
 def test_stats_on_failure(c):
@@ -281,6 +299,15 @@ def test_empty_frame(c):
     check("no particles" in proc.stderr, "the empty frame is not reported")
     check(os.path.isfile(c.path("e.obj")) and obj_counts(c.path("e.obj"))["v"] == 0, "bad empty OBJ")
     check(nonempty(c.path("e.vdb")), "no empty VDB")
+    vdb_print = shutil.which("vdb_print")
+    if vdb_print:
+        out = subprocess.run([vdb_print, c.path("e.vdb")], capture_output=True, text=True)
+        print(out.stdout, out.stderr)
+        check(out.returncode == 0 and "surface" in out.stdout, "the empty VDB has no surface grid")
+    # Without a radius anywhere, an empty frame still writes valid empty outputs.
+    bare = c.cache("bare.h5part", "--empty", "--no-radius")
+    c.run(bare, "--obj", "b.obj", "--vdb", "b.vdb", "-q", expect=0)
+    check(os.path.isfile(c.path("b.obj")) and nonempty(c.path("b.vdb")), "no outputs for a bare empty frame")
 
 
 def test_interrupt(c):

@@ -90,6 +90,12 @@ TEST(Invariance, VdbContents) {
     EXPECT_EQ(surface->getGridClass(), openvdb::GRID_LEVEL_SET);
     EXPECT_EQ(density->getGridClass(), openvdb::GRID_FOG_VOLUME);
     EXPECT_LT(surface->tree().getValue(openvdb::Coord(0, 0, 0)), 0.0f);
-    EXPECT_GT(surface->background(), 0.0f);
+    EXPECT_FLOAT_EQ(surface->background(), 3.0f * float(surface->voxelSize()[0]));  // half width 3 voxels
+    EXPECT_GT(surface->tree().getValue(openvdb::Coord(0, 0, 400)), 0.0f);           // far outside
+    // |grad d| = 1 near the zero crossing (a signed distance, not a scaled field).
+    int k = 0;
+    while (k < 100 && surface->tree().getValue(openvdb::Coord(0, 0, k)) < 0.0f) ++k;
+    const float dz = surface->tree().getValue(openvdb::Coord(0, 0, k)) - surface->tree().getValue(openvdb::Coord(0, 0, k - 1));
+    EXPECT_NEAR(dz / surface->voxelSize()[0], 1.0, 0.15);
     EXPECT_GT(density->tree().getValue(openvdb::Coord(0, 0, 0)), 0.5f);
 }

@@ -30,7 +30,9 @@ int main(int argc, char** argv) {
         "two-way coupled rigid boxes. Writes one H5Part cache per frame (x y z float32, id int64,\n"
         "velocity_0..2, density; attributes particle_radius, rest_density, fps, scene, TimeValue, frame).\n"
         "Frame f is the state at time (f - 1) / fps; frame 1 is the initial state.\n"
-        "Scene keys: scenes/README.md.\n\n"
+        "Scene keys: scenes/README.md. Progress (stderr, one line per frame): simulated time, frame,\n"
+        "steps per second, fluid particles; -v adds time step, top speed and wall clamps.\n"
+        "Precision: double throughout; caches store positions as float32.\n\n"
         "Exit codes: 0 all frames written; 1 internal error or the simulation blew up (frames written so far\n"
         "are kept); 2 bad command line; 3 bad scene file or checkpoint; 4 output not writable;\n"
         "5 interrupted by SIGINT/SIGTERM (finished frames kept; continue with --resume)."};

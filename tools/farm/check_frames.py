@@ -32,11 +32,12 @@ def missing_frames(pattern, frames):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--frames", required=True, help="frame list: 1-240, 1-240x2, 1-10,20")
+    ap.add_argument("--frames", required=True, help="frame list: 1-240, 1-240x2 (or 1-240:2), 1-10,20")
     ap.add_argument("patterns", nargs="+", metavar="PATTERN", help="output path with a frame token")
     args = ap.parse_args(argv)
     try:
-        frames = framespec.parse_frames(args.frames)
+        # Also the a-b:s step syntax of SLURM arrays and OpenJD ranges (same meaning as a-bxs).
+        frames = framespec.parse_frames(args.frames.replace(":", "x"))
     except ValueError as e:
         ap.error(str(e))
     for p in args.patterns:

@@ -121,10 +121,12 @@ ParticleFrame FrameRunner::read(FrameRecord& record, const FramePaths& paths) {
 
 ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
     double cacheRadius = frame.particle_radius;
-    // An empty frame without a radius still writes valid (empty) grids: borrow the last radius.
-    if (frame.empty() && !frame.hasRadius() && std::isnan(mOptions.settings.particleRadius))
-        cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
+    // An empty frame without a radius still writes valid (empty) grids: borrow the last radius
+    // (or 1), and do not report those settings as the run's.
+    const bool borrowed = frame.empty() && !frame.hasRadius() && std::isnan(mOptions.settings.particleRadius);
+    if (borrowed) cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
     ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius);
+    if (borrowed) return resolved;
     mLastRadius = resolved.particleRadius;
     if (!mReport.resolved) mReport.resolved = resolved;
     return resolved;

@@ -63,13 +63,15 @@ def our_configs(full):
     ]
 
 
-def peer_configs():
+def peer_configs(full):
     return [
         ("splashsurf", "splashsurf", []),
         ("splashsurf smoothed", "splashsurf",
          ["--mesh-smoothing-weights=on", "--mesh-smoothing-iters=25", "--mesh-cleanup=on"]),
-        ("vdb_tool points2ls", "vdb_tool", []),
-    ]
+        # Spheres of radius r at spacing 2r only touch: a hollow, porous level set. sqrt(3) r is the
+        # smallest radius whose spheres cover the particles' cells.
+        ("vdb_tool points2ls R=1.73r", "vdb_tool", [math.sqrt(3.0)]),
+    ] + ([("vdb_tool points2ls R=r", "vdb_tool", [1.0])] if full else [])
 
 
 def find_splashsurf():
@@ -94,10 +96,10 @@ def command(cfg, voxel, files, out_obj, tools, threads):
                 "-r", f"{RADIUS}", "-l", "2.0", "-c", f"{voxel}", "-t", "0.6",
                 "-n", str(threads)] + extra
     if kind == "vdb_tool":
-        # vdb_tool's radius is in voxel units: r / voxel. Particles are spheres of radius r.
+        # vdb_tool's radius is in voxel units: (extra[0] r) / voxel.
         v = voxel * RADIUS
-        return [tools["vdb_tool"], "-read", files["obj"], "-points2ls", f"voxel={v}",
-                f"radius={RADIUS / v:g}", "-ls2mesh", "adapt=0", "-write", out_obj]
+        return [tools["vdb_tool"], "-read", files["obj"], "-points2ls", f"voxel={v:g}",
+                f"radius={extra[0] * RADIUS / v:g}", "-ls2mesh", "adapt=0", "-write", out_obj]
     return [tools["ours"], files["h5part"], "--method", kind, "--voxel-size", f"{voxel}r",
             "--obj", out_obj, "-q", "--threads", str(threads)] + extra
 
@@ -193,7 +195,7 @@ def main(argv=None):
     configs = our_configs(full)
     missing = []
     if not a.no_peers:
-        for cfg in peer_configs():
+        for cfg in peer_configs(full):
             if tools[cfg[1]]:
                 configs.append(cfg)
             elif cfg[1] not in missing:

@@ -1,0 +1,97 @@
+# Open Job Description template (the job format of AWS Deadline Cloud): meshes a frame range
+# with vdb_aniso_mesh, one task per frame, then checks that every frame was written.
+#   openjd check tools/farm/openjd_mesh.yaml
+#   openjd run tools/farm/openjd_mesh.yaml --step CheckFrames --run-dependencies \
+#       -p CacheInput='cache/fluid.$F4.h5part' -p VdbOutput='mesh/fluid.$F4.vdb' -p Frames=1-240
+#   deadline bundle submit tools/farm   (a job bundle folder holding this file as template.yaml)
+# Relative PATH values given with -p are joined to the current folder; defaults to this folder.
+specificationVersion: jobtemplate-2023-09
+name: "vdb_aniso_mesh {{Param.Frames}}"
+description: One vdb_aniso_mesh task per frame (exit codes 3 input, 4 output, 5 interrupted), then a check.
+parameterDefinitions:
+  - name: CacheInput
+    type: PATH
+    objectType: FILE
+    dataFlow: IN
+    description: Per-frame particle cache with a frame token, e.g. cache/fluid.$F4.h5part
+  - name: VdbOutput
+    type: PATH
+    objectType: FILE
+    dataFlow: OUT
+    default: ""
+    description: Level set output with a frame token, e.g. mesh/fluid.$F4.vdb (empty - none)
+  - name: ObjOutput
+    type: PATH
+    objectType: FILE
+    dataFlow: OUT
+    default: ""
+    description: OBJ mesh output with a frame token, e.g. mesh/fluid.$F4.obj (empty - none)
+  - name: Frames
+    type: STRING
+    default: "1-240"
+    description: Frames, OpenJD range syntax - 1-240, 1-240:2, 1-10,20
+  - name: MeshArgs
+    type: STRING
+    default: ""
+    description: More vdb_aniso_mesh options, split at spaces, e.g. --voxel-size 0.5r --density
+  - name: Mesher
+    type: STRING
+    default: vdb_aniso_mesh
+    description: The vdb_aniso_mesh executable (on the worker's PATH, or an absolute path)
+  - name: Threads
+    type: INT
+    default: 0
+    minValue: 0
+    description: Threads per task; 0 - every core of the worker
+  - name: FarmTools
+    type: PATH
+    objectType: DIRECTORY
+    dataFlow: IN
+    default: "."
+    description: Folder holding check_frames.py (default - this template's folder, tools/farm)
+steps:
+  - name: Mesh
+    parameterSpace:
+      taskParameterDefinitions:
+        - name: Frame
+          type: INT
+          range: "{{Param.Frames}}"
+    script:
+      actions:
+        onRun:
+          command: bash
+          # Values go in as arguments, never pasted into the script text (paths may hold quotes).
+          args: ["{{Task.File.Mesh}}", "{{Param.Mesher}}", "{{Param.CacheInput}}", "{{Param.VdbOutput}}",
+                 "{{Param.ObjOutput}}", "{{Param.Threads}}", "{{Task.Param.Frame}}", "{{Param.MeshArgs}}"]
+          cancelation:
+            mode: NOTIFY_THEN_TERMINATE   # SIGTERM: the mesher stops cleanly, exit 5
+      embeddedFiles:
+        - name: Mesh
+          type: TEXT
+          data: |
+            set -euo pipefail
+            exe=$1 input=$2 vdb=$3 obj=$4 threads=$5 frame=$6
+            read -r -a more <<< "$7"
+            [ -n "$vdb$obj" ] || { echo "openjd_mesh: set VdbOutput or ObjOutput" >&2; exit 2; }
+            cmd=("$exe" "$input" --frame "$frame" --threads "$threads" "${more[@]}")
+            [ -z "$vdb" ] || cmd+=(--vdb "$vdb")
+            [ -z "$obj" ] || cmd+=(--obj "$obj")
+            echo "openjd_mesh: frame $frame on $(hostname): ${cmd[*]}"
+            exec "${cmd[@]}"
+  - name: CheckFrames
+    dependencies:
+      - dependsOn: Mesh
+    script:
+      actions:
+        onRun:
+          command: bash
+          args: ["{{Task.File.Check}}", "{{Param.FarmTools}}", "{{Param.Frames}}", "{{Param.VdbOutput}}",
+                 "{{Param.ObjOutput}}"]
+      embeddedFiles:
+        - name: Check
+          type: TEXT
+          data: |
+            set -euo pipefail
+            outputs=()
+            for o in "$3" "$4"; do [ -z "$o" ] || outputs+=("$o"); done
+            exec python3 "$1/check_frames.py" --frames "$2" "${outputs[@]}"
