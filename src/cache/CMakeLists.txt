@@ -1,6 +1,7 @@
 # aniso_cache: H5Part particle caches (HDF5), frame patterns, frame validation, atomic writes.
 add_library(aniso_cache STATIC
   AtomicFile.cc
+  Hdf5Lock.cc
   H5PartCache.cc
   FramePattern.cc
   ParticleValidation.cc)

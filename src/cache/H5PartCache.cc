@@ -9,6 +9,7 @@
 #include "cache/H5PartCache.h"
 
 #include "cache/AtomicFile.h"
+#include "cache/Hdf5Lock.h"
 #include "core/Errors.h"
 
 #include <hdf5.h>
@@ -29,11 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Serialises our HDF5 calls: Debian's HDF5 is built thread-safe, other builds may not be.
-std::recursive_mutex& hdf5Mutex() {
-    static std::recursive_mutex m;
-    return m;
-}
 
 // ---- small HDF5 helpers --------------------------------------------------------------------
 
@@ -389,7 +385,7 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
 /// Runs `body(reader, file)` under the HDF5 lock, turning allocation failures into InputError.
 template <typename F>
 auto withFile(const std::string& path, F&& body) {
-    std::lock_guard<std::recursive_mutex> lock(hdf5Mutex());
+    Hdf5Lock lock;  // serial HDF5 (cache/Hdf5Lock.h)
     quietHdf5();
     Reader r{path};
     try {
@@ -511,7 +507,7 @@ void writeStep(const Writer& w, hid_t file, int step, const ParticleFrame& f, co
 }
 
 void writeFile(const std::string& path, const ParticleFrame* frames, std::size_t count) {
-    std::lock_guard<std::recursive_mutex> lock(hdf5Mutex());
+    Hdf5Lock lock;  // serial HDF5 (cache/Hdf5Lock.h)
     quietHdf5();
     const Writer w{path};
     if (count == 0) throw OutputError(path + ": no frames to write");

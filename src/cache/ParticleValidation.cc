@@ -3,7 +3,9 @@
 
 #include "core/Errors.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace aniso {
 
@@ -54,6 +56,29 @@ std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dr
     compact(frame.mass, keep);
     for (auto& [name, values] : frame.extra) compact(values, keep);
     return bad;
+}
+
+void checkPositionPrecision(const ParticleFrame& frame, double radius, const std::string& path,
+                            double maxUlpInRadii) {
+    if (frame.position_is_double || frame.empty() || !(radius > 0) || !std::isfinite(radius)) return;
+    double maxAbs = 0;
+    for (const Vec3d& p : frame.position)
+        if (p.allFinite()) maxAbs = std::max(maxAbs, p.cwiseAbs().maxCoeff());
+    int exponent = 0;
+    std::frexp(maxAbs, &exponent);  // maxAbs = m 2^exponent, m in [0.5, 1)
+    const double ulp = std::ldexp(1.0, exponent - 1 - 23);  // spacing of float32 values at maxAbs
+    if (ulp <= maxUlpInRadii * radius) return;
+    const std::string where =
+        path + (frame.frame == ParticleFrame::kNoFrame ? std::string() : ": frame " + std::to_string(frame.frame));
+    auto num = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3g", v);
+        return std::string(b);
+    };
+    throw InputError(where + ": float32 positions up to |x| = " + num(maxAbs) + " are only " + num(ulp) +
+                     " apart (float32 resolution), " + num(ulp / radius) + " particle radii (limit " +
+                     num(maxUlpInRadii) + " r); write the cache with float64 positions or move the scene "
+                     "nearer the origin");
 }
 
 }  // namespace aniso

@@ -14,4 +14,17 @@ namespace aniso {
 /// InputError when an optional array's length differs from the particle count.
 std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dropInvalid);
 
+/// Default limit of checkPositionPrecision: half a particle radius (the surface moves by at
+/// most a quarter radius through rounding).
+inline constexpr double kMaxFloatUlpInRadii = 0.5;
+
+/// Float32 positions lose resolution far from the origin: float32 values at |x| are |x| 2^-23
+/// apart (one ulp, e.g. 0.0078 at 1e5 and 1 at 1e7). Throws InputError (`<path>: frame <n>:
+/// float32 positions up to |x| = X are only U apart (float32 resolution), more than F particle
+/// radii (limit); write the cache with float64 positions or move the scene nearer the origin`)
+/// when the ulp at the largest |coordinate| exceeds `maxUlpInRadii` radii. Float64 positions,
+/// empty frames and a non-positive radius pass.
+void checkPositionPrecision(const ParticleFrame& frame, double radius, const std::string& path,
+                            double maxUlpInRadii = kMaxFloatUlpInRadii);
+
 }  // namespace aniso

@@ -2,6 +2,7 @@
 #include "formats/ParticleFileReader.h"
 
 #include "cache/H5PartCache.h"
+#include "cache/Hdf5Lock.h"
 #include "core/Errors.h"
 #include "formats/BgeoReader.h"
 #include "formats/PySphReader.h"
@@ -11,6 +12,7 @@
 #include <zlib.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -46,7 +48,7 @@ bool hasHdf5Signature(std::ifstream& in, std::uint64_t size) {
 
 /// H5Part if it has Step#0, PySPH if it has /particles. `why` explains Unknown.
 ParticleFormat classifyHdf5(const std::string& path, std::string& why) {
-    const std::lock_guard<std::recursive_mutex> lock(formatsHdf5Mutex());  // serial HDF5
+    const Hdf5Lock lock;  // serial HDF5
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors come back as return codes
     const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file < 0) {
@@ -123,7 +125,47 @@ ParticleFormat detectParticleFormat(const std::string& path) {
     return detect(path, why);
 }
 
+namespace {
+
+/// True when `path` is a readable regular file with the HDF5 signature (no HDF5 call).
+bool looksLikeHdf5(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (ec || size == 0) return false;
+    std::ifstream in(path, std::ios::binary);
+    return in && hasHdf5Signature(in, size);
+}
+
+std::string signalName(int sig) {
+    switch (sig) {
+        case SIGSEGV: return "SIGSEGV";
+        case SIGBUS: return "SIGBUS";
+        case SIGABRT: return "SIGABRT";
+        case SIGFPE: return "SIGFPE";
+        case SIGILL: return "SIGILL";
+        case SIGKILL: return "SIGKILL";
+        default: return "signal " + std::to_string(sig);
+    }
+}
+
+}  // namespace
+
 ParticleFrame readParticleFile(const std::string& path, const ReadOptions& options) {
+    if (options.isolateHdf5 && !inIsolatedChild() && isolatedReadsEnabled() && looksLikeHdf5(path)) {
+        ReadOptions inner = options;
+        inner.isolateHdf5 = false;
+        const IsolatedResult r = runIsolated([&] { (void)readParticleFile(path, inner); }, options.isolationTimeout);
+        if (r.outcome == IsolatedOutcome::Crashed)
+            throw InputError(path + ": corrupt HDF5 file: the HDF5 library crashed reading it (" +
+                             (r.signal ? signalName(r.signal) : "exit code " + std::to_string(r.exitCode)) +
+                             " in the checking child process)");
+        if (r.outcome == IsolatedOutcome::TimedOut)
+            throw InputError(path + ": corrupt HDF5 file? reading it took more than " +
+                             std::to_string(int(options.isolationTimeout)) + " s in the checking child process");
+        // Ok, Threw (the read below throws the same InputError) or Unavailable: read here.
+    }
     std::string why;
     switch (detect(path, why)) {
         case ParticleFormat::H5Part:

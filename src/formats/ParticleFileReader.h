@@ -28,9 +28,17 @@ struct ReadOptions {
     std::int64_t frame = ParticleFrame::kNoFrame;
     /// PySPH: name of the particle array to read (empty: "fluid", else the only array).
     std::string pysphArray;
+    /// HDF5 files (H5Part, PySPH) are read first in a forked child process, so that a corrupt
+    /// file that crashes the HDF5 library gives an InputError instead of killing this process
+    /// (cache/Hdf5Lock.h). Costs one fork and a second read. Off also when the environment
+    /// variable ANISO_READ_ISOLATION is "0".
+    bool isolateHdf5 = true;
+    /// Longest time the child may take, seconds; then it is killed and the read is an InputError.
+    double isolationTimeout = 600;
 };
 
-/// Reads one frame from any supported format. Throws InputError naming the file and problem.
+/// Reads one frame from any supported format. Throws InputError naming the file and problem
+/// (also when the HDF5 library crashed or hung reading the file in the isolating child).
 ParticleFrame readParticleFile(const std::string& path, const ReadOptions& options = {});
 
 }  // namespace aniso

@@ -6,6 +6,7 @@
 // Properties with stored == False are written as empty (0,) placeholders.
 #include "formats/PySphReader.h"
 
+#include "cache/Hdf5Lock.h"
 #include "core/Errors.h"
 
 #include <H5Cpp.h>
@@ -124,10 +125,6 @@ std::string joinNames(const std::vector<std::string>& names) {
 
 }  // namespace
 
-std::recursive_mutex& formatsHdf5Mutex() {
-    static std::recursive_mutex m;
-    return m;
-}
 
 double pysphRadiusEstimate(const std::vector<double>& m, const std::vector<double>& rho,
                            const std::vector<double>& h, bool twoDimensional) {
@@ -151,7 +148,7 @@ double pysphRadiusEstimate(const std::vector<double>& m, const std::vector<doubl
 }
 
 std::vector<std::string> pysphArrayNames(const std::string& path) {
-    const std::lock_guard<std::recursive_mutex> lock(formatsHdf5Mutex());  // serial HDF5
+    const Hdf5Lock lock;  // serial HDF5
     silenceHdf5();
     try {
         H5::H5File file(path, H5F_ACC_RDONLY);
@@ -164,7 +161,7 @@ std::vector<std::string> pysphArrayNames(const std::string& path) {
 }
 
 ParticleFrame readPySph(const std::string& path, const std::string& arrayName) {
-    const std::lock_guard<std::recursive_mutex> lock(formatsHdf5Mutex());  // serial HDF5
+    const Hdf5Lock lock;  // serial HDF5
     silenceHdf5();
     try {
         H5::H5File file(path, H5F_ACC_RDONLY);

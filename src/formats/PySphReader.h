@@ -11,10 +11,8 @@
 
 namespace aniso {
 
-/// Serialises the HDF5 calls of this module (Debian's serial HDF5 is not thread-safe). Taken by
-/// readPySph, pysphArrayNames and format detection. NOTE: H5Part reads in aniso_cache use their
-/// own lock; share one mutex once aniso_cache exposes it in its header.
-std::recursive_mutex& formatsHdf5Mutex();
+// HDF5 calls of this module (readPySph, pysphArrayNames, format detection) take the one
+// process-wide aniso::Hdf5Lock of cache/Hdf5Lock.h, shared with the H5Part reader and writer.
 
 /// Names of the particle arrays under /particles (e.g. "fluid", "boundary"). Throws InputError.
 std::vector<std::string> pysphArrayNames(const std::string& path);

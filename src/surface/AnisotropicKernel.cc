@@ -9,11 +9,13 @@ namespace aniso {
 
 Eigen::Vector3d kernelStretch(const NeighbourhoodStats& st, const ResolvedSettings& s) {
     const Eigen::Vector3d& sv = st.eigenvalues;
-    if (st.neighboursL < s.nEps || !(sv[0] > 0)) return Eigen::Vector3d::Constant(s.kn);
-    const double floor = sv[0] / s.kr;
-    Eigen::Vector3d t(sv[0], std::max(sv[1], floor), std::max(sv[2], floor));
-    if (s.scale == KernelScale::YuTurkKs) return s.ks * t;
-    return t / std::cbrt(t[0] * t[1] * t[2]);
+    if (st.neighboursL < s.nEps || !(sv[0] > 0) || !std::isfinite(sv[0])) return Eigen::Vector3d::Constant(s.kn);
+    // In ratios to s1 (each in [1/k_r, 1]): t1 t2 t3 cannot underflow to 0 for a clump whose
+    // spread is far below the spacing (s1 ~ 1e-200 gave 0 and an infinite T), nor overflow.
+    const double floor = 1.0 / s.kr;
+    const Eigen::Vector3d u(1.0, std::max(sv[1] / sv[0], floor), std::max(sv[2] / sv[0], floor));
+    if (s.scale == KernelScale::YuTurkKs) return (s.ks * sv[0]) * u;
+    return u / std::cbrt(u[0] * u[1] * u[2]);
 }
 
 namespace {

@@ -6,5 +6,6 @@ add_library(aniso_surface STATIC
   AnisotropicKernel.cc
   Classification.cc
   FieldSplats.cc
-  ObjWriter.cc)
+  ObjWriter.cc
+  PlyWriter.cc)
 target_link_libraries(aniso_surface PUBLIC aniso_core aniso_cache)

@@ -5,5 +5,6 @@ add_library(aniso_vdb STATIC
   MeshField.cc
   ZhuBridson.cc
   SurfacePipeline.cc
-  VdbWriter.cc)
+  VdbWriter.cc
+  VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)

@@ -8,6 +8,7 @@ namespace aniso {
 struct SurfaceGrids {
     openvdb::FloatGrid::Ptr density;  ///< colour field phi, GRID_FOG_VOLUME; null for zhu-bridson
     openvdb::FloatGrid::Ptr surface;  ///< narrow-band signed distance, GRID_LEVEL_SET, < 0 inside
+    openvdb::Vec3SGrid::Ptr velocity; ///< `v` on the surface's band, world units / s; null without velocities
 };
 
 /// The index-to-world transform shared by every grid: voxel (i,j,k) is centred at

@@ -4,6 +4,7 @@
 #include "vdb/MeshField.h"
 #include "vdb/RasteriseField.h"
 #include "vdb/SurfaceGrids.h"
+#include "vdb/VelocityField.h"
 #include "vdb/ZhuBridson.h"
 
 #include <mutex>
@@ -15,6 +16,14 @@ void initialiseOpenVdb() {
     static std::once_flag once;
     std::call_once(once, [] { openvdb::initialize(); });
 }
+/// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
+void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
+    if (frame.velocity.size() != frame.size() || frame.empty()) return;
+    auto t = timer.scope("velocity");
+    result.grids->velocity = velocityOnBand(frame, *result.grids->surface, s.kernelRadius);
+    velocityOnMesh(frame, result.mesh, s.kernelRadius);
+}
+
 }  // namespace
 
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
@@ -38,6 +47,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         result.nearSurfaceParticles = frame.size();
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
+        addVelocities(frame, s, result, timer);
         return result;
     }
 
@@ -60,6 +70,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         auto t = timer.scope("level set");
         result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, result.mesh, s.halfWidthVoxels);
     }
+    addVelocities(frame, s, result, timer);
     return result;
 }
 

@@ -9,6 +9,7 @@
 //   5. "rasterise"       colour field into a sparse FloatGrid       (vdb/RasteriseField)
 //   6. "mesh"            volumeToMesh at the iso value              (vdb/MeshField)
 //   7. "level set"       narrow-band signed distance                (vdb/MeshField)
+//   8. "velocity"        v on the band and the mesh (motion blur)   (vdb/VelocityField)
 #pragma once
 
 #include "core/ParticleFrame.h"
@@ -38,8 +39,10 @@ struct SurfaceResult {
 /// exceeds the 32-bit index range of VDB at this voxel size.
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);
 
-/// Writes the grids: `surface` (narrow-band SDF, GRID_LEVEL_SET, negative inside) and, if
-/// `withDensity`, `density` (the colour field, GRID_FOG_VOLUME), atomically. Throws OutputError.
+/// Writes the grids: `surface` (narrow-band SDF, GRID_LEVEL_SET, negative inside), if
+/// `withDensity` `density` (the colour field, GRID_FOG_VOLUME), and `v` (Vec3f velocity on the
+/// surface's band, world units per second) when the particles had velocities; atomically.
+/// Throws OutputError.
 void writeVdb(const SurfaceResult& result, const std::string& path, bool withDensity);
 
 }  // namespace aniso

@@ -47,6 +47,7 @@ void writeVdb(const SurfaceResult& result, const std::string& path, bool withDen
     openvdb::GridPtrVec grids;
     if (result.grids && result.grids->surface) grids.push_back(result.grids->surface);
     if (withDensity && result.grids && result.grids->density) grids.push_back(result.grids->density);
+    if (result.grids && result.grids->velocity) grids.push_back(result.grids->velocity);
     ensureParentDirectory(path);
     AtomicFile out(path);
     try {

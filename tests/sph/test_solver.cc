@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <set>
 
@@ -96,12 +97,15 @@ TEST(SphTimeStep, Conditions) {
 // the free surface (full fluid neighbourhoods), extrapolated to the floor y = 0, against rho0 g H,
 // with H = N m / (rho0 A) the height of the water at rest density; within 5%. (Akinci's boundary
 // term makes the first fluid layer carry extra pressure; that layer's raw mean is printed too.)
+// ANISO_SPH_REPORT_RADIUS=0.005 runs the same check at a finer radius for docs/sph_validation.md.
 TEST(SphPhysics, HydrostaticTank) {
-    SceneConfig s = sphtest::tankScene(Vec3d(0.2, 0.32, 0.2), Vec3d(0.2, 0.2, 0.2), 0.01);
+    const char* env = std::getenv("ANISO_SPH_REPORT_RADIUS");
+    const double radius = env ? std::atof(env) : 0.01;
+    SceneConfig s = sphtest::tankScene(Vec3d(0.2, 0.32, 0.2), Vec3d(0.2, 0.2, 0.2), radius);
     s.viscosity = 0.05;
     WcsphSolver solver(s);
     const std::size_t n = solver.fluidCount();
-    ASSERT_EQ(n, 1000u);
+    if (!env) ASSERT_EQ(n, 1000u);
     solver.advanceTo(1.0);
     const double rho0 = s.restDensity, g = 9.81, h = 4 * s.particleRadius, d = 2 * s.particleRadius;
     const double A = 0.2 * 0.2;

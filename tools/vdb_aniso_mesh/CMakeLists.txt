@@ -3,6 +3,7 @@ add_executable(vdb_aniso_mesh
   main.cc
   Options.cc
   FrameLoop.cc
+  OutputCheck.cc
   StatsJson.cc
   Interrupt.cc)
 # aniso_formats is named too: the readers are used here directly (readParticleFile).

@@ -1,6 +1,7 @@
 #include "FrameLoop.h"
 
 #include "Interrupt.h"
+#include "OutputCheck.h"
 #include "StatsJson.h"
 
 #include "cache/AtomicFile.h"
@@ -59,12 +60,17 @@ std::string withContext(const std::string& message, const FrameRecord& record, b
 }
 
 struct FramePaths {
-    std::string input, vdb, obj;
+    std::string input, vdb, obj, ply;
 };
 
 bool nonEmptyFile(const std::string& path) {
     std::error_code ec;
     return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0 && !ec;
+}
+
+/// --skip-existing: only an output that exists and is complete counts as done.
+bool completeOutput(const std::string& path, bool isVdb) {
+    return nonEmptyFile(path) && (isVdb ? completeVdb(path) : completeObj(path));
 }
 
 class FrameRunner {
@@ -105,9 +111,9 @@ private:
 };
 
 FramePaths FrameRunner::pathsOf(const std::optional<std::int64_t>& frame) const {
-    if (!frame) return {mOptions.input, mOptions.vdbPath, mOptions.objPath};
+    if (!frame) return {mOptions.input, mOptions.vdbPath, mOptions.objPath, mOptions.plyPath};
     return {expandFramePattern(mOptions.input, *frame), expandFramePattern(mOptions.vdbPath, *frame),
-            expandFramePattern(mOptions.objPath, *frame)};
+            expandFramePattern(mOptions.objPath, *frame), expandFramePattern(mOptions.plyPath, *frame)};
 }
 
 ParticleFrame FrameRunner::read(FrameRecord& record, const FramePaths& paths) {
@@ -143,6 +149,11 @@ void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const Surf
         ensureParentDirectory(paths.obj);
         writeObj(result.mesh, paths.obj);
     }
+    if (!paths.ply.empty()) {
+        auto scope = record.timer.scope("write ply");
+        ensureParentDirectory(paths.ply);
+        writePly(result.mesh, paths.ply);
+    }
 }
 
 void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
@@ -153,6 +164,7 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     }
     record.particles = frame.size();
     const ResolvedSettings settings = resolve(frame);
+    checkPositionPrecision(frame, settings.particleRadius, paths.input);  // float32 far from the origin
     record.particleRadius = settings.particleRadius;
     record.voxelSize = settings.voxelSize;
     if (frame.empty() && !quiet())
@@ -241,8 +253,9 @@ int FrameRunner::run() {
         record.frame = frames[k];
         record.input = paths.input;
         const auto frameStart = Clock::now();
-        if (mOptions.skipExisting && (paths.vdb.empty() || nonEmptyFile(paths.vdb)) &&
-            (paths.obj.empty() || nonEmptyFile(paths.obj))) {
+        if (mOptions.skipExisting && (paths.vdb.empty() || completeOutput(paths.vdb, true)) &&
+            (paths.obj.empty() || completeOutput(paths.obj, false)) &&
+            (paths.ply.empty() || nonEmptyFile(paths.ply))) {
             record.status = FrameStatus::Skipped;
         } else {
             try {

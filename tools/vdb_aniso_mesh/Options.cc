@@ -29,7 +29,7 @@ Lengths (--radius, --voxel-size, --kernel-radius, --neighbour-radius) are in wor
 written with a trailing 'r' ("0.5r"). r is --radius if given, else the cache's
 particle_radius attribute; without either, the run stops with exit code 2.
 
-Frame patterns (in INPUT, --vdb, --obj, --stats): $F (not padded), $F4 (zero-padded to
+Frame patterns (in INPUT, --vdb, --obj, --ply, --stats): $F (not padded), $F4 (zero-padded to
 4 digits, $F2..$F9), #### (one digit per '#'), %04d or %d. Quote them in the shell.
 Frames: --frames 1-240, 1-240x2 (every 2nd), 1-10,20,30-40; --frame N for one frame (one
 farm task). INPUT without a pattern and --frame N: frame N of a multi-step file (by its
@@ -83,6 +83,10 @@ void addInputOutputOptions(CLI::App& app, Options& o, RawOptions& raw) {
     auto* vdb = app.add_option("--vdb", o.vdbPath, "Write the level set grid 'surface' to this .vdb file.")
                     ->type_name("PATH");
     app.add_option("--obj", o.objPath, "Write the triangle mesh to this .obj file (world units).")->type_name("PATH");
+    app.add_option("--ply", o.plyPath,
+                   "Write the mesh as binary PLY (x y z, nx ny nz, and vx vy vz in world units per second\n"
+                   "when the cache has velocities: per-vertex motion blur).")
+        ->type_name("PATH");
     app.add_flag("--density", o.density, "Also write the colour field as the fog grid 'density' (needs --vdb).")
         ->needs(vdb);
     app.add_option("--stats", o.statsPath,
@@ -159,7 +163,7 @@ void addRunOptions(CLI::App& app, Options& o) {
     app.add_flag("-q,--quiet", o.quiet, "Print errors only: no progress line, no summary (excludes -v).")
         ->excludes(verbose);
     app.add_flag("--skip-existing,--no-clobber", o.skipExisting,
-                 "Skip a frame whose every requested output exists and is not empty.");
+                 "Skip a frame whose every requested output exists and is complete (a truncated or unreadable file is redone).");
     app.add_flag("--continue-on-error", o.continueOnError,
                  "On a missing or invalid input frame, report it and go on; exit code 3 at the end.");
     app.add_flag("--drop-invalid", o.dropInvalid,
@@ -233,10 +237,12 @@ void checkPattern(const char* what, const std::string& path, const Options& o) {
 
 void checkPaths(const Options& o) {
     if (o.input.empty()) throw UsageError("no INPUT given (run with --help for the usage)");
-    if (o.vdbPath.empty() && o.objPath.empty()) throw UsageError("no output given: use --vdb PATH and/or --obj PATH");
+    if (o.vdbPath.empty() && o.objPath.empty() && o.plyPath.empty())
+        throw UsageError("no output given: use --vdb PATH, --obj PATH and/or --ply PATH");
     checkPattern("INPUT", o.input, o);
     checkPattern("--vdb", o.vdbPath, o);
     checkPattern("--obj", o.objPath, o);
+    checkPattern("--ply", o.plyPath, o);
     checkPattern("--stats", o.statsPath, o);
     if (hasFramePattern(o.statsPath) && o.frames.size() > 1)
         throw UsageError("--stats " + o.statsPath + ": a frame pattern here needs a single --frame");
@@ -246,12 +252,15 @@ void checkPaths(const Options& o) {
         const std::string in = expandFramePattern(o.input, f);
         const std::string vdb = expandFramePattern(o.vdbPath, f);
         const std::string obj = expandFramePattern(o.objPath, f);
+        const std::string ply = expandFramePattern(o.plyPath, f);
         const std::string stats = expandFramePattern(o.statsPath, f);
-        for (const auto& [option, out] : {std::pair{"--vdb", vdb}, {"--obj", obj}, {"--stats", stats}})
+        for (const auto& [option, out] : {std::pair{"--vdb", vdb}, {"--obj", obj}, {"--ply", ply}, {"--stats", stats}})
             if (!out.empty() && samePath(in, out))
                 throw UsageError(std::string(option) + " " + out + ": is the input file; refusing to overwrite it");
         if (!vdb.empty() && !obj.empty() && samePath(vdb, obj))
             throw UsageError("--vdb and --obj are the same file: " + vdb);
+        if (!ply.empty() && ((!vdb.empty() && samePath(ply, vdb)) || (!obj.empty() && samePath(ply, obj))))
+            throw UsageError("--ply " + ply + ": is also another output");
     }
 }
 

@@ -14,6 +14,7 @@ struct Options {
     std::string input;    ///< a cache file or a frame pattern
     std::string vdbPath;  ///< empty: no .vdb output
     std::string objPath;  ///< empty: no .obj output
+    std::string plyPath;  ///< empty: no .ply output (binary, with per-vertex velocity)
     std::string statsPath;
     bool density = false;
     bool verbose = false;

@@ -14,23 +14,34 @@ edge-manifold (no edge in more than two), consistently oriented (no directed edg
 the number of connected components, and the Euler characteristic / genus.
 """
 import math
+import re
 
 import numpy as np
 
 
 def read_obj(path):
     """Vertices (V,3) float64 and triangles (F,3) int64 of an OBJ file (polygons are fanned)."""
-    verts, faces = [], []
     with open(path, "r", errors="replace") as f:
-        for line in f:
-            if line.startswith("v "):
-                verts.append(line.split()[1:4])
-            elif line.startswith("f "):
-                idx = [int(t.split("/")[0]) for t in line.split()[1:]]
-                for k in range(1, len(idx) - 1):
-                    faces.append((idx[0], idx[k], idx[k + 1]))
-    V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+        lines = f.read().splitlines()
+    vl = [ln[2:] for ln in lines if ln.startswith("v ")]
+    fl = [ln[2:] for ln in lines if ln.startswith("f ")]
+    vt = " ".join(vl).split()
+    if len(vt) == 3 * len(vl):
+        V = np.array(vt, dtype=np.float64).reshape(-1, 3)
+    else:
+        V = np.array([ln.split()[:3] for ln in vl], dtype=np.float64).reshape(-1, 3)
+    ft = re.sub(r"/\S*", "", " ".join(fl)).split()  # keep vertex indices of "v/vt/vn"
+    k = len(ft) // len(fl) if fl else 3
+    if fl and k in (3, 4) and len(ft) == k * len(fl):
+        P = np.array(ft, dtype=np.int64).reshape(-1, k)
+        F = P[:, :3] if k == 3 else np.concatenate([P[:, [0, 1, 2]], P[:, [0, 2, 3]]])
+    else:
+        faces = []
+        for ln in fl:
+            idx = [int(t.split("/")[0]) for t in ln.split()]
+            for j in range(1, len(idx) - 1):
+                faces.append((idx[0], idx[j], idx[j + 1]))
+        F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(F):
         F = np.where(F > 0, F - 1, F + len(V))  # OBJ is 1-based; negative = relative
     return V, F
@@ -40,7 +51,10 @@ def weld(V, F):
     """Merge vertices at identical positions; drop degenerate triangles. Returns V, F, dropped."""
     if len(V) == 0:
         return V, F, 0
-    Vu, inv = np.unique(V, axis=0, return_inverse=True)
+    Vc = np.ascontiguousarray(V)
+    _, first, inv = np.unique(Vc.view(np.dtype((np.void, 24))).reshape(-1), return_index=True,
+                              return_inverse=True)
+    Vu = Vc[first]
     inv = inv.reshape(-1)
     F = inv[F]
     good = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])
@@ -49,18 +63,20 @@ def weld(V, F):
 
 def _components(nv, F):
     """Connected components of triangles sharing vertices: (count, label per face)."""
-    # Union by repeated min-label propagation over triangle edges.
+    # Hook the larger root onto the smaller across every edge, then jump pointers to the roots.
     e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     label = np.arange(nv)
     while True:
-        m = np.minimum(label[e[:, 0]], label[e[:, 1]])
-        new = label.copy()
-        np.minimum.at(new, e[:, 0], m)
-        np.minimum.at(new, e[:, 1], m)
-        new = new[new]  # pointer jumping
-        if np.array_equal(new, label):
+        l0, l1 = label[e[:, 0]], label[e[:, 1]]
+        diff = l0 != l1
+        if not diff.any():
             break
-        label = new
+        np.minimum.at(label, np.maximum(l0, l1)[diff], np.minimum(l0, l1)[diff])
+        while True:
+            nl = label[label]
+            if np.array_equal(nl, label):
+                break
+            label = nl
     used = np.unique(F)
     roots = np.unique(label[used])
     return len(roots), label[F[:, 0]]
@@ -71,10 +87,11 @@ def topology(V, F):
     if len(F) == 0:
         return dict(closed=False, manifold=False, oriented=False, components=0, euler=0, genus=float("nan"),
                     boundary_edges=0, nonmanifold_edges=0)
-    und = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(und, axis=0, return_counts=True)
-    directed = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    nv_all = np.int64(len(V))
+    directed = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]).astype(np.int64)
+    und = np.sort(directed, axis=1)
+    _, counts = np.unique(und[:, 0] * nv_all + und[:, 1], return_counts=True)
+    _, dcounts = np.unique(directed[:, 0] * nv_all + directed[:, 1], return_counts=True)
     out["boundary_edges"] = int((counts == 1).sum())
     out["nonmanifold_edges"] = int((counts > 2).sum())
     out["closed"] = bool(out["boundary_edges"] == 0 and out["nonmanifold_edges"] == 0)
@@ -192,17 +209,19 @@ def uncovered_fraction(shape, mesh_points, cell=1.0):
     """Fraction of true-surface points with no mesh sample in their 3x3x3 block of `cell`-sized
     cells (so no mesh within about 1 r, none for sure within 2 r: holes and missing parts)."""
     S = _cached_surface_points(shape)
-    keys = np.unique(np.floor(mesh_points / cell).astype(np.int64), axis=0)
+    keys = np.floor(mesh_points / cell).astype(np.int64)
     base = np.floor(S / cell).astype(np.int64)
     off = np.stack(np.meshgrid(*[np.arange(-1, 2)] * 3, indexing="ij"), -1).reshape(-1, 3)
 
     def enc(k):
         return (k[..., 0] + (1 << 20)) * (1 << 42) + (k[..., 1] + (1 << 20)) * (1 << 21) + (k[..., 2] + (1 << 20))
 
-    kset = enc(keys)
+    kset = np.unique(enc(keys))
     covered = np.zeros(len(S), bool)
     for o in off:
-        covered |= np.isin(enc(base + o), kset)
+        k = enc(base + o)
+        pos = np.minimum(np.searchsorted(kset, k), len(kset) - 1)
+        covered |= kset[pos] == k
     return float(1.0 - covered.mean())
 
 

@@ -50,8 +50,12 @@ def aggregate(rows):
         per_shape = defaultdict(list)
         for r in rs:
             per_shape[r["shape"]].append(r["time_s"])
+        per_shape_nols = defaultdict(list)
+        for r in rs:
+            per_shape_nols[r["shape"]].append(r.get("time_no_ls_s", r["time_s"]))
         agg = dict(n=len(rs), failed=len(rs) - len(ok), kind=rs[0]["kind"],
                    time=sum(statistics.median(v) for v in per_shape.values()),
+                   time_nols=sum(statistics.median(v) for v in per_shape_nols.values()),
                    particles=sum(statistics.median([r["particles"] for r in rs if r["shape"] == s]) for s in per_shape))
         for m in ("bias", "roughness", "rms", "p99", "max", "normal_rms_deg", "volume_error"):
             vals = [r[m] for r in ok if m in r and math.isfinite(r[m])]
@@ -101,16 +105,18 @@ def write_report(out_dir, rows, info, failures):
     L.append("Errors: mean over shapes and seeds of the area-weighted values of each mesh (distance to the true "
              "surface, in r; normal error in degrees). closed: closed and edge-manifold; topology: also the "
              "right number of components and genus.\n")
-    L.append("| configuration | time s | x isotropic | bias | roughness | RMS | p99 | max | normal RMS deg | "
+    L.append("time s: wall clock; w/o LS: minus vdb_aniso_mesh's 'level set' stage, which it runs even "
+             "when only --obj is asked for (peers: the same as time s).\n")
+    L.append("| configuration | time s | w/o LS s | x isotropic | bias | roughness | RMS | p99 | max | normal RMS deg | "
              "volume err | closed | topology | failed |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     tref = agg.get(("isotropic", vref), {}).get("time")
     for c in configs:
         a = agg.get((c, vref))
         if not a:
             continue
         ratio = a["time"] / tref if tref else float("nan")
-        L.append(f"| {c} | {_f(a['time'])} | {_f(ratio, 2)} | {_f(a['bias'])} | {_f(a['roughness'])} | "
+        L.append(f"| {c} | {_f(a['time'])} | {_f(a['time_nols'])} | {_f(ratio, 2)} | {_f(a['bias'])} | {_f(a['roughness'])} | "
                  f"{_f(a['rms'])} | {_f(a['p99'])} | {_f(a['max'])} | {_f(a['normal_rms_deg'], 2)} | "
                  f"{_f(100 * a['volume_error'], 1)} % | {100 * a['closed']:.0f} % | {100 * a['topo']:.0f} % | "
                  f"{a['failed']} |")

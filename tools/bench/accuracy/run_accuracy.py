@@ -11,8 +11,9 @@ surface (metrics.py). Writes results.csv, results.md and the Pareto plots into -
   run_accuracy.py --quick --out DIR      # a small subset (about a minute): the ctest smoke test
   run_accuracy.py --full --out bench/accuracy
 
-Exit status: 0 done; 1 a method failed or a metric is missing; 77 (skip) with --require-peers
-when a peer program is missing.
+Exit status: 0 done; 1 a method failed or a configuration has no metrics; 77 (skip) when numpy,
+h5py or matplotlib is missing, and with --require-peers when a peer program is missing (after
+running everything else, so that a failure of vdb_aniso_mesh still shows as 1).
 """
 import argparse
 import csv
@@ -132,15 +133,24 @@ def write_files(scene, folder, stem):
 
 # --------------------------------------------------------------------------- running
 
-def run_timed(cmd, repeat, timeout):
-    times, proc = [], None
+def run_timed(cmd, repeat, timeout, stats_path=None):
+    """Runs cmd `repeat` times. Returns the last process, the wall times and, with stats_path
+    (vdb_aniso_mesh --stats), each run's seconds in the 'level set' stage and its frame record."""
+    times, levelset, frame, proc = [], [], {}, None
     for _ in range(repeat):
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout)
         times.append(time.perf_counter() - t0)
         if proc.returncode != 0:
             break
-    return proc, times
+        if stats_path:
+            try:
+                with open(stats_path) as f:
+                    frame = json.load(f)["frames"][0]
+                levelset.append(float(frame["stage_seconds"].get("level set", 0.0)))
+            except (OSError, ValueError, KeyError, IndexError):
+                pass
+    return proc, times, levelset, frame
 
 
 def cpu_model():
@@ -202,8 +212,13 @@ def main(argv=None):
                 missing.append(cfg[1])
     if missing:
         print(f"run_accuracy: peer(s) not found, not run: {', '.join(missing)}", file=sys.stderr)
-        if a.require_peers:
-            return SKIP
+    try:
+        import h5py  # noqa: F401
+        import matplotlib  # noqa: F401
+    except ImportError as e:
+        print(f"run_accuracy: needs numpy, h5py and matplotlib ({e}): pip install h5py numpy matplotlib",
+              file=sys.stderr)
+        return SKIP
     if a.methods:
         want = set(a.methods.split(","))
         configs = [c for c in configs if c[0] in want]
@@ -236,10 +251,19 @@ def main(argv=None):
                     if os.path.exists(out_obj):
                         os.remove(out_obj)
                     cmd = command(cfg, voxel, files, out_obj, tools, a.threads)
-                    proc, times = run_timed(cmd, repeat, a.timeout)
+                    stats_path = None
+                    if cfg[1] not in ("splashsurf", "vdb_tool"):
+                        stats_path = os.path.join(work, tag + ".stats.json")
+                        cmd += ["--stats", stats_path]
+                    proc, times, levelset, frame = run_timed(cmd, repeat, a.timeout, stats_path)
                     row = dict(shape=sname, seed=seed, particles=len(scene.points), config=cfg[0], kind=cfg[1],
                                voxel_r=voxel, time_s=statistics.median(times), time_runs=len(times),
                                time_min_s=min(times))
+                    if levelset and len(levelset) == len(times):
+                        # vdb_aniso_mesh builds the narrow-band level set even with --obj only:
+                        # the time it would take without that stage (not needed for an OBJ).
+                        row["time_no_ls_s"] = statistics.median([t - ls for t, ls in zip(times, levelset)])
+                        row["near_surface"] = frame.get("near_surface_particles")
                     if proc.returncode != 0 or not os.path.exists(out_obj):
                         msg = (proc.stderr or b"").decode(errors="replace").strip().splitlines()[-3:]
                         failures.append(f"{tag}: exit {proc.returncode}: {' | '.join(msg)}")
@@ -255,6 +279,8 @@ def main(argv=None):
                           flush=True)
                     if not a.keep:
                         os.remove(out_obj)
+                        if stats_path and os.path.exists(stats_path):
+                            os.remove(stats_path)
             if not a.keep:
                 for f in files.values():
                     os.remove(f)
@@ -272,9 +298,19 @@ def main(argv=None):
     report.plots(a.out, rows)
     with open(os.path.join(a.out, "run_info.json"), "w") as f:
         json.dump(info, f, indent=2)
+    for cfg in configs:  # every configuration must have measured every shape
+        for sname in shape_names:
+            if not any(r["config"] == cfg[0] and r["shape"] == sname and "rms" in r for r in rows):
+                failures.append(f"{cfg[0]} on {sname}: no metrics")
     if failures:
         print("run_accuracy: failures:\n  " + "\n  ".join(failures), file=sys.stderr)
         return 1
+    print(f"run_accuracy: {len(rows)} meshes measured; wrote {os.path.join(a.out, 'results.csv')}, results.md, "
+          "pareto_rms.png, pareto_normal.png")
+    if missing and a.require_peers:
+        print(f"run_accuracy: skipped: peer(s) missing: {', '.join(missing)} (pip install pysplashsurf; "
+              "apt-get install libopenvdb-tools)", file=sys.stderr)
+        return SKIP
     return 0
 
 
@@ -293,6 +329,7 @@ def tool_versions(tools):
 
 
 FIELDS = ["shape", "seed", "particles", "config", "kind", "voxel_r", "time_s", "time_min_s", "time_runs",
+          "time_no_ls_s", "near_surface",
           "rms", "bias", "roughness", "p99", "max", "normal_rms_deg", "normal_p99_deg", "volume_error",
           "area_error", "uncovered", "closed", "manifold", "oriented", "flipped", "components", "euler", "genus",
           "boundary_edges", "nonmanifold_edges", "flatness", "edge_inset", "edge_radius", "thickness_ratio",

@@ -1,0 +1,46 @@
+"""Load one frame of our particle cache as Houdini points (P, v, id, pscale): a Python SOP.
+
+Python SOP (no input), a string parameter "cachefile" = $HIP/cache/fluid.$F4.h5part, Code:
+    import hou, hou_load_cache
+    hou_load_cache.load_into(hou.pwd().geometry(), hou.pwd().evalParm("cachefile"))
+Also reads multi-step files: load_into(geo, "sim.h5part", frame=hou.intFrame()).
+Detail attributes: particle_radius, cache_frame, cache_time, scene.
+NOT RUN here (no Houdini); the reader it calls, aniso_houdini.cache_io.read_cache, is tested.
+"""
+import os
+
+import numpy as np
+
+import hou
+from aniso_houdini import cache_io
+
+
+def load_into(geo, path, frame=None):
+    if not os.path.isfile(path):
+        raise hou.NodeError(f"no particle cache {path}")
+    try:
+        c = cache_io.read_cache(path, frame)
+    except (OSError, ValueError, KeyError) as e:
+        raise hou.NodeError(f"{path}: {e}")
+    n = len(c["P"])
+    geo.clear()
+    geo.createPoints([(0.0, 0.0, 0.0)] * n)        # then all values at once, from buffers
+    geo.setPointFloatAttribValuesFromString("P", c["P"].astype(np.float32).tobytes(),
+                                            float_type=hou.numericData.Float32)
+    if c["v"] is not None:
+        geo.addAttrib(hou.attribType.Point, "v", (0.0, 0.0, 0.0))
+        geo.setPointFloatAttribValuesFromString("v", c["v"].astype(np.float32).tobytes(),
+                                                float_type=hou.numericData.Float32)
+    if c["id"] is not None:
+        geo.addAttrib(hou.attribType.Point, "id", 0)
+        geo.setPointIntAttribValuesFromString("id", c["id"].astype(np.int32).tobytes(),
+                                              int_type=hou.numericData.Int32)
+    if c["pscale"] is not None:
+        geo.addAttrib(hou.attribType.Point, "pscale", 1.0)
+        geo.setPointFloatAttribValuesFromString("pscale", c["pscale"].astype(np.float32).tobytes(),
+                                                float_type=hou.numericData.Float32)
+    for name, value in (("particle_radius", c["radius"]), ("cache_frame", c["frame"]),
+                        ("cache_time", c["time"]), ("scene", c["scene"])):
+        if value is not None:
+            geo.addAttrib(hou.attribType.Global, name, value)
+    return n

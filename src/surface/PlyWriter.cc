@@ -1,0 +1,66 @@
+#include "cache/AtomicFile.h"
+#include "core/Errors.h"
+#include "surface/Mesh.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace aniso {
+
+namespace {
+// PLY binary_little_endian: this program's host byte order is checked below.
+bool hostIsLittleEndian() {
+    const std::uint16_t one = 1;
+    std::uint8_t first;
+    std::memcpy(&first, &one, 1);
+    return first == 1;
+}
+}  // namespace
+
+void writePly(const TriangleMesh& mesh, const std::string& path) {
+    if (!hostIsLittleEndian()) throw OutputError(path + ": PLY output needs a little-endian host");
+    const bool withNormals = mesh.normals.size() == mesh.vertices.size();
+    const bool withVelocity = mesh.velocities.size() == mesh.vertices.size() && !mesh.vertices.empty();
+    std::string header = "ply\nformat binary_little_endian 1.0\ncomment vdb_aniso_mesh: world units, velocity in units/s\n";
+    header += "element vertex " + std::to_string(mesh.vertices.size()) + "\n";
+    header += "property float x\nproperty float y\nproperty float z\n";
+    if (withNormals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+    if (withVelocity) header += "property float vx\nproperty float vy\nproperty float vz\n";
+    header += "element face " + std::to_string(mesh.triangles.size()) + "\n";
+    header += "property list uchar uint vertex_indices\nend_header\n";
+
+    const std::size_t floatsPerVertex = 3 + (withNormals ? 3 : 0) + (withVelocity ? 3 : 0);
+    std::vector<float> vertexData;
+    vertexData.reserve(mesh.vertices.size() * floatsPerVertex);
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+        for (int a = 0; a < 3; ++a) vertexData.push_back(mesh.vertices[i][a]);
+        if (withNormals) for (int a = 0; a < 3; ++a) vertexData.push_back(mesh.normals[i][a]);
+        if (withVelocity) for (int a = 0; a < 3; ++a) vertexData.push_back(mesh.velocities[i][a]);
+    }
+    std::vector<unsigned char> faceData(mesh.triangles.size() * 13);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        unsigned char* p = faceData.data() + 13 * t;
+        p[0] = 3;
+        for (int k = 0; k < 3; ++k) {
+            if (mesh.triangles[t][k] >= mesh.vertices.size())
+                throw OutputError(path + ": triangle " + std::to_string(t) + " names a vertex out of range");
+            std::memcpy(p + 1 + 4 * k, &mesh.triangles[t][k], 4);
+        }
+    }
+
+    ensureParentDirectory(path);
+    AtomicFile out(path);
+    std::FILE* f = std::fopen(out.tempPath().c_str(), "wb");
+    if (!f) throw OutputError(path + ": cannot create " + out.tempPath());
+    bool ok = std::fwrite(header.data(), 1, header.size(), f) == header.size();
+    ok = ok && std::fwrite(vertexData.data(), sizeof(float), vertexData.size(), f) == vertexData.size();
+    ok = ok && std::fwrite(faceData.data(), 1, faceData.size(), f) == faceData.size();
+    ok = (std::fclose(f) == 0) && ok;
+    if (!ok) throw OutputError(path + ": write failed (disk full?)");
+    out.commit();
+}
+
+}  // namespace aniso

@@ -1,0 +1,254 @@
+// Hard scenes through the whole pipeline (the one OpenVDB-including hard-case source): finite
+// output, no NaN in any grid, a sensible mesh. Sheet and line, droplets below N_eps, piles of
+// duplicates, a dense clump, scenes far from the origin, tiny and huge scales, the memory guard.
+#include "core/Errors.h"
+#include "core/ResourceUsage.h"
+#include "support/Lattice.h"
+#include "support/MeshMetrics.h"
+#include "surface/CubicSpline.h"
+#include "vdb/SurfaceGrids.h"
+#include "vdb/SurfacePipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+using namespace aniso;
+
+namespace {
+
+constexpr double kR = 0.025;
+
+SurfaceResult reconstruct(const ParticleFrame& f, SurfaceMethod m = SurfaceMethod::Wang, double r = kR,
+                          double maxVoxels = 2e9, double voxelInRadii = 0.5) {
+    SurfaceSettings s;
+    s.method = m;
+    s.maxVoxels = maxVoxels;
+    s.voxelSize = Length{voxelInRadii, true};
+    StageTimer t;
+    return reconstructSurface(f, resolveSettings(s, r), t);
+}
+
+ParticleFrame frameOf(std::vector<Vec3d> p, double r = kR) {
+    ParticleFrame f;
+    f.particle_radius = r;
+    f.position = std::move(p);
+    return f;
+}
+
+/// Every active and inactive value of both grids is finite; the mesh's vertices and normals too.
+void expectFinite(const SurfaceResult& res, const std::string& what) {
+    for (const openvdb::FloatGrid::Ptr& g : {res.grids->density, res.grids->surface}) {
+        if (!g) continue;
+        std::size_t bad = 0;
+        for (auto it = g->cbeginValueAll(); it; ++it) bad += !std::isfinite(*it);
+        EXPECT_EQ(bad, 0u) << what << ": non-finite values in grid " << g->getName();
+    }
+    std::size_t bad = 0;
+    for (const auto& v : res.mesh.vertices) bad += !v.allFinite();
+    for (const auto& n : res.mesh.normals) bad += !n.allFinite();
+    EXPECT_EQ(bad, 0u) << what << ": non-finite mesh vertices or normals";
+}
+
+double volumeInR3(const SurfaceResult& res, double r = kR) { return shapes::signedVolume(res.mesh) / (r * r * r); }
+
+}  // namespace
+
+// A sheet one particle thick stays a closed thin surface (both faces), for the anisotropic methods.
+TEST(HardPipeline, SheetIsAClosedThinSurface) {
+    std::vector<Vec3d> p;
+    for (int i = -12; i <= 12; ++i)
+        for (int j = -12; j <= 12; ++j) p.emplace_back(i * 2 * kR, j * 2 * kR, 0.0);
+    for (SurfaceMethod m : {SurfaceMethod::Wang, SurfaceMethod::YuTurk, SurfaceMethod::Isotropic}) {
+        const SurfaceResult res = reconstruct(frameOf(p), m);
+        expectFinite(res, methodName(m));
+        EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
+        EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
+        double maxZ = 0, sumZ = 0;
+        std::size_t top = 0;
+        for (const auto& v : res.mesh.vertices) {
+            maxZ = std::max(maxZ, double(std::fabs(v.z())));
+            if (std::fabs(v.x()) < 15 * kR && std::fabs(v.y()) < 15 * kR && v.z() > 0) sumZ += v.z(), ++top;
+        }
+        std::printf("[ sheet ] %-10s half thickness %.2f r (max %.2f r), volume %.0f r^3 (%zu particles x 8 r^3 = %zu)\n",
+                    methodName(m), top ? sumZ / top / kR : 0.0, maxZ / kR, volumeInR3(res), p.size(), 8 * p.size());
+        ASSERT_GT(top, 0u);
+        EXPECT_GT(sumZ / top, 0.3 * kR) << methodName(m);  // thin, but not collapsed
+        EXPECT_LT(maxZ, 4.0 * kR) << methodName(m);
+    }
+}
+
+// A line of particles gives a closed tube.
+TEST(HardPipeline, LineIsAClosedTube) {
+    std::vector<Vec3d> p;
+    for (int i = 0; i < 40; ++i) p.emplace_back(i * 2 * kR, 0.0, 0.0);
+    for (SurfaceMethod m : {SurfaceMethod::Wang, SurfaceMethod::YuTurk}) {
+        const SurfaceResult res = reconstruct(frameOf(p), m);
+        expectFinite(res, methodName(m));
+        EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
+        EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
+        double maxRadial = 0;
+        for (const auto& v : res.mesh.vertices) maxRadial = std::max(maxRadial, std::hypot(double(v.y()), double(v.z())));
+        std::printf("[ line ] %-10s tube radius up to %.2f r, volume %.0f r^3\n", methodName(m), maxRadial / kR, volumeInR3(res));
+        EXPECT_LT(maxRadial, 2.0 * kR);
+        EXPECT_GT(maxRadial, 0.5 * kR);
+    }
+}
+
+// Below N_eps: isotropic kernels of radius k_n h = 2 r. A single particle is a droplet whose
+// volume is its own (2r)^3 to 15 %; a pair and a small cluster one closed droplet each.
+TEST(HardPipeline, DropletsBelowNepsHaveTheRightSize) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.5 * kR, 1.5 * kR);
+    std::vector<Vec3d> cluster;
+    for (int i = 0; i < 10; ++i) cluster.emplace_back(u(rng), u(rng), u(rng));
+    struct Case { const char* name; std::vector<Vec3d> p; double lo, hi; };
+    const Case cases[] = {
+        {"single", {Vec3d(0.31, -0.17, 0.05)}, 0.85, 1.15},
+        {"pair", {Vec3d::Zero(), Vec3d(2 * kR, 0, 0)}, 0.8, 1.5},
+        {"cluster of 10", cluster, 0.5, 2.0},
+    };
+    for (const Case& c : cases) {
+        const SurfaceResult res = reconstruct(frameOf(c.p));
+        expectFinite(res, c.name);
+        EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << c.name;
+        EXPECT_EQ(shapes::componentCount(res.mesh), 1) << c.name;
+        const double ratio = volumeInR3(res) / (8.0 * double(c.p.size()));
+        std::printf("[ droplet ] %-14s volume / (N (2r)^3) = %.3f\n", c.name, ratio);
+        EXPECT_GT(ratio, c.lo) << c.name;
+        EXPECT_LT(ratio, c.hi) << c.name;
+    }
+}
+
+// Piles of coincident duplicates, and 10,000 particles within one spacing.
+TEST(HardPipeline, DuplicatesAndDenseClump) {
+    const Vec3d at(0.4, 0.1, -0.2);
+    const SurfaceResult pile = reconstruct(frameOf(std::vector<Vec3d>(1000, at)));
+    expectFinite(pile, "pile");
+    EXPECT_TRUE(shapes::isClosedManifold(pile.mesh));
+    EXPECT_EQ(shapes::componentCount(pile.mesh), 1);
+    for (const auto& v : pile.mesh.vertices) EXPECT_LT((v.cast<double>() - at).norm(), 2.01 * kR);  // k_n h
+
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0, 2 * kR);
+    std::vector<Vec3d> p;
+    for (int i = 0; i < 10000; ++i) p.emplace_back(u(rng), u(rng), u(rng));
+    const double before = currentMemoryMiB();
+    const auto t0 = std::chrono::steady_clock::now();
+    const SurfaceResult clump = reconstruct(frameOf(p));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("[ clump ] 10,000 particles in one spacing: %.2f s, peak memory +%.0f MiB, %zu triangles\n", seconds,
+                peakMemoryMiB() - before, clump.mesh.triangles.size());
+    expectFinite(clump, "clump");
+    EXPECT_TRUE(shapes::isClosedManifold(clump.mesh));
+    EXPECT_LT(seconds, 30.0);
+    EXPECT_LT(peakMemoryMiB() - before, 400.0);
+}
+
+// Far from the origin: the scene shifted by 1e5 and 1e7 (whole voxels) gives the same level set
+// in index space, and the mesh up to float32 vertex precision at the shift. Positions are
+// float32-rounded at 1e5 (the cache's float32: ulp 0.0078 = 0.31 r, compared with the origin
+// scene made of the same rounded offsets); at 1e7 float32 cannot hold the scene (ulp 1 = 40 r:
+// the command refuses it, HardPrecision in test_BadFiles.cc), so there positions are float64.
+// Beyond 2^31 voxels from the origin, a clear error names the 32-bit VDB index limit.
+TEST(HardPipeline, FarFromTheOrigin) {
+    ParticleFrame base = shapes::latticeFrame(kR, 6, [](const Vec3d& q) { return q.norm() <= 5 * 2 * kR + 1e-9; });
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> j(-0.1 * kR, 0.1 * kR);
+    for (auto& q : base.position) q += Vec3d(j(rng), j(rng), j(rng));
+    for (double shift : {1e5, 1e7}) {
+        const Vec3d offset(shift, -shift, 0.5 * shift);  // whole voxels: 0.0125 divides each
+        ParticleFrame far = base, near = base;
+        for (std::size_t i = 0; i < base.size(); ++i) {
+            Vec3d q = base.position[i] + offset;
+            if (shift < 1e6) q = q.cast<float>().cast<double>();  // the float32 cache
+            far.position[i] = q;
+            near.position[i] = q - offset;  // exact in double
+        }
+        far.position_is_double = shift > 1e6;
+        const SurfaceResult a = reconstruct(near), b = reconstruct(far);
+        expectFinite(b, "far");
+        EXPECT_EQ(a.activeVoxels, b.activeVoxels) << shift;
+        EXPECT_EQ(a.mesh.triangles.size(), b.mesh.triangles.size()) << shift;
+        // The level sets agree voxel by voxel in index space.
+        const openvdb::Coord d(int(std::lround(offset.x() / (0.5 * kR))), int(std::lround(offset.y() / (0.5 * kR))),
+                               int(std::lround(offset.z() / (0.5 * kR))));
+        auto acc = b.grids->surface->getConstAccessor();
+        double maxDiff = 0;
+        for (auto it = a.grids->surface->cbeginValueOn(); it; ++it)
+            maxDiff = std::max(maxDiff, double(std::fabs(*it - acc.getValue(it.getCoord() + d))));
+        const double vertexUlp = std::ldexp(1.0, std::ilogb(shift) - 23);
+        double maxVertex = 0;
+        if (a.mesh.vertices.size() == b.mesh.vertices.size())
+            for (std::size_t i = 0; i < a.mesh.vertices.size(); ++i)
+                maxVertex = std::max(maxVertex, (b.mesh.vertices[i].cast<double>() - offset -
+                                                 a.mesh.vertices[i].cast<double>()).norm());
+        std::printf("[ far ] shift %.0e: level set differs by %.2e (world units), vertices by %.3g (float32 ulp %.3g)\n",
+                    shift, maxDiff, maxVertex, vertexUlp);
+        EXPECT_LT(maxDiff, 1e-3 * kR) << shift;
+        EXPECT_LE(maxVertex, 2 * vertexUlp) << shift;
+    }
+    // 1e8 / 0.0125 = 8e9 voxels > 2^31: refused with the limit named, before any grid exists.
+    ParticleFrame beyond = base;
+    for (auto& q : beyond.position) q += Vec3d(1e8, 0, 0);
+    beyond.position_is_double = true;
+    try {
+        reconstruct(beyond);
+        ADD_FAILURE() << "no error beyond the index range";
+    } catch (const UsageError& e) {
+        EXPECT_NE(std::string(e.what()).find("32-bit VDB index range"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("2^31"), std::string::npos) << e.what();
+    }
+}
+
+// Radius 1e-5 and 1e3 give the mesh of radius 1, scaled.
+TEST(HardPipeline, TinyAndHugeScalesGiveTheSameMesh) {
+    ParticleFrame unit = shapes::paperSphere(1.0);
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> j(-0.1, 0.1);
+    for (auto& q : unit.position) q += Vec3d(j(rng), j(rng), j(rng));
+    const SurfaceResult ref = reconstruct(unit, SurfaceMethod::Wang, 1.0);
+    ASSERT_TRUE(shapes::isClosedManifold(ref.mesh));
+    for (double r : {1e-5, 1e3}) {
+        ParticleFrame f = unit;
+        f.particle_radius = r;
+        for (auto& q : f.position) q *= r;
+        const SurfaceResult res = reconstruct(f, SurfaceMethod::Wang, r);
+        expectFinite(res, "scale");
+        ASSERT_EQ(res.mesh.vertices.size(), ref.mesh.vertices.size()) << r;
+        ASSERT_EQ(res.mesh.triangles.size(), ref.mesh.triangles.size()) << r;
+        double maxDiff = 0;
+        for (std::size_t i = 0; i < ref.mesh.vertices.size(); ++i)
+            maxDiff = std::max(maxDiff, (res.mesh.vertices[i].cast<double>() / r - ref.mesh.vertices[i].cast<double>()).norm());
+        std::printf("[ scale ] r = %g: vertices / r differ from r = 1 by %.2e r\n", r, maxDiff);
+        EXPECT_LT(maxDiff, 1e-3);
+        EXPECT_NEAR(volumeInR3(res, r) / volumeInR3(ref, 1.0), 1.0, 1e-4);
+    }
+}
+
+// A voxel size far too small, or a --max-voxels below the need: UsageError before the grid is
+// allocated, quickly, without a memory spike.
+TEST(HardPipeline, MemoryGuardRefusesBeforeAllocating) {
+    const ParticleFrame f = shapes::paperCube(kR);
+    const double before = currentMemoryMiB();
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        reconstruct(f, SurfaceMethod::Wang, kR, 2e9, 1e-4);  // voxel 1e-4 r: ~1e18 voxels
+        ADD_FAILURE() << "tiny voxel accepted";
+    } catch (const UsageError& e) {
+        EXPECT_NE(std::string(e.what()).find("--voxel-size"), std::string::npos) << e.what();
+    }
+    try {
+        reconstruct(f, SurfaceMethod::Wang, kR, 1e4);
+        ADD_FAILURE() << "--max-voxels 1e4 accepted";
+    } catch (const UsageError& e) {
+        EXPECT_NE(std::string(e.what()).find("--max-voxels"), std::string::npos) << e.what();
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("[ guard ] refused in %.3f s, peak memory +%.0f MiB\n", seconds, peakMemoryMiB() - before);
+    EXPECT_LT(seconds, 5.0);
+    EXPECT_LT(peakMemoryMiB() - before, 200.0);
+}

@@ -1,0 +1,211 @@
+#!/usr/bin/env python3
+"""Tests of houdini_examples/aniso_houdini (the Houdini-free part of the Houdini examples):
+fake point arrays -> cache -> tools/h5part_check.py, h5py, aniso_convert and vdb_aniso_mesh.
+
+  test_aniso_houdini.py [--convert ANISO_CONVERT] [--mesher VDB_ANISO_MESH] --work DIR
+Tests that need a binary skip without it. Exit 77 (ctest SKIP) without h5py/numpy.
+"""
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+try:
+    import h5py
+    import numpy as np
+except ImportError as e:
+    print(f"SKIP: needs h5py and numpy ({e})")
+    sys.exit(77)
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+EXAMPLES = os.path.join(ROOT, "houdini_examples")
+sys.path.insert(0, EXAMPLES)
+from aniso_houdini import cache_io, mesher  # noqa: E402
+
+ARGS = None
+
+
+def fake_points(n=400, seed=1):
+    """A 'Houdini' block of points on a jittered lattice (spacing 0.02 = 2 x radius 0.01)."""
+    rng = np.random.default_rng(seed)
+    g = np.stack(np.meshgrid(*[np.arange(8)] * 3, indexing="ij"), -1).reshape(-1, 3)[:n]
+    P = g * 0.02 + rng.normal(0, 0.001, (len(g), 3))
+    v = rng.normal(0, 1, (len(g), 3))
+    return P, v, np.arange(len(g)) + 100, np.full(len(g), 0.01)
+
+
+def h5part_check(*paths):
+    return subprocess.run([sys.executable, os.path.join(ROOT, "tools", "h5part_check.py"), *paths],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+class Work(unittest.TestCase):
+    def setUp(self):
+        self.dir = os.path.join(ARGS.work, self.id().split(".")[-1])
+        shutil.rmtree(self.dir, ignore_errors=True)
+        os.makedirs(self.dir)
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+
+class Radius(unittest.TestCase):
+    def test_median_of_positive_finite_pscale(self):
+        self.assertEqual(cache_io.radius_from_pscale([0.01, 0.01, 0.02, 0.5, 0.01]), 0.01)
+        self.assertEqual(cache_io.radius_from_pscale([0.0, -1, float("nan"), 0.02, 0.04]), 0.03)
+        self.assertIsNone(cache_io.radius_from_pscale(None))
+        self.assertIsNone(cache_io.radius_from_pscale([0.0, float("inf")]))
+
+
+class Write(Work):
+    def test_layout_full_attributes(self):
+        P, v, ids, ps = fake_points()
+        ps[:10] = 0.005                                   # a few smaller splash points
+        out = self.path("fluid.0012.h5part")
+        r = cache_io.write_cache(out, P, v=v, ids=ids, pscale=ps, frame=12, fps=24, scene="shot010")
+        self.assertEqual(r, 0.01)                         # median, not mean
+        chk = h5part_check(out)
+        self.assertEqual(chk.returncode, 0, chk.stdout)
+        with h5py.File(out, "r") as f:
+            self.assertEqual(list(f), ["Step#0"])
+            self.assertEqual(f.attrs["particle_radius"], 0.01)
+            self.assertEqual(f.attrs["fps"], 24.0)
+            s = f["Step#0"]
+            self.assertEqual(s.attrs["TimeValue"].dtype, np.float64)
+            self.assertAlmostEqual(float(s.attrs["TimeValue"]), 11 / 24)   # (frame - 1) / fps
+            self.assertEqual(int(s.attrs["frame"]), 12)
+            self.assertEqual({s[a].dtype for a in "xyz"}, {np.dtype(np.float32)})
+            self.assertEqual(s["id"].dtype, np.int64)
+            self.assertEqual(s["velocity_2"].dtype, np.float32)
+            self.assertEqual(s["pscale"].dtype, np.float64)       # varying pscale kept per point
+            self.assertFalse([k for k in s.attrs if k.lower().startswith("time") and k != "TimeValue"])
+        c = cache_io.read_cache(out)
+        np.testing.assert_allclose(c["P"], P, atol=1e-6)
+        np.testing.assert_allclose(c["v"], v, atol=1e-6)
+        np.testing.assert_array_equal(c["id"], ids)
+        np.testing.assert_array_equal(c["pscale"], ps)
+        self.assertEqual((c["frame"], c["scene"]), (12, "shot010"))
+        self.assertEqual(os.listdir(self.dir), ["fluid.0012.h5part"])     # no temporary left
+
+    def test_missing_v_id_and_constant_pscale(self):
+        P, _, _, ps = fake_points()
+        out = self.path("pts.h5part")
+        cache_io.write_cache(out, P, pscale=ps, frame=3)
+        self.assertEqual(h5part_check(out).returncode, 0)
+        with h5py.File(out, "r") as f:
+            self.assertEqual(sorted(f["Step#0"]), ["x", "y", "z"])   # no v, id, constant pscale
+        c = cache_io.read_cache(out)
+        self.assertIsNone(c["v"])
+        self.assertIsNone(c["id"])
+        np.testing.assert_array_equal(c["pscale"], np.full(len(P), 0.01))   # from the radius
+
+    def test_no_pscale_no_radius(self):
+        out = self.path("nor.h5part")
+        self.assertIsNone(cache_io.write_cache(out, fake_points()[0]))
+        with h5py.File(out, "r") as f:
+            self.assertNotIn("particle_radius", f.attrs)
+        self.assertIsNone(cache_io.read_cache(out)["pscale"])
+
+    def test_refused_before_writing(self):
+        P, v, ids, _ = fake_points()
+        out = self.path("bad.h5part")
+        for kwargs in ({"v": v[:5]}, {"ids": ids[:5]}):
+            with self.assertRaises(ValueError):
+                cache_io.write_cache(out, P, **kwargs)
+        P[3, 1] = np.nan
+        with self.assertRaises(ValueError):
+            cache_io.write_cache(out, P)
+        self.assertEqual(os.listdir(self.dir), [])                     # nothing, no temporary
+
+    def test_read_multistep_by_frame_attribute(self):
+        out = self.path("multi.h5part")
+        with h5py.File(out, "w") as f:
+            for k, fr in enumerate((10, 11)):
+                s = f.create_group(f"Step#{k}")
+                s.attrs["TimeValue"] = float(k)
+                s.attrs["frame"] = fr
+                for a in "xyz":
+                    s[a] = np.full(3 + k, fr, dtype=np.float64)
+        self.assertEqual(len(cache_io.read_cache(out, 11)["P"]), 4)
+        with self.assertRaises(ValueError):
+            cache_io.read_cache(out, 12)
+
+
+class Mesher(Work):
+    def test_expand_and_command(self):
+        self.assertEqual(mesher.expand("a.$F4.b.####.%03d", 7), "a.0007.b.0007.007")
+        argv = mesher.mesh_command("c.$F4.h5part", 7, vdb="m.$F4.vdb", exe="/x/vdb_aniso_mesh",
+                                   extra="--voxel-size 0.5r", skip_existing=True)
+        self.assertEqual(argv, ["/x/vdb_aniso_mesh", "c.$F4.h5part", "--frame", "7", "--threads", "0", "-q",
+                                "--vdb", "m.$F4.vdb", "--skip-existing", "--voxel-size", "0.5r"])
+        with self.assertRaises(ValueError):
+            mesher.mesh_command("c.$F4.h5part", None, obj="m.obj")
+        with self.assertRaises(ValueError):
+            mesher.mesh_command("c.h5part", 1)
+
+    def test_aniso_convert_reads_export_and_we_read_its_output(self):
+        if not ARGS.convert:
+            self.skipTest("no aniso_convert")
+        P, v, ids, ps = fake_points()
+        src, dst = self.path("houdini.0005.h5part"), self.path("converted.h5part")
+        cache_io.write_cache(src, P, v=v, ids=ids, pscale=ps, frame=5, fps=25)
+        p = subprocess.run([ARGS.convert, src, dst], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.assertEqual(p.returncode, 0, p.stdout)
+        self.assertIn(f"{len(P)} particles, radius 0.01", p.stdout)
+        self.assertEqual(h5part_check(dst).returncode, 0)
+        c = cache_io.read_cache(dst)                          # the C++ writer's file, our reader
+        np.testing.assert_allclose(c["P"], P, atol=1e-6)
+        np.testing.assert_array_equal(c["id"], ids)
+        self.assertEqual((c["frame"], c["radius"]), (5, 0.01))
+
+    def test_mesh_exported_frames(self):
+        if not ARGS.mesher:
+            self.skipTest("no vdb_aniso_mesh")
+        P, v, ids, ps = fake_points()
+        for f in (1, 2):
+            cache_io.write_cache(self.path(f"fluid.{f:04d}.h5part"), P + 0.01 * f, v=v, ids=ids, pscale=ps, frame=f)
+        pat = self.path("fluid.$F4.h5part")
+        r = mesher.run_mesher(mesher.mesh_command(pat, 2, vdb=self.path("m/fluid.$F4.vdb"),
+                                                  obj=self.path("m/fluid.$F4.obj"), exe=ARGS.mesher))
+        self.assertTrue(r.ok, r.message)
+        self.assertEqual(r.outputs, [self.path("m/fluid.0002.vdb"), self.path("m/fluid.0002.obj")])
+        self.assertTrue(all(os.path.getsize(o) > 0 for o in r.outputs))
+        # Houdini-expanded paths, no --frame (the SOP's way): the same bytes
+        r2 = mesher.run_mesher(mesher.mesh_command(self.path("fluid.0002.h5part"), obj=self.path("x.obj"),
+                                                   exe=ARGS.mesher))
+        self.assertTrue(r2.ok, r2.message)
+        with open(r2.outputs[0], "rb") as a, open(r.outputs[1], "rb") as b:
+            self.assertEqual(a.read(), b.read())
+        bad = mesher.run_mesher(mesher.mesh_command(pat, 3, obj=self.path("m/fluid.$F4.obj"), exe=ARGS.mesher))
+        self.assertEqual(bad.code, 3)
+        self.assertIn("missing or invalid", bad.message)
+        cache_io.write_cache(self.path("nor.h5part"), P)        # no pscale: the mesher wants --radius
+        nor = mesher.run_mesher(mesher.mesh_command(self.path("nor.h5part"), obj=self.path("n.obj"), exe=ARGS.mesher))
+        self.assertEqual(nor.code, 2, nor.message)
+        ok = mesher.run_mesher(mesher.mesh_command(self.path("nor.h5part"), obj=self.path("n.obj"), radius=0.01,
+                                                   exe=ARGS.mesher))
+        self.assertTrue(ok.ok, ok.message)
+        missing = mesher.run_mesher(mesher.mesh_command("c.h5part", obj="o.obj", exe=self.path("nope")))
+        self.assertEqual(missing.code, 2)
+
+
+class HouScripts(unittest.TestCase):
+    def test_hou_scripts_compile(self):
+        """The hou-side scripts cannot run without Houdini: at least they must be valid Python."""
+        names = [n for n in os.listdir(EXAMPLES) if n.endswith(".py")]
+        self.assertGreaterEqual(len(names), 4)
+        for n in names:
+            with open(os.path.join(EXAMPLES, n)) as f:
+                compile(f.read(), n, "exec")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--convert")
+    ap.add_argument("--mesher")
+    ap.add_argument("--work", required=True)
+    ARGS, rest = ap.parse_known_args()
+    os.makedirs(ARGS.work, exist_ok=True)
+    unittest.main(argv=[sys.argv[0], *rest], verbosity=2)
