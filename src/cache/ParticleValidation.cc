@@ -59,8 +59,9 @@ std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dr
 }
 
 void checkPositionPrecision(const ParticleFrame& frame, double radius, const std::string& path,
-                            double maxUlpInRadii) {
-    if (frame.position_is_double || frame.empty() || !(radius > 0) || !std::isfinite(radius)) return;
+                            double maxUlpInRadii, const char* float32Output) {
+    if ((frame.position_is_double && !float32Output) || frame.empty() || !(radius > 0) || !std::isfinite(radius))
+        return;
     double maxAbs = 0;
     for (const Vec3d& p : frame.position)
         if (p.allFinite()) maxAbs = std::max(maxAbs, p.cwiseAbs().maxCoeff());
@@ -75,6 +76,11 @@ void checkPositionPrecision(const ParticleFrame& frame, double radius, const std
         std::snprintf(b, sizeof b, "%.3g", v);
         return std::string(b);
     };
+    if (float32Output)
+        throw InputError(where + ": " + float32Output + " has float32 coordinates, which at |x| = " + num(maxAbs) +
+                         " are only " + num(ulp) + " apart, " + num(ulp / radius) + " particle radii (limit " +
+                         num(maxUlpInRadii) + " r); move the scene nearer the origin or write only the .vdb "
+                         "(index coordinates, exact)");
     throw InputError(where + ": float32 positions up to |x| = " + num(maxAbs) + " are only " + num(ulp) +
                      " apart (float32 resolution), " + num(ulp / radius) + " particle radii (limit " +
                      num(maxUlpInRadii) + " r); write the cache with float64 positions or move the scene "

@@ -23,8 +23,10 @@ inline constexpr double kMaxFloatUlpInRadii = 0.5;
 /// float32 positions up to |x| = X are only U apart (float32 resolution), more than F particle
 /// radii (limit); write the cache with float64 positions or move the scene nearer the origin`)
 /// when the ulp at the largest |coordinate| exceeds `maxUlpInRadii` radii. Float64 positions,
-/// empty frames and a non-positive radius pass.
+/// empty frames and a non-positive radius pass, unless `float32Output` names an output that
+/// stores float32 coordinates near the particles (an OBJ's vertices): then the same limit holds
+/// for it whatever the input's precision, and the message names that output.
 void checkPositionPrecision(const ParticleFrame& frame, double radius, const std::string& path,
-                            double maxUlpInRadii = kMaxFloatUlpInRadii);
+                            double maxUlpInRadii = kMaxFloatUlpInRadii, const char* float32Output = nullptr);
 
 }  // namespace aniso

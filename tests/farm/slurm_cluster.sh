@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Sourced by the farm tests: a throw-away one-node SLURM cluster on loopback, no munge
 # (config from shared/notes/farm.md). Needs root (slurmd runs jobs as their user).
 #   slurm_start DIR   -> exports SLURM_CONF; returns 77 (ctest SKIP) when SLURM cannot run here
@@ -65,8 +66,7 @@ EOF
   slurmctld -f "$SLURM_CONF" > "$SLURM_DIR/slurmctld.out" 2>&1 \
     && slurmd -f "$SLURM_CONF" > "$SLURM_DIR/slurmd.out" 2>&1 \
     || { echo "SKIP: the SLURM daemons did not start:"; tail -5 "$SLURM_DIR"/*.out "$SLURM_DIR"/*.log 2>/dev/null; return 77; }
-  local i
-  for i in $(seq 100); do   # up to 10 s for the node to come up idle
+  for _ in $(seq 100); do   # up to 10 s for the node to come up idle
     [ "$(sinfo -h -o %t 2>/dev/null)" = "idle" ] && { echo "slurm_cluster: node $host idle (ports $ctld_port, $d_port)"; return 0; }
     sleep 0.1
   done
@@ -86,11 +86,11 @@ slurm_stop() {
   if daemon_pid "$SLURM_DIR/slurmctld.pid" > /dev/null; then
     scancel --full --quiet --user "$(id -un)" 2> /dev/null || true
   fi
-  local pidfile pid i
+  local pidfile pid
   for pidfile in "$SLURM_DIR/slurmd.pid" "$SLURM_DIR/slurmctld.pid"; do
     pid=$(daemon_pid "$pidfile") || continue
     kill "$pid" 2> /dev/null || continue
-    for i in $(seq 50); do kill -0 "$pid" 2> /dev/null || break; sleep 0.1; done
+    for _ in $(seq 50); do kill -0 "$pid" 2> /dev/null || break; sleep 0.1; done
     kill -0 "$pid" 2> /dev/null && kill -9 "$pid" 2> /dev/null
   done
   echo "slurm_cluster: daemons stopped"

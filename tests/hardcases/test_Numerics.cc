@@ -97,7 +97,8 @@ TEST(HardNumerics, LineCovarianceIsRank1AndClamped) {
     s.nEps = 4;  // a line has at most 2 l / d = 8 neighbours: lower N_eps to reach the kernel
     const auto st = statsOf(frameOf(p), s);
     const NeighbourhoodStats& mid = st[20];
-    EXPECT_EQ(mid.neighboursL, 6);  // 2, 4, 6 r on each side (8 r = l is excluded)
+    EXPECT_GE(mid.neighboursL, 6);  // 2, 4, 6 r on each side (8 r = l: in or out by rounding)
+    EXPECT_LE(mid.neighboursL, 8);
     EXPECT_LE(mid.eigenvalues[1], 1e-12 * mid.eigenvalues[0]);
     const Eigen::Vector3d t = kernelStretch(mid, s);
     ASSERT_TRUE(t.allFinite());
@@ -293,9 +294,13 @@ TEST(HardNumerics, FieldIsContinuousUnderTinyPerturbation) {
                         }
                 std::printf("[ continuity ] jitter %.1f r %-9s %-9s: max |dphi| %.2e (phi up to %.2f)\n", jitter,
                             methodName(m), e == EigenSolver::Iterative ? "iterative" : "direct", maxDiff, maxField);
-                if (e == EigenSolver::Iterative) {
-                    EXPECT_LT(maxDiff, 1e-4) << methodName(m) << " jitter " << jitter;
-                }
+                // The kernels are continuous with either solver (measured: 2e-7 both). Wang's
+                // interior fill L_i / N_i is not, on a perfect lattice: N_i counts neighbours at
+                // |x_j - x_i| < h, and with h = 2 spacings whole shells sit at exactly h, so a
+                // 1e-6 r move changes N_i by the rounding of ties (measured 8e-3 in phi ~ 1.4,
+                // deep inside where phi >> iso; the surface does not move). Bounded here.
+                const bool tie = m == SurfaceMethod::Wang && jitter == 0.0;
+                EXPECT_LT(maxDiff, tie ? 2e-2 : 1e-5) << methodName(m) << " jitter " << jitter;
             }
     }
 }
@@ -303,7 +308,10 @@ TEST(HardNumerics, FieldIsContinuousUnderTinyPerturbation) {
 // ---- tiny and huge scales: the same splats up to the scale factor ------------------------------
 
 TEST(HardNumerics, TinyAndHugeScalesGiveTheSameSplatsUpToScale) {
-    const ParticleFrame unit = shapes::paperSphere(1.0);
+    ParticleFrame unit = shapes::paperSphere(1.0);
+    std::mt19937 rng(4);  // jittered: no particle on a cell boundary, where rounding picks the cell
+    std::uniform_real_distribution<double> j(-0.1, 0.1);
+    for (auto& p : unit.position) p += Vec3d(j(rng), j(rng), j(rng));
     for (SurfaceMethod m : {SurfaceMethod::Wang, SurfaceMethod::YuTurk, SurfaceMethod::Isotropic}) {
         const FieldSplats ref = splatsOf(unit, settings(m, 1.0));
         for (double r : {1e-5, 1e3}) {

@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <fstream>
+#include <sstream>
 #include <sys/stat.h>
 
 using namespace aniso;
@@ -126,4 +128,35 @@ TEST(SphRun, UsageErrors) {
     EXPECT_THROW(runSimulation(smallDam(), o), UsageError);
     o.frames = {0};
     EXPECT_THROW(runSimulation(smallDam(), o), UsageError);
+}
+
+// Rigid bodies are part of the checkpoint: a resumed run with a floating block writes the same
+// frames and the same body transforms.
+TEST(SphRun, ResumeWithRigidBody) {
+    const std::string a = sphtest::scratchDir("resume_rigid_a"), b = sphtest::scratchDir("resume_rigid_b");
+    SceneConfig s = loadScene(std::string(ANISO_SOURCE_DIR) + "/scenes/floating_block.json");
+    s.particleRadius = 0.0125;
+    validateScene(s);
+    RunOptions full;
+    full.outPattern = a + "/c.$F4.h5part";
+    full.frames = parseFrameRange("1-5");
+    runSimulation(s, full);
+    RunOptions part = full;
+    part.outPattern = b + "/c.$F4.h5part";
+    part.frames = parseFrameRange("1-3");
+    runSimulation(s, part);
+    part.frames = full.frames;
+    part.resume = true;
+    EXPECT_EQ(runSimulation(s, part).resumedFrom, 3);
+    for (int f = 4; f <= 5; ++f) {
+        const ParticleFrame x = readH5PartStep(expandFramePattern(full.outPattern, f));
+        const ParticleFrame y = readH5PartStep(expandFramePattern(part.outPattern, f));
+        EXPECT_EQ(x.position, y.position) << f;
+        std::ifstream ra(expandFramePattern(full.outPattern, f) + ".rigid.json"), rb(expandFramePattern(part.outPattern, f) + ".rigid.json");
+        std::stringstream sa, sb;
+        sa << ra.rdbuf();
+        sb << rb.rdbuf();
+        EXPECT_FALSE(sa.str().empty());
+        EXPECT_EQ(sa.str(), sb.str()) << f;
+    }
 }

@@ -165,6 +165,9 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.particles = frame.size();
     const ResolvedSettings settings = resolve(frame);
     checkPositionPrecision(frame, settings.particleRadius, paths.input);  // float32 far from the origin
+    if (!paths.obj.empty())  // OBJ vertices are float32 whatever the input
+        checkPositionPrecision(frame, settings.particleRadius, paths.input, kMaxFloatUlpInRadii,
+                               ("the OBJ output " + paths.obj).c_str());
     record.particleRadius = settings.particleRadius;
     record.voxelSize = settings.voxelSize;
     if (frame.empty() && !quiet())

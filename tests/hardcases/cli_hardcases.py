@@ -1,0 +1,324 @@
+#!/usr/bin/env python3
+"""Hard cases of the vdb_aniso_mesh command (issue 5), registered with ctest by CMakeLists.txt.
+
+    cli_hardcases.py --exe vdb_aniso_mesh --maker make_test_cache --work DIR TEST
+
+Complements tests/tools/cli_test.py (which already covers: usage errors incl. --eta < 1 and a
+negative --voxel-size, a missing input file and frame, NaN positions with and without
+--drop-invalid, missing frames in a range with --continue-on-error, an empty --skip-existing
+output, output == input, SIGINT). Here: every kind of bad cache through the command (exit 3,
+message naming file and frame), the remaining parameter ranges, the memory guard, float32 far
+from the origin, SIGKILL during writes, --skip-existing on truncated outputs, the input never
+modified, output paths that are the input by a pattern, a symlink or a hard link.
+Caches other than lattices are written with h5py; without it those cases are skipped (said so).
+"""
+import argparse
+import hashlib
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+
+class Failure(Exception):
+    pass
+
+
+def check(condition, message):
+    if not condition:
+        raise Failure(message)
+
+
+try:
+    import h5py
+    import numpy as np
+except ImportError:  # pragma: no cover
+    h5py = None
+
+
+class Context:
+    def __init__(self, args):
+        self.exe = os.path.abspath(args.exe)
+        self.maker = os.path.abspath(args.maker)
+        self.work = os.path.abspath(args.work)
+
+    def path(self, *parts):
+        return os.path.join(self.work, *parts)
+
+    def run(self, *args, expect=None, timeout=300):
+        proc = subprocess.run([self.exe, *args], cwd=self.work, capture_output=True, text=True, timeout=timeout)
+        print(f"$ vdb_aniso_mesh {' '.join(args)}\n-> exit {proc.returncode}")
+        if proc.stderr.strip():
+            print("stderr:", proc.stderr[:2000])
+        if expect is not None:
+            check(proc.returncode == expect, f"exit code {proc.returncode}, expected {expect}")
+        return proc
+
+    def cache(self, name, *options):
+        path = self.path(name)
+        subprocess.run([self.maker, path, *options], check=True)
+        return path
+
+
+def need_h5py():
+    if h5py is None:
+        print("SKIPPED parts: h5py not installed (pip install h5py numpy)")
+        return False
+    return True
+
+
+def lattice(n=10, spacing=0.05):
+    g = np.arange(n) * spacing
+    x, y, z = np.meshgrid(g, g, g, indexing="ij")
+    return x.ravel(), y.ravel(), z.ravel()
+
+
+def write_h5(path, step=None, root_attrs=None, dtype="f4", offset=0.0, layout="xyz"):
+    """An H5Part-like file; `step` maps names to arrays (default: a 10^3 lattice)."""
+    with h5py.File(path, "w") as f:
+        for k, v in (root_attrs if root_attrs is not None else {"particle_radius": 0.025}).items():
+            f.attrs[k] = v
+        g = f.create_group("Step#0")
+        g.attrs["TimeValue"] = 0.0
+        g.attrs["frame"] = np.int64(3)
+        if step is None:
+            x, y, z = lattice()
+            step = {"x": (x + offset).astype(dtype), "y": (y - offset).astype(dtype), "z": (z + offset / 2).astype(dtype)}
+        for name, values in step.items():
+            g.create_dataset(name, data=values)
+    return path
+
+
+def sha(path):
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+# --- tests ---------------------------------------------------------------------------------
+
+def test_bad_inputs(c):
+    """Every bad cache: exit 3, the message names the file, the frame and the problem."""
+    good = c.cache("good.h5part")
+    cases = []  # (name, needle)
+    os.makedirs(c.path("dir.3.h5part"))
+    cases.append(("dir", "is a directory"))
+    open(c.path("empty.3.h5part"), "wb").close()
+    cases.append(("empty", "empty file"))
+    with open(c.path("text.3.h5part"), "w") as f:
+        f.write("x y z\n0 0 0\n")
+    cases.append(("text", "unknown format"))
+    with open(good, "rb") as f:
+        data = f.read()
+    with open(c.path("cut.3.h5part"), "wb") as f:
+        f.write(data[: len(data) // 2])
+    cases.append(("cut", "truncated or corrupt"))
+    if need_h5py():
+        x, y, z = lattice()
+        write_h5(c.path("nodata.3.h5part"), step={"x": x.astype("f4")})
+        cases.append(("nodata", "missing dataset y"))
+        write_h5(c.path("lengths.3.h5part"), step={"x": x.astype("f4"), "y": y[:-1].astype("f4"), "z": z.astype("f4")})
+        cases.append(("lengths", "values but x has"))
+        write_h5(c.path("int.3.h5part"), step={"x": x.astype("i4"), "y": y.astype("i4"), "z": z.astype("i4")})
+        cases.append(("int", "coordinates must be float32 or float64"))
+        write_h5(c.path("twod.3.h5part"), step={"x": np.stack([x, x], 1), "y": y, "z": z})
+        cases.append(("twod", "2-D"))
+        with h5py.File(c.path("nostep.3.h5part"), "w") as f:
+            f.create_group("data")
+        cases.append(("nostep", "neither a Step#0"))
+        x2 = x.astype("f4").copy()
+        x2[5] = np.inf
+        write_h5(c.path("inf.3.h5part"), step={"x": x2, "y": y.astype("f4"), "z": z.astype("f4")})
+        cases.append(("inf", "non-finite"))
+    for name, needle in cases:
+        proc = c.run(f"{name}.$F.h5part", "--frame", "3", "--obj", f"o_{name}.$F.obj", expect=3)
+        check(c.path(f"{name}.3.h5part") in proc.stderr or f"{name}.3.h5part" in proc.stderr,
+              f"{name}: the message does not name the file")
+        check("frame 3" in proc.stderr, f"{name}: the message does not name the frame")
+        check(needle in proc.stderr, f"{name}: the message does not say {needle!r}")
+        check(not os.path.exists(c.path(f"o_{name}.3.obj")), f"{name}: an output was written")
+    if h5py is not None:
+        proc = c.run("inf.$F.h5part", "--frame", "3", "--obj", "inf_ok.obj", "--drop-invalid", expect=0)
+        check("1 invalid dropped" in proc.stderr, "--drop-invalid does not count the Inf particle")
+        # A cache whose radius is zero or negative: not a radius (exit 2, suggests --radius).
+        for value in (0.0, -0.025):
+            write_h5(c.path("rad.h5part"), root_attrs={"particle_radius": value})
+            proc = c.run("rad.h5part", "--obj", "rad.obj", expect=2)
+            check("--radius" in proc.stderr, f"radius {value}: the message does not suggest --radius")
+            c.run("rad.h5part", "--obj", "rad.obj", "--radius", "0.025", "-q", expect=0)
+
+
+def test_bad_parameters(c):
+    cache = c.cache("lattice.h5part")
+    cases = [
+        (["--radius", "0"], "--radius"), (["--radius", "-0.025"], "--radius"),
+        (["--lambda", "1.5"], "--lambda"), (["--lambda", "-0.1"], "--lambda"),
+        (["--voxel-size", "0"], "--voxel-size"), (["--voxel-size", "-0.01"], "--voxel-size"),
+        (["--kernel-radius", "-4r"], "-4r"), (["--neighbour-radius", "0r"], "--neighbour-radius"),
+        (["--kr", "0.5"], "--kr"), (["--kn", "0"], "--kn"), (["--neps", "-1"], "--neps"),
+        (["--adaptivity", "2"], "--adaptivity"), (["--half-width", "0"], "--half-width"),
+        (["--max-voxels", "0"], "--max-voxels"), (["--max-voxels", "-5"], "--max-voxels"),
+        (["--eta", "-1"], "--eta"), (["--iso", "0"], "--iso"), (["--ks", "-1"], "--ks"),
+    ]
+    for extra, needle in cases:
+        proc = c.run(cache, "--obj", "p.obj", *extra, expect=2)
+        check(needle in proc.stderr, f"{extra}: the message does not name {needle!r}")
+    check(not os.path.exists(c.path("p.obj")), "a usage error wrote an output")
+
+
+def test_memory_guard(c):
+    """Too small a voxel or too low a --max-voxels: exit 2 at once, before any allocation."""
+    cache = c.cache("lattice.h5part")
+    start = time.monotonic()
+    proc = c.run(cache, "--obj", "m.obj", "--voxel-size", "0.0001r", expect=2)
+    seconds = time.monotonic() - start
+    peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+    print(f"refused in {seconds:.2f} s, peak memory {peak_mib:.0f} MiB")
+    check("--voxel-size" in proc.stderr, "the message does not suggest a larger --voxel-size")
+    check(seconds < 30 and peak_mib < 1024, "the guard came late (time or memory)")
+    proc = c.run(cache, "--obj", "m.obj", "--max-voxels", "1000", expect=2)
+    check("--max-voxels" in proc.stderr and "1000" in proc.stderr, "the message does not name --max-voxels")
+    check(not os.path.exists(c.path("m.obj")), "an output was written")
+    c.run(cache, "--obj", "m.obj", "--max-voxels", "1e8", "-q", expect=0)
+
+
+def test_far_from_origin(c):
+    if not need_h5py():
+        return
+    write_h5(c.path("near.h5part"))
+    c.run("near.h5part", "--obj", "near.obj", "-q", expect=0)
+    # 1e5 (whole voxels of 0.0125): float32 holds the scene to 0.0078 = 0.31 r: meshed.
+    write_h5(c.path("far5.h5part"), offset=1e5)
+    c.run("far5.h5part", "--obj", "far5.obj", "-q", expect=0)
+    with open(c.path("near.obj")) as a, open(c.path("far5.obj")) as b:
+        ha, hb = a.readline(), b.readline()
+    print("near:", ha.strip(), "| far 1e5:", hb.strip())
+    check(ha.split()[2] != "0" and hb.split()[2] != "0", "empty mesh")
+    # 1e7 in float32: 1 unit apart = 40 r: refused with the limit named.
+    write_h5(c.path("far7.h5part"), offset=1e7)
+    proc = c.run("far7.h5part", "--obj", "far7.obj", expect=3)
+    for word in ("far7.h5part", "float32", "limit 0.5 r", "float64"):
+        check(word in proc.stderr, f"1e7 float32: the message does not say {word!r}")
+    # 1e7 in float64 into a .vdb (index space: exact): meshed. Into an OBJ (float32 vertices): refused.
+    write_h5(c.path("far7d.h5part"), offset=1e7, dtype="f8")
+    c.run("far7d.h5part", "--vdb", "far7d.vdb", "-q", expect=0)
+    proc = c.run("far7d.h5part", "--obj", "far7d.obj", expect=3)
+    check("OBJ" in proc.stderr and "float32" in proc.stderr, "OBJ at 1e7: the limit is not named")
+    # 1e8 / 0.0125 = 8e9 voxels > 2^31: the 32-bit VDB index limit is named.
+    write_h5(c.path("far8d.h5part"), offset=1e8, dtype="f8")
+    proc = c.run("far8d.h5part", "--vdb", "far8d.vdb", expect=2)
+    check("32-bit VDB index range" in proc.stderr, "1e8: the index limit is not named")
+
+
+def test_kill_during_write(c):
+    """SIGKILL at many moments: each output is the old file or the complete new one."""
+    big = c.cache("big.h5part", "--n", "36")      # 46,656 particles: writes take a while
+    small = c.cache("small.h5part", "--n", "4")
+    c.run(big, "--obj", "ref.obj", "--vdb", "ref.vdb", "--density", "-q", expect=0)
+    ref = {"obj": sha(c.path("ref.obj")), "vdb": sha(c.path("ref.vdb"))}
+    start = time.monotonic()
+    c.run(big, "--obj", "t.obj", "--vdb", "t.vdb", "--density", "-q", expect=0)
+    total = time.monotonic() - start
+    print(f"one full run: {total:.2f} s")
+    outcomes = {"old": 0, "new": 0}
+    for k in range(14):
+        c.run(small, "--obj", "out.obj", "--vdb", "out.vdb", "--density", "-q", expect=0)
+        old = {"obj": sha(c.path("out.obj")), "vdb": sha(c.path("out.vdb"))}
+        proc = subprocess.Popen([c.exe, big, "--obj", "out.obj", "--vdb", "out.vdb", "--density", "-q"], cwd=c.work)
+        time.sleep(total * (0.35 + 0.65 * k / 13))  # the later half of the run: the writes
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        for kind in ("obj", "vdb"):
+            now = sha(c.path(f"out.{kind}"))
+            check(now in (old[kind], ref[kind]), f"kill {k}: out.{kind} is neither the old nor the new file")
+            outcomes["old" if now == old[kind] else "new"] += 1
+        leftovers = [n for n in os.listdir(c.work) if n.startswith(".out.")]
+        for n in leftovers:  # temporary files of the killed process: never under the final name
+            os.remove(c.path(n))
+    print("outcomes over 14 kills x 2 files:", outcomes)
+    check(outcomes["old"] > 0, "no kill landed before a rename: the test did not test the write")
+
+
+def test_skip_incomplete(c):
+    cache = c.cache("lattice.h5part")
+    c.run(cache, "--obj", "s.obj", "--vdb", "s.vdb", "-q", expect=0)
+    full = {k: sha(c.path(f"s.{k}")) for k in ("obj", "vdb")}
+
+    def rerun():
+        return c.run(cache, "--obj", "s.obj", "--vdb", "s.vdb", "--skip-existing", expect=0)
+
+    proc = rerun()
+    check("skipped" in proc.stderr, "complete outputs were not skipped")
+    for kind, damage in (("obj", "truncate"), ("vdb", "truncate"), ("vdb", "garbage"), ("obj", "garbage")):
+        p = c.path(f"s.{kind}")
+        size = os.path.getsize(p)
+        if damage == "truncate":
+            os.truncate(p, size * 2 // 3)
+        else:
+            with open(p, "r+b") as f:
+                f.seek(size // 2)
+                f.write(os.urandom(64))
+        proc = rerun()
+        check("1 done" in proc.stderr, f"{damage} {kind}: not redone")
+        check(sha(p) == full[kind], f"{damage} {kind}: the redone file differs from a fresh one")
+
+
+def test_input_untouched(c):
+    good = c.cache("in.1.h5part", "--frame", "1")
+    bad = c.cache("in.2.h5part", "--frame", "2", "--nan", "3")
+    before = {p: (sha(p), os.stat(p).st_mtime_ns, os.stat(p).st_mode) for p in (good, bad)}
+    files = set(os.listdir(c.work))
+    c.run("in.$F.h5part", "--frames", "1-2", "--obj", "out/o.$F.obj", "--vdb", "out/o.$F.vdb", "--density",
+          "--drop-invalid", "--stats", "out/s.json", "-q", expect=0)
+    c.run("in.$F.h5part", "--frames", "1-2", "--obj", "out/o.$F.obj", "--skip-existing", "-q", expect=0)
+    c.run("in.$F.h5part", "--frames", "1-3", "--obj", "out/p.$F.obj", "--continue-on-error", "-q", expect=3)
+    after = {p: (sha(p), os.stat(p).st_mtime_ns, os.stat(p).st_mode) for p in (good, bad)}
+    check(before == after, "an input cache was modified")
+    check(set(os.listdir(c.work)) == files | {"out"}, "files appeared beside the inputs")
+
+
+def test_output_is_input(c):
+    cache = c.cache("f.1.h5part", "--frame", "1")
+    digest = sha(cache)
+    os.makedirs(c.path("sub"))
+    os.symlink(cache, c.path("link.obj"))
+    os.link(cache, c.path("hard.obj"))
+    cases = [
+        ["f.$F.h5part", "--frame", "1", "--obj", "f.$F.h5part"],   # by the pattern
+        ["f.$F.h5part", "--frames", "1-1", "--vdb", "./f.####.h5part"],
+        [cache, "--obj", "link.obj"],                               # a symlink to the input
+        [cache, "--vdb", "hard.obj"],                               # a hard link
+        [c.path("sub", "..", "f.1.h5part"), "--obj", cache],
+    ]
+    for args in cases:
+        proc = c.run(*args, expect=2)
+        check("input" in proc.stderr, f"{args}: the message does not say it is the input")
+    check(sha(cache) == digest, "the input was modified")
+
+
+TESTS = {name[5:].replace("_", "-"): fn for name, fn in globals().items() if name.startswith("test_")}
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--exe", required=True)
+    parser.add_argument("--maker", required=True)
+    parser.add_argument("--work", required=True)
+    parser.add_argument("test", choices=sorted(TESTS))
+    args = parser.parse_args()
+    c = Context(args)
+    shutil.rmtree(c.work, ignore_errors=True)
+    os.makedirs(c.work)
+    try:
+        TESTS[args.test](c)
+    except Failure as e:
+        print("FAILED:", e)
+        return 1
+    print("PASSED")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
