@@ -9,7 +9,8 @@ houdini_examples/ on PYTHONPATH (or in $HOUDINI_USER_PREF_DIR/scripts/python).
    points, with a string parameter "cachefile" = $HIP/cache/fluid.$F4.h5part):
      import hou, hou_export_cache
      hou_export_cache.export_geometry(hou.pwd().geometry(), hou.pwd().evalParm("cachefile"), hou.intFrame())
-NOT RUN here (no Houdini); the conversion it calls, aniso_houdini.cache_io, is tested.
+Not run in Houdini (none here): tests/houdini runs it against fake_hou.py, a stand-in
+with the documented hou signatures; the conversion it calls, aniso_houdini.cache_io, is tested.
 """
 import sys
 

@@ -5,7 +5,8 @@ Python SOP (no input), a string parameter "cachefile" = $HIP/cache/fluid.$F4.h5p
     hou_load_cache.load_into(hou.pwd().geometry(), hou.pwd().evalParm("cachefile"))
 Also reads multi-step files: load_into(geo, "sim.h5part", frame=hou.intFrame()).
 Detail attributes: particle_radius, cache_frame, cache_time, scene.
-NOT RUN here (no Houdini); the reader it calls, aniso_houdini.cache_io.read_cache, is tested.
+Not run in Houdini (none here): tests/houdini runs it against fake_hou.py, a stand-in
+with the documented hou signatures; the reader it calls, aniso_houdini.cache_io.read_cache, is tested.
 """
 import os
 

@@ -8,7 +8,8 @@ keep existing results, so scrubbing the timeline does not re-mesh). Code:
     hou_mesh_frame.cook(hou.pwd())
 The SOP outputs the level set (a VDB primitive "surface") and/or the polygons of the .obj.
 Errors show on the node with the mesher's exit code in words (aniso_houdini.mesher.EXIT_MEANING).
-NOT RUN here (no Houdini); command building and running (aniso_houdini.mesher) are tested.
+Not run in Houdini (none here): tests/houdini runs it against fake_hou.py, a stand-in
+with the documented hou signatures; command building and running (aniso_houdini.mesher) are tested.
 """
 import hou
 from aniso_houdini import mesher

@@ -69,18 +69,28 @@ void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin,
     const Eigen::Vector3f gx = s.g.col(0) * float(voxel), gy = s.g.col(1) * float(voxel),
                           gz = s.g.col(2) * float(voxel);
     const float amp = s.amplitude;
+    const float gzz = gz.squaredNorm();  // > 0: G is invertible
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const Eigen::Vector3f rx = r0 + float(x - lo[0]) * gx;
         for (int y = lo[1]; y <= hi[1]; ++y) {
             const Eigen::Vector3f rxy = rx + float(y - lo[1]) * gy;
+            // |rxy + t gz|^2 < 1 on an interval of t = z - lo[2]: only those voxels are visited.
+            const float b = rxy.dot(gz), c = rxy.squaredNorm() - 1.0f;
+            const float disc = b * b - gzz * c;
+            if (disc <= 0.0f) continue;
+            const float root = std::sqrt(disc);
+            const float t0 = std::clamp((-b - root) / gzz, -64.0f, 64.0f);  // clamped: a leaf is 8 wide
+            const float t1 = std::clamp((-b + root) / gzz, -64.0f, 64.0f);
+            const int z0 = std::max(lo[2], lo[2] + int(std::ceil(t0)));
+            const int z1 = std::min(hi[2], lo[2] + int(std::floor(t1)));
             float* row = buf + (x << 6) + (y << 3);
             if (s.constant) {
-                for (int z = lo[2]; z <= hi[2]; ++z) {
+                for (int z = z0; z <= z1; ++z) {
                     const Eigen::Vector3f r = rxy + float(z - lo[2]) * gz;
                     if (r.squaredNorm() < 1.0f) row[z] += amp;
                 }
             } else {
-                for (int z = lo[2]; z <= hi[2]; ++z) {
+                for (int z = z0; z <= z1; ++z) {
                     const Eigen::Vector3f r = rxy + float(z - lo[2]) * gz;
                     const float q2 = r.squaredNorm();
                     if (q2 < 1.0f) row[z] += amp * splineShape(std::sqrt(q2));
@@ -88,6 +98,31 @@ void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin,
             }
         }
     }
+}
+
+/// The tile value of a deep-interior leaf, or 0 when the leaf must be evaluated voxel by voxel:
+/// some splat is a kernel (near the surface), or the field of the constant splats at the
+/// leaf's centre or at one of its 8 corner voxels is not above options.interiorTileAbove.
+float deepInteriorValue(const FieldSplats& fs, const std::vector<std::pair<std::uint64_t, std::uint32_t>>& pairs,
+                        std::size_t begin, std::size_t end, const openvdb::Coord& origin, const RasteriseOptions& o) {
+    for (std::size_t p = begin; p < end; ++p)
+        if (!fs.splats[pairs[p].second].constant) return 0.0f;
+    const double v = o.voxelSize;
+    const double h = kLeafDim - 1;
+    const double probes[9][3] = {{h / 2, h / 2, h / 2}, {0, 0, 0}, {h, 0, 0}, {0, h, 0}, {0, 0, h},
+                                 {h, h, 0},             {h, 0, h}, {0, h, h}, {h, h, h}};
+    float centre = 0.0f;
+    for (int k = 0; k < 9; ++k) {
+        const Vec3d x((origin.x() + probes[k][0]) * v, (origin.y() + probes[k][1]) * v, (origin.z() + probes[k][2]) * v);
+        double sum = 0;
+        for (std::size_t p = begin; p < end; ++p) {
+            const Splat& s = fs.splats[pairs[p].second];
+            if ((s.g.cast<double>() * (x - s.centre)).squaredNorm() < 1.0) sum += s.amplitude;
+        }
+        if (!(sum > o.interiorTileAbove)) return 0.0f;
+        if (k == 0) centre = float(sum);
+    }
+    return centre;
 }
 
 }  // namespace _internal
@@ -166,6 +201,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
 
     // 4. Gather per leaf, in parallel; each leaf sums its splats in index order.
     std::vector<LeafT*> leaves(leafCount, nullptr);
+    std::vector<float> tiles(leafCount, 0.0f);  // > 0: the leaf is a deep-interior tile
     const std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
         float buf[LeafT::SIZE];
@@ -174,6 +210,10 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             const openvdb::Coord origin(int((std::int64_t(key >> (2 * kKeyBits)) + leafLo[0]) * kLeafDim),
                                         int((std::int64_t((key >> kKeyBits) & mask) + leafLo[1]) * kLeafDim),
                                         int((std::int64_t(key & mask) + leafLo[2]) * kLeafDim));
+            if (std::isfinite(o.interiorTileAbove)) {
+                const float tile = deepInteriorValue(fs, pairs, leafStart[L], leafStart[L + 1], origin, o);
+                if (tile > 0.0f) { tiles[L] = tile; continue; }
+            }
             std::fill(buf, buf + LeafT::SIZE, 0.0f);
             for (std::size_t p = leafStart[L]; p < leafStart[L + 1]; ++p) {
                 const std::uint32_t i = pairs[p].second;
@@ -191,8 +231,16 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
 
     // 5. Insert the leaves in key order (serial: the tree is not thread-safe to grow).
     auto& tree = grid->tree();
-    for (LeafT* leaf : leaves)
-        if (leaf) tree.addLeaf(leaf);
+    for (std::size_t L = 0; L < leafCount; ++L) {
+        if (leaves[L]) tree.addLeaf(leaves[L]);
+        else if (tiles[L] > 0.0f) {
+            const std::uint64_t key = pairs[leafStart[L]].first;
+            const openvdb::Coord origin(int((std::int64_t(key >> (2 * kKeyBits)) + leafLo[0]) * kLeafDim),
+                                        int((std::int64_t((key >> kKeyBits) & mask) + leafLo[1]) * kLeafDim),
+                                        int((std::int64_t(key & mask) + leafLo[2]) * kLeafDim));
+            tree.addTile(1, origin, tiles[L], true);  // level 1: one leaf's 8^3 voxels
+        }
+    }
     return grid;
 }
 

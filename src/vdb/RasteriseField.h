@@ -10,11 +10,18 @@
 
 #include <openvdb/openvdb.h>
 
+#include <limits>
+
 namespace aniso {
 
 struct RasteriseOptions {
     double voxelSize = 0;    ///< world units
     double maxVoxels = 2e9;  ///< refuse (UsageError) a field with more allocated voxels than this
+    /// Deep-interior tiles (Wang's fill, skipped work): a leaf touched by constant splats only,
+    /// whose field at its centre and its 8 corner voxels exceeds this value, becomes one active
+    /// tile holding the centre value instead of 512 evaluated voxels. No voxel next to the
+    /// surface is in such a leaf, so the mesh does not change (tested). +inf: off.
+    double interiorTileAbove = std::numeric_limits<double>::infinity();
 };
 
 /// Rasterises the splats into a fog volume named "density" (background 0, active where phi > 0).

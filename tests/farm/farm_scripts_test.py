@@ -7,8 +7,10 @@ real binaries, plus a fake mesher for the retry path) and the syntax of every fa
 import argparse
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -70,6 +72,89 @@ class Scripts(unittest.TestCase):
                     self.assertEqual(run(["bash", "-n", path], FARM)[0], 0, name)
                 elif name.endswith(".py"):
                     compiles(path)
+
+
+FAKE_SBATCH = r"""#!/usr/bin/env bash
+# Records the call (arguments, then the script given on stdin) and prints the next job id.
+n=$(( $(cat "$FAKE_DIR/count" 2> /dev/null || echo 0) + 1 )); echo $n > "$FAKE_DIR/count"
+[ "$n" != "${FAKE_SBATCH_FAIL_AT:-0}" ] || { echo "sbatch: error: Batch job submission failed" >&2; exit 1; }
+{ printf '%s\n' "$*"; cat; echo "=="; } >> "$FAKE_DIR/calls"
+echo $(( 1000 + n ))
+"""
+
+
+class SlurmSubmitWithFakeSbatch(unittest.TestCase):
+    """slurm_submit.sh's job graph and argument checks, with sbatch/scontrol/scancel stand-ins
+    (the real cluster run is slurm_test.sh)."""
+
+    def setUp(self):
+        self.dir = os.path.join(ARGS.work, "fake_sbatch", self.id().split(".")[-1])
+        shutil.rmtree(self.dir, ignore_errors=True)
+        bin_dir = os.path.join(self.dir, "bin")
+        os.makedirs(bin_dir)
+        scripts = {"sbatch": FAKE_SBATCH,
+                   "scontrol": "#!/bin/sh\necho 'MaxArraySize            = 1001'\n",
+                   "scancel": '#!/bin/sh\necho "$*" >> "$FAKE_DIR/scancel"\n'}
+        for name, text in scripts.items():
+            with open(os.path.join(bin_dir, name), "w") as f:
+                f.write(text)
+            os.chmod(os.path.join(bin_dir, name), 0o755)
+        self.env = dict(os.environ, PATH=bin_dir + os.pathsep + os.environ["PATH"], FAKE_DIR=self.dir,
+                        ANISO_SPH=ARGS.sim, VDB_ANISO_MESH=ARGS.mesher)
+
+    def submit(self, *args, **env):
+        p = subprocess.run(["bash", os.path.join(FARM, "slurm_submit.sh"), *args], cwd=self.dir,
+                           env=dict(self.env, **env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        calls = []
+        if os.path.exists(os.path.join(self.dir, "calls")):
+            with open(os.path.join(self.dir, "calls")) as f:
+                calls = [c.strip() for c in f.read().split("==") if c.strip()]
+        return p.returncode, p.stdout, calls
+
+    def test_three_jobs_with_dependencies(self):
+        rc, out, calls = self.submit("--scene", os.path.join(HERE, "tiny_scene.json"), "--cache", "c/f.$F4.h5part",
+                                     "--frames", "1-240x2", "--max-running", "8", "--", "--vdb", "m/f.$F4.vdb")
+        self.assertEqual(rc, 0, out)
+        self.assertIn("jobs: 1001 1002 1003", out)
+        self.assertEqual(len(calls), 3)
+        sim, mesh, check = calls
+        self.assertIn("--job-name f-sim", sim)
+        self.assertIn(f"exec {ARGS.sim} ", sim)                        # absolute binary
+        self.assertIn("--frames 1-240x2", sim)
+        self.assertIn("--dependency afterok:1001", mesh)
+        self.assertIn("--array 1-239:2%8", mesh)
+        self.assertIn(f"VDB_ANISO_MESH={ARGS.mesher},FRAME_OFFSET=0", mesh)
+        self.assertIn("slurm_mesh_array.sh c/f.$F4.h5part --vdb m/f.$F4.vdb", mesh)
+        self.assertIn("--dependency afterany:1002", check)
+        self.assertIn("check_frames.py --frames 1-240x2 m/f.\\$F4.vdb", check)   # printf %q
+        self.assertTrue(os.path.isdir(os.path.join(self.dir, "logs")))
+
+    def test_frame_offset_and_no_sim(self):
+        rc, out, _ = self.submit("--no-sim", "--cache", "c.$F4.h5part", "--frames", "1001-1010", "--", "--obj", "o.$F4.obj")
+        self.assertEqual(rc, 2, out)
+        self.assertIn("use --frame-offset", out)
+        rc, out, calls = self.submit("--no-sim", "--cache", "c.$F4.h5part", "--frames", "1001-1010",
+                                     "--frame-offset", "1000", "--", "--obj", "o.$F4.obj")
+        self.assertEqual(rc, 0, out)
+        self.assertEqual(len(calls), 2)                                # mesh + check
+        self.assertIn("--array 1-10 ", calls[0])
+        self.assertIn("FRAME_OFFSET=1000", calls[0])
+        self.assertNotIn("afterok", calls[0])
+
+    def test_refusals(self):
+        base = ["--no-sim", "--cache", "c.$F4.h5part", "--frames", "1-5"]
+        for args in (base, base + ["--", "--threads", "2"], base + ["--", "--vdb", "v.vdb", "--frame", "3"],
+                     ["--no-sim", "--cache", "c", "--frames", "5-1", "--", "--vdb", "v.$F4.vdb"],
+                     ["--scene", "missing.json", "--cache", "c", "--frames", "1", "--", "--vdb", "v"]):
+            rc, out, calls = self.submit(*args)
+            self.assertEqual(rc, 2, f"{args}: {out}")
+            self.assertEqual(calls, [])
+        rc, out, _ = self.submit("--no-sim", "--cache", "c.$F4.h5part", "--frames", "1-5", "--", "--vdb", "v.$F4.vdb",
+                                 FAKE_SBATCH_FAIL_AT="2")
+        self.assertEqual(rc, 1, out)
+        self.assertIn("sbatch failed", out)
+        with open(os.path.join(self.dir, "scancel")) as f:
+            self.assertEqual(f.read().split(), ["1001"])                # the mesh job submitted before
 
 
 class DeadlineAndTractor(unittest.TestCase):
@@ -171,6 +256,28 @@ class WithCache(unittest.TestCase):
         self.assertIn("0 retried", out)
         rc, out = self.local_mesh("--frames", "1", "--", "cache/tiny.$F4.h5part", "--frame", "1")
         self.assertEqual(rc, 2, out)
+
+    def test_4_ctrl_c_stops_everything(self):
+        slow = os.path.join(self.shot, "slow_mesher.sh")     # like the mesher: SIGINT -> exit 5
+        with open(slow, "w") as f:
+            f.write("#!/usr/bin/env bash\ntrap 'exit 5' INT\nsleep 30 & wait\n")
+        os.chmod(slow, 0o755)
+        cmd = [sys.executable, os.path.join(FARM, "local_mesh.py"), "--mesher", slow, "--logs", "logs_int",
+               "--frames", "1-6", "-j", "2", "--", "in.$F4", "--obj", "o.$F4.obj"]
+        p = subprocess.Popen(cmd, cwd=self.shot, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             start_new_session=True)
+        log = os.path.join(self.shot, "logs_int", "mesh.0002.log")
+        for _ in range(100):
+            if os.path.exists(log):
+                break
+            time.sleep(0.05)
+        time.sleep(0.3)
+        os.killpg(p.pid, signal.SIGINT)                      # Ctrl-C: the whole process group
+        out, _ = p.communicate(timeout=20)
+        self.assertEqual(p.returncode, 5, out)
+        self.assertIn("interrupted; not done: --frames 1-6", out)
+        self.assertIn("frame 1 FAILED: exit 5 (interrupted)", out)
+        self.assertFalse(os.path.exists(os.path.join(self.shot, "logs_int", "mesh.0003.log")))   # not started
 
 
 if __name__ == "__main__":

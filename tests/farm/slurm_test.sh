@@ -108,6 +108,18 @@ wait_jobs 30 "$rerun_id" || exit 1
 cmp ref/tiny.0003.vdb mesh/tiny.0003.vdb && cmp ref/tiny.0003.obj mesh/tiny.0003.obj \
   && ok "re-run outputs are byte-identical to the first run" || fail "re-run outputs differ"
 
+phase "a failing sim: the mesh array is cancelled, the check job still runs and fails"
+printf '{"name": "broken"}\n' > broken_scene.json          # aniso_sph: missing keys, exit 3
+out=$("$farm/slurm_submit.sh" --scene broken_scene.json --cache 'cache2/b.$F4.h5part' --frames 1-3 \
+        --sim-cpus 1 --mesh-cpus 1 --logs logs2 -- --obj 'mesh2/b.$F4.obj')
+read -r _ sim_id mesh_id check_id <<< "$(grep '^jobs:' <<< "$out")"
+wait_jobs 60 "$sim_id" "$mesh_id" "$check_id" || exit 1
+[ "$(state "$sim_id")" = "FAILED 3:0" ] && ok "broken sim failed with exit code 3" || fail "broken sim: $(state "$sim_id")"
+case $(state "${mesh_id}_1") in CANCELLED*) ok "mesh array cancelled (invalid dependency)" ;;
+  *) fail "mesh array after a failed sim: $(state "${mesh_id}_1")" ;; esac
+grep -q "re-run them with --frames 1-3$" "logs2/check_$check_id.log" && ok "check job reports frames 1-3 missing" \
+  || { fail "check after a failed sim"; show "logs2/check_$check_id.log"; }
+
 phase "done"
 [ $fails -eq 0 ] && echo "PASS: slurm farm test" || echo "FAILED: $fails checks"
 [ $fails -eq 0 ]

@@ -191,6 +191,93 @@ class Mesher(Work):
         self.assertEqual(missing.code, 2)
 
 
+class WithFakeHou(Work):
+    """The hou_*.py scripts against fake_hou.py (a stand-in with the documented signatures)."""
+
+    @classmethod
+    def setUpClass(cls):
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import fake_hou
+        sys.modules["hou"] = fake_hou
+        cls.hou = fake_hou
+        import hou_export_cache, hou_load_cache, hou_mesh_frame  # noqa: E401
+        cls.export, cls.load, cls.meshsop = hou_export_cache, hou_load_cache, hou_mesh_frame
+
+    @classmethod
+    def tearDownClass(cls):
+        del sys.modules["hou"]
+
+    def houdini_points(self, with_v_id=True):
+        P, v, ids, ps = fake_points()
+        geo = self.hou.Geometry()
+        geo.createPoints([tuple(p) for p in P])
+        if with_v_id:
+            geo.addAttrib(self.hou.attribType.Point, "v", (0.0, 0.0, 0.0))
+            geo.setPointFloatAttribValuesFromString("v", v.astype(np.float32).tobytes())
+            geo.addAttrib(self.hou.attribType.Point, "id", 0)
+            geo.setPointIntAttribValuesFromString("id", ids.astype(np.int32).tobytes())
+        geo.addAttrib(self.hou.attribType.Point, "pscale", 1.0)
+        geo.setPointFloatAttribValuesFromString("pscale", ps.astype(np.float32).tobytes())
+        return geo, P, v, ids
+
+    def test_export_then_load(self):
+        geo, P, v, ids = self.houdini_points()
+        out = self.export.export_geometry(geo, self.path("fluid.$F4.h5part"), 7)
+        self.assertEqual(out, self.path("fluid.0007.h5part"))
+        self.assertEqual(h5part_check(out).returncode, 0)
+        c = cache_io.read_cache(out)
+        np.testing.assert_allclose(c["P"], P, atol=1e-6)
+        np.testing.assert_allclose(c["v"], v, atol=1e-6)
+        np.testing.assert_array_equal(c["id"], ids)
+        self.assertAlmostEqual(c["radius"], 0.01, places=7)            # float32 pscale, median
+        self.assertEqual((c["frame"], c["scene"]), (7, "shot010.hip"))
+        self.assertAlmostEqual(c["time"], 6 / 24)
+        back = self.hou.Geometry()
+        self.assertEqual(self.load.load_into(back, out), len(P))
+        np.testing.assert_allclose(back.attribs["P"][2], P, atol=1e-6)
+        np.testing.assert_array_equal(back.attribs["id"][2], ids)
+        np.testing.assert_allclose(back.attribs["pscale"][2], 0.01, atol=1e-7)
+        self.assertEqual(back.globals["cache_frame"], 7)
+        with self.assertRaises(self.hou.NodeError):
+            self.load.load_into(back, self.path("missing.h5part"))
+
+    def test_export_points_without_v_and_id(self):
+        geo, P, _, _ = self.houdini_points(with_v_id=False)
+        out = self.export.export_geometry(geo, self.path("p.####.h5part"), 12)
+        c = cache_io.read_cache(out)
+        self.assertEqual(out, self.path("p.0012.h5part"))
+        self.assertIsNone(c["v"])
+        self.assertIsNone(c["id"])
+        back = self.hou.Geometry()
+        self.load.load_into(back, out)
+        self.assertNotIn("v", back.attribs)
+
+    def test_mesh_sop(self):
+        if not ARGS.mesher:
+            self.skipTest("no vdb_aniso_mesh")
+        geo, _, _, _ = self.houdini_points()
+        cache = self.export.export_geometry(geo, self.path("fluid.0003.h5part"), 3)
+        parms = {"cachefile": cache, "vdbfile": self.path("fluid.0003.vdb"), "objfile": "",
+                 "mesher": ARGS.mesher, "meshargs": "--voxel-size 0.5r", "reuse": 1}
+
+        class Node:
+            def __init__(self):
+                self.geo = WithFakeHou.hou.Geometry()
+
+            def geometry(self):
+                return self.geo
+
+            def evalParm(self, name):  # noqa: N802
+                return parms[name]
+        node = Node()
+        self.meshsop.cook(node)
+        self.assertEqual([p for p, _ in node.geo.globals["loaded"]], [parms["vdbfile"]])
+        parms["cachefile"] = self.path("fluid.0004.h5part")            # not there: error on the node
+        parms["reuse"] = 0
+        with self.assertRaisesRegex(self.hou.NodeError, "exit 3: the particle cache is missing"):
+            self.meshsop.cook(node)
+
+
 class HouScripts(unittest.TestCase):
     def test_hou_scripts_compile(self):
         """The hou-side scripts cannot run without Houdini: at least they must be valid Python."""

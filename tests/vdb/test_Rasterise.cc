@@ -1,6 +1,7 @@
 // The optimised per-leaf rasteriser against the naive reference (a brute-force sum of splats).
 #include "support/Lattice.h"
 #include "core/Errors.h"
+#include "vdb/MeshField.h"
 #include "vdb/RasteriseField.h"
 
 #include <gtest/gtest.h>
@@ -69,4 +70,30 @@ TEST(Rasterise, RefusesTooManyVoxels) {
     s.maxVoxels = 1e5;
     StageTimer t;
     EXPECT_THROW(rasteriseField(buildFieldSplats(f, s, t), {s.voxelSize, s.maxVoxels}), UsageError);
+}
+
+// Wang's deep-interior leaves become tiles: fewer voxels evaluated, the same mesh.
+TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
+    openvdb::initialize();
+    const double r = 0.025;
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> jitter(-0.1 * r, 0.1 * r);
+    ParticleFrame f = shapes::latticeFrame(r, 14, [&](const Vec3d& p) { return p.norm() < 13.5 * 2 * r; });
+    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
+    StageTimer t;
+    const FieldSplats splats = buildFieldSplats(f, s, t);
+    RasteriseOptions plain{s.voxelSize, s.maxVoxels};
+    RasteriseOptions tiled = plain;
+    tiled.interiorTileAbove = 1.5 * s.isoValue;
+    const auto a = rasteriseField(splats, plain), b = rasteriseField(splats, tiled);
+    EXPECT_GT(b->tree().activeTileCount(), 10u);
+    EXPECT_LT(b->tree().leafCount(), a->tree().leafCount());
+    const TriangleMesh ma = meshIsoSurface(*a, s.isoValue, 0.0), mb = meshIsoSurface(*b, s.isoValue, 0.0);
+    ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
+    EXPECT_EQ(ma.triangles, mb.triangles);
+    for (std::size_t i = 0; i < ma.vertices.size(); ++i) ASSERT_EQ(ma.vertices[i], mb.vertices[i]) << i;
+    std::printf("[ tiles ] %zu particles: %zu leaves -> %zu leaves + %zu tiles, same %zu triangles\n", f.size(),
+                std::size_t(a->tree().leafCount()), std::size_t(b->tree().leafCount()),
+                std::size_t(b->tree().activeTileCount()), mb.triangles.size());
 }

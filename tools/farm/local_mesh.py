@@ -6,7 +6,7 @@
 Everything after -- is the vdb_aniso_mesh command line without --frame/--frames; each frame runs
 as its own process (`... --frame N -q --threads T`), with its log in --logs DIR/mesh.<frame>.log.
 A failed frame is retried once (--retries) unless it failed with exit code 2 (bad command line:
-every frame would fail the same way). Ctrl-C stops starting frames, lets the running ones stop
+every frame would fail the same way) or 5 / a signal (interrupted). Ctrl-C stops starting frames, lets the running ones stop
 (the mesher keeps finished frames) and exits 5.
 
 Exit codes: 0 every frame done; otherwise the failed frames' common vdb_aniso_mesh exit code
@@ -91,7 +91,7 @@ def main(argv=None):
         rc = None
         for attempt in range(1, args.retries + 2):
             if stopping:
-                return frame, 5 if rc is None else rc
+                return frame, rc                  # None: never started
             rc = run_frame(exe, mesh_args, frame, threads, log, attempt)
             if rc in (0, 2, 5) or rc < 0 or attempt > args.retries:
                 break
@@ -103,16 +103,16 @@ def main(argv=None):
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         for frame, rc in pool.map(do_frame, frames):
             results[frame] = rc
-            if rc != 0:
+            if rc not in (0, None):
                 print(f"local_mesh: frame {frame} FAILED: exit {rc} ({MEANING.get(rc, 'killed')}), "
                       f"log {os.path.join(args.logs, framespec.expand('mesh.$F4.log', frame))}")
 
-    failed = sorted(f for f, rc in results.items() if rc != 0)
+    failed = sorted(f for f, rc in results.items() if rc != 0)     # also the ones never started
     codes = {results[f] for f in failed}
     print(f"local_mesh: {len(frames) - len(failed)}/{len(frames)} frames done, {len(failed)} failed, "
           f"{len(retried)} retried, {time.monotonic() - start:.1f} s")
     if stopping:
-        print("local_mesh: interrupted")
+        print(f"local_mesh: interrupted; not done: --frames {framespec.compact(failed)}")
         return 5
     if failed:
         print(f"local_mesh: re-run the failed frames with --frames {framespec.compact(failed)}")

@@ -86,9 +86,16 @@ done
 [ ${#outputs[@]} -gt 0 ] || die "the mesh options have neither --vdb nor --obj: nothing to check"
 
 # Frame list -> array spec (also validates the list; the same syntax as vdb_aniso_mesh).
-array=$(python3 -c 'import sys; sys.path.insert(0, sys.argv[1]); import framespec as f
-print(f.slurm_array(f.parse_frames(sys.argv[2]), int(sys.argv[3])))' "$here" "$frames" "$offset" 2>&1) \
-  || die "--frames '$frames': ${array##*: }"
+array=$(python3 - "$here" "$frames" "$offset" <<'EOF'
+import sys
+sys.path.insert(0, sys.argv[1])
+import framespec
+try:
+    print(framespec.slurm_array(framespec.parse_frames(sys.argv[2]), int(sys.argv[3])))
+except ValueError as e:
+    sys.exit(f"slurm_submit: error: --frames / --frame-offset: {e}")
+EOF
+) || exit 2
 max_id=$(tr ',:' '\n\n' <<< "$array" | tr '-' '\n' | sort -n | tail -1)
 max_array=$(scontrol show config 2>/dev/null | awk '$1 == "MaxArraySize" {print $3}')
 if [ -n "$max_array" ] && [ "$max_id" -ge "$max_array" ]; then
@@ -148,5 +155,5 @@ check_id=$(submit --job-name "$name-check" --dependency "afterany:$mesh_id" --cp
   --output "$logs/check_%j.log")
 
 echo "slurm_submit: sim $sim_id -> mesh $mesh_id (array $array) -> check $check_id; logs in $logs/" >&2
-echo "slurm_submit: watch: squeue -j $sim_id,$mesh_id,$check_id   result: cat $logs/check_$check_id.log" >&2
+echo "slurm_submit: watch: squeue -j $(IFS=,; echo "${submitted[*]},$check_id")   result: cat $logs/check_$check_id.log" >&2
 echo "jobs: $sim_id $mesh_id $check_id"
