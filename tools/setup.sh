@@ -16,6 +16,7 @@ APT_PACKAGES=(
   libhdf5-dev hdf5-tools
   libcli11-dev libgtest-dev libbenchmark-dev
   python3 python3-pip
+  slurm-wlm slurm-client                                   # the farm test's one-node cluster
 )
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -29,10 +30,11 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Python for the bench, plot and check scripts: h5py, numpy, matplotlib for the python3 on PATH.
-if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null; then
-  echo "setup: installing h5py numpy matplotlib for $(command -v python3)"
-  python3 -m pip install --quiet h5py numpy matplotlib 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib
+# openjd-cli: the Open Job Description runner the farm test validates and runs the template with.
+if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null || ! command -v openjd > /dev/null; then
+  echo "setup: installing h5py numpy matplotlib openjd-cli for $(command -v python3)"
+  python3 -m pip install --quiet h5py numpy matplotlib openjd-cli 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib openjd-cli
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release > "$BUILD_DIR.configure.log" 2>&1 \

@@ -8,6 +8,7 @@
 //   primitives, groups, detail attributes: not needed for particles, never read.
 // The file is read through zlib's gzread, which handles gzip and plain files alike.
 // Nothing is sized from the header before the bytes are there: arrays grow as data arrives.
+#include "formats/ReaderArrays.h"
 #include "formats/BgeoReader.h"
 
 #include "core/Errors.h"
@@ -23,6 +24,10 @@
 
 namespace aniso {
 namespace {
+
+using formats_internal::extraNameAllowed;
+using formats_internal::idsFromDoubles;
+
 
 constexpr int kMaxAttributes = 100000;          // far above any real cache
 constexpr int kMaxIndexedStrings = 1 << 24;
@@ -112,15 +117,6 @@ std::int32_t wordToInt(const unsigned char* p) {
                                      (std::uint32_t(p[2]) << 8) | std::uint32_t(p[3]));
 }
 
-/// Names the H5Part writer keeps for its fixed arrays; an `extra` array may not use them.
-bool extraNameAllowed(const std::string& name) {
-    static const char* const kReserved[] = {"x", "y", "z", "id", "velocity_0", "velocity_1", "velocity_2",
-                                            "density", "mass", "coords_0", "coords_1", "coords_2"};
-    if (name.empty() || name == "." || name.find('/') != std::string::npos) return false;
-    for (const char* r : kReserved)
-        if (name == r) return false;
-    return true;
-}
 
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

@@ -4,7 +4,8 @@ add_library(aniso_formats STATIC
   ParticleFileReader.cc
   BgeoReader.cc
   VtkLegacyReader.cc
-  PySphReader.cc)
+  PySphReader.cc
+  ReaderArrays.cc)
 target_include_directories(aniso_formats PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(aniso_formats
   PUBLIC aniso_cache aniso_core ZLIB::ZLIB

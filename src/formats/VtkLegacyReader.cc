@@ -4,6 +4,7 @@
 // line(s): ASCII tokens, or raw big-endian values starting right after the header line's '\n'.
 // The whole file is read into memory and every count is checked against the bytes that are
 // left before anything is allocated for it.
+#include "formats/ReaderArrays.h"
 #include "formats/VtkLegacyReader.h"
 
 #include "core/Errors.h"
@@ -21,6 +22,10 @@
 namespace aniso {
 namespace {
 
+using formats_internal::extraNameAllowed;
+using formats_internal::idsFromDoubles;
+
+
 constexpr std::size_t kMaxHeaderLine = 4096;
 
 std::string upper(std::string s) {
@@ -30,28 +35,6 @@ std::string upper(std::string s) {
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return s;
-}
-/// Names the H5Part writer keeps for its fixed arrays; an `extra` array may not use them.
-bool extraNameAllowed(const std::string& name) {
-    static const char* const kReserved[] = {"x", "y", "z", "id", "velocity_0", "velocity_1", "velocity_2",
-                                            "density", "mass", "coords_0", "coords_1", "coords_2"};
-    if (name.empty() || name == "." || name.find('/') != std::string::npos) return false;
-    for (const char* r : kReserved)
-        if (name == r) return false;
-    return true;
-}
-
-/// Ids arrive as doubles; only exact integers in int64 range are ids (else the array is dropped).
-bool idsFromDoubles(const std::vector<double>& v, std::vector<std::int64_t>& out) {
-    out.resize(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) {
-        if (!(std::abs(v[i]) < 9.2e18) || v[i] != std::floor(v[i])) {
-            out.clear();
-            return false;
-        }
-        out[i] = static_cast<std::int64_t>(v[i]);
-    }
-    return true;
 }
 
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
