@@ -7,13 +7,13 @@
 #   out/mesh/default.####.obj       triangle mesh per frame
 #   out/stats.json                  per-frame figures and timings
 #
-#   tools/demo.sh               frames 1-50 (2 s at 25 fps)
+#   tools/demo.sh               frames 1-25 (1 s at 25 fps, about a minute and a half on 2 cores)
 #   FRAMES=1-10 tools/demo.sh   fewer frames
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${BUILD_DIR:-build}
 OUT=${OUT:-out}
-FRAMES=${FRAMES:-1-50}
+FRAMES=${FRAMES:-1-25}
 tools/setup.sh
 mkdir -p "$OUT"
 "$BUILD_DIR/tools/aniso_sph/aniso_sph" scenes/default.json --out "$OUT/cache/default.\$F4.h5part" --frames "$FRAMES"

@@ -79,8 +79,7 @@ void checkPositionPrecision(const ParticleFrame& frame, double radius, const std
     if (float32Output)
         throw InputError(where + ": " + float32Output + " has float32 coordinates, which at |x| = " + num(maxAbs) +
                          " are only " + num(ulp) + " apart, " + num(ulp / radius) + " particle radii (limit " +
-                         num(maxUlpInRadii) + " r); move the scene nearer the origin or write only the .vdb "
-                         "(index coordinates, exact)");
+                         num(maxUlpInRadii) + " r); move the scene nearer the origin");
     throw InputError(where + ": float32 positions up to |x| = " + num(maxAbs) + " are only " + num(ulp) +
                      " apart (float32 resolution), " + num(ulp / radius) + " particle radii (limit " +
                      num(maxUlpInRadii) + " r); write the cache with float64 positions or move the scene "

@@ -94,6 +94,12 @@ WcsphSolver::WcsphSolver(const SceneConfig& scene, SolverOptions options) : mSce
     mContactK = omega * omega;
 }
 
+double WcsphSolver::repulsionStrength() const {
+    // Per unit psi: K = kRepulsionGain c^2 / d / (rho0 d^3); a lone particle arriving at up to
+    // about 0.19 c stops before the wall face.
+    return kRepulsionGain * mScene.speedOfSound * mScene.speedOfSound / mD / (mScene.restDensity * mD * mD * mD);
+}
+
 void WcsphSolver::resort() {
     const auto perm = zOrderPermutation(mX, mH);
     applyPermutation(mX, perm);
@@ -247,9 +253,12 @@ void WcsphSolver::updateDensities() {
 void WcsphSolver::computeAccelerations() {
     const std::size_t n = mX.size();
     mA.resize(n);
-    const double rho0 = mScene.restDensity, c = mScene.speedOfSound, h = mH, m = mMass;
+    const double c = mScene.speedOfSound, h = mH, m = mMass;
     const double alpha = mScene.viscosity, sigma = mScene.wallFriction;
     const double eps = 0.01 * h * h, h2 = h * h;
+    const double repR0 = kRepulsionRange * mD, repK = repulsionStrength();
+    const Box& box = mScene.container;
+    const double wallR0 = 0.5 * mR, wallK = 2 * c * c / mD;
     const Vec3d g = mScene.gravity;
     const std::uint32_t nStatic = std::uint32_t(mBx.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& rg) {
@@ -263,14 +272,13 @@ void WcsphSolver::computeAccelerations() {
                 const Vec3d r = xi - mX[j];
                 const double r2 = r.squaredNorm();
                 if (r2 >= h2) continue;
-                const double len = std::sqrt(r2);
-                const Vec3d gw = mKernel.gradW(r, len);
+                const Vec3d gw = mKernel.gradW(r, std::sqrt(r2));
                 const double rhoj = mRho[j];
                 double coef = dpi + mDp[j];
                 const double vr = (vi - mV[j]).dot(r);
                 if (vr < 0 && alpha > 0) {
                     const double nu = 2 * alpha * h * c / (rhoi + rhoj);
-                    coef += -nu * vr / (len * len + eps);
+                    coef += -nu * vr / (r2 + eps);
                 }
                 a -= (m * coef) * gw;
             }
@@ -291,14 +299,24 @@ void WcsphSolver::computeAccelerations() {
                 }
                 const double r2 = r.squaredNorm();
                 if (r2 >= h2) continue;
-                const double len = std::sqrt(r2);
-                const Vec3d gw = mKernel.gradW(r, len);
+                const Vec3d gw = mKernel.gradW(r, std::sqrt(r2));
                 double coef = dpb;
                 if (sigma > 0) {
                     const double vr = (vi - vb).dot(r);
-                    if (vr < 0) coef += -nub * vr / (len * len + eps);
+                    if (vr < 0) coef += -nub * vr / (r2 + eps);
                 }
                 a -= (psi * coef) * gw;
+                if (r2 < repR0 * repR0 && b < nStatic) {  // short-range wall repulsion (see header)
+                    const double len = std::sqrt(r2);
+                    const double t = 1 - len / repR0;
+                    a += (psi * repK * t * t / len) * r;
+                }
+            }
+            // Container faces: the same safety for particles that slip between wall particles.
+            for (int ax = 0; ax < 3; ++ax) {
+                const double lo = xi[ax] - box.min[ax], hi = box.max[ax] - xi[ax];
+                if (lo < wallR0) { const double t = 1 - std::max(lo, 0.0) / wallR0; a[ax] += wallK * t * t; }
+                if (hi < wallR0) { const double t = 1 - std::max(hi, 0.0) / wallR0; a[ax] -= wallK * t * t; }
             }
             mA[i] = a;
         }
@@ -308,7 +326,7 @@ void WcsphSolver::computeAccelerations() {
 void WcsphSolver::computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3d>& torque) {
     const std::size_t nr = mRx.size();
     std::vector<Vec3d> f(nr, Vec3d::Zero());
-    const double rho0 = mScene.restDensity, c = mScene.speedOfSound, h = mH, m = mMass;
+    const double c = mScene.speedOfSound, h = mH, m = mMass;
     const double sigma = mScene.wallFriction, eps = 0.01 * h * h;
     const double contact = 2 * mR;
     const double zeta = 0.5, mu = 0.3;

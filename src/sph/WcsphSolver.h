@@ -9,6 +9,13 @@
 //  3. density by summation over fluid and boundary neighbours; Tait pressure, negative clamped;
 //  4. accelerations: gravity, symmetric pressure force, artificial viscosity (alpha), boundary
 //     pressure (Akinci's p_i / rho_i^2 term) and wall friction (sigma); on rigid particles the opposite forces;
+//     Pressure is clamped at 0, so a lone splash particle (density below rho0) would feel no
+//     wall; a short-range repulsion from static boundary particles closer than 0.75 d (fluid at rest
+//     sits at about 0.85-1 d from them, so hydrostatics are untouched) stops it:
+//     a = (psi_b / (rho0 d^3)) 2 c^2 / d (1 - |x_ib| / 0.75 d)^2 x_ib / |x_ib| (not from rigid
+//     bodies, whose coupling stays Akinci's alone: it would lift a floating body). A particle between wall particles can pass 0.75 d from all of them, so the
+//     container faces add a = 2 c^2 / d (1 - s / 0.5 r)^2 along the inward normal within
+//     s < 0.5 r of a face (fluid at rest sits about 0.7 r from it);
 //  5. adaptive time step (TimeStep.h), symplectic Euler, rigid-body integration, checks.
 #pragma once
 
@@ -84,6 +91,9 @@ private:
     void computeAccelerations();
     void computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3d>& torque);
     void checkAndClamp();
+    double repulsionStrength() const;
+    static constexpr double kRepulsionRange = 0.75;  ///< in rest spacings d
+    static constexpr double kRepulsionGain = 2.0;
     bool needsStaticQuery(const Vec3d& x) const;
     double maxDisplacementSinceBuild() const;
 

@@ -104,8 +104,9 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
                 const NeighbourhoodStats& st = stats[i];
                 if (s.method == SurfaceMethod::YuTurk) {
                     out.splats[q] = kernelSplat(st.smoothedCentre, yuTurkKernel(st, s), volumes[i]);
-                } else if (near[i]) {
-                    out.splats[q] = kernelSplat(st.smoothedCentre, wangKernel(st, s), volumes[i]);
+                } else if (near[i] || !s.wang.interiorFill) {
+                    const KernelMatrix k = s.wang.primeMatrix ? wangKernel(st, s) : yuTurkKernel(st, s);
+                    out.splats[q] = kernelSplat(near[i] ? st.smoothedCentre : frame.position[i], k, volumes[i]);
                 } else {
                     out.splats[q] = constantSplat(frame.position[i], s.kernelRadius,
                                                   st.colourValue / double(st.neighboursH));

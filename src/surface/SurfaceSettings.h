@@ -91,7 +91,19 @@ struct ResolvedSettings {
     double ks = 1400;
     EigenSolver eigenSolver = EigenSolver::Iterative;
     double adaptivity = 0, halfWidthVoxels = 3, maxVoxels = 2e9;
+
+    /// Switches of Wang's method for the ablation benchmark (tools/mesh_bench --ablation); the
+    /// defaults are the method. Not user parameters: every combination gives a valid surface.
+    struct WangParts {
+        bool primeMatrix = true;    ///< G' = (1/h) T^-1 R^T (else Yu & Turk's G = R G')
+        bool interiorFill = true;   ///< interior particles add L/N (else a full kernel each)
+        bool interiorTiles = true;  ///< deep-interior leaves as tiles (rasteriser)
+    } wang;
 };
+
+/// Smallest voxel volume OpenVDB's linear transform accepts (3 x its double tolerance 1e-15):
+/// voxel edges below cbrt(3e-15) = 1.44e-5 world units are refused by resolveSettings.
+inline constexpr double kMinVoxelVolume = 3e-15;
 
 /// The iso value used when SurfaceSettings::isoValue is NaN: 0.5 isotropic, 0.3 yu-turk / wang.
 double defaultIsoValue(SurfaceMethod method);
@@ -100,7 +112,8 @@ double defaultIsoValue(SurfaceMethod method);
 void validateSettings(const SurfaceSettings& settings);
 
 /// Converts lengths to world units with r = settings.particleRadius if given, else
-/// `cacheRadius`. Throws UsageError when neither is a positive finite number.
+/// `cacheRadius`. Throws UsageError when neither is a positive finite number, and when the
+/// voxel is below OpenVDB's smallest (kMinVoxelVolume).
 ResolvedSettings resolveSettings(const SurfaceSettings& settings, double cacheRadius);
 
 }  // namespace aniso

@@ -59,7 +59,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         o.voxelSize = s.voxelSize;
         o.maxVoxels = s.maxVoxels;
         // Wang: leaves deep inside (constant fill only, field well above iso) become tiles.
-        if (s.method == SurfaceMethod::Wang) o.interiorTileAbove = 1.5 * s.isoValue;
+        if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
         result.grids->density = rasteriseField(splats, o);
     }
     result.activeVoxels = result.grids->density->activeVoxelCount();

@@ -105,7 +105,9 @@ TEST(SphPhysics, HydrostaticTank) {
     s.viscosity = 0.05;
     WcsphSolver solver(s);
     const std::size_t n = solver.fluidCount();
-    if (!env) ASSERT_EQ(n, 1000u);
+    if (!env) {
+        ASSERT_EQ(n, 1000u);
+    }
     solver.advanceTo(1.0);
     const double rho0 = s.restDensity, g = 9.81, h = 4 * s.particleRadius, d = 2 * s.particleRadius;
     const double A = 0.2 * 0.2;
@@ -178,7 +180,7 @@ TEST(SphPhysics, DamBreakConservesParticlesInsideDomain) {
     EXPECT_GT(xmax, 0.7);  // the front reached the far wall
     std::printf("[dam break] %zu particles, %lld steps, %zu position clamps at walls in 1 s\n", n,
                 (long long)solver.steps(), clamped);
-    EXPECT_LT(double(clamped), 0.01 * double(n) * double(solver.steps()));
+    EXPECT_EQ(clamped, 0u);  // no particle reached a wall face: the last-resort clamp never acted
 }
 
 TEST(SphPhysics, FrameTimesExact) {

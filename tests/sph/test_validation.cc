@@ -66,11 +66,12 @@ TEST(SphValidation, MartinMoyceFront) {
     std::printf("[martin-moyce] %zu particles, worst relative error %.1f%%\n", solver.fluidCount(), 100 * worst);
 }
 
-// A 0.1 m cube of density 600 kg/m^3 dropped onto 0.2 m of water (scenes/floating_block.json,
-// r = 1 cm, 4,000 fluid particles) floats. After 1.5 s of settling, draft = water level - body
+// A 0.2 x 0.08 x 0.2 m plank of density 600 kg/m^3 dropped onto 0.2 m of water
+// (scenes/floating_block.json, r = 1 cm, 4,000 fluid particles) floats upright (metacentrically
+// stable; a cube of this density would tilt). After 1.5 s of settling, draft = water level - body
 // bottom, averaged over 0.5 s, where the water level is the highest fluid particle centre + r
-// among particles more than 0.1 m (horizontally) from the body's axis. Archimedes:
-// draft = (600 / 1000) * 0.1 m = 0.06 m; tolerance 10%. Two-way coupling shows as the level rise.
+// among particles more than 0.13 m (horizontally) from the body's axis. Archimedes:
+// draft = (600 / 1000) * 0.08 m = 0.048 m; tolerance 10%.
 TEST(SphValidation, FloatingBlockDraft) {
     SceneConfig s = loadScene(std::string(ANISO_SOURCE_DIR) + "/scenes/floating_block.json");
     WcsphSolver solver(s);
@@ -86,7 +87,7 @@ TEST(SphValidation, FloatingBlockDraft) {
         double level = 0;
         for (const auto& x : solver.positions()) {
             const double dx = x.x() - b.position.x(), dz = x.z() - b.position.z();
-            if (std::max(std::abs(dx), std::abs(dz)) > 0.1) level = std::max(level, x.y());
+            if (std::max(std::abs(dx), std::abs(dz)) > 0.13) level = std::max(level, x.y());
         }
         level += s.particleRadius;
         sum += level - (b.position.y() - 0.5 * height);
@@ -98,5 +99,6 @@ TEST(SphValidation, FloatingBlockDraft) {
     std::printf("[floating] draft %.4f m vs Archimedes %.4f m (error %+.1f%%), |cos tilt| %.3f, speed %.4f m/s\n", draft,
                 expected, 100 * err, sumTilt / k, solver.bodies()[0].velocity.norm());
     EXPECT_LT(std::abs(err), 0.10);
+    EXPECT_GT(sumTilt / k, 0.98);  // upright
     EXPECT_LT(solver.bodies()[0].velocity.norm(), 0.05);
 }

@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
     app.add_option("--voxel-size", voxel, "voxel size (0.5r = half a radius)")->capture_default_str();
     app.add_option("--neighbour-radius", neighbour, "l, neighbourhood radius")->capture_default_str();
     app.add_option("--csv", csvPath, "also write one CSV row per method and stage");
+    bool ablation = false;
+    app.add_flag("--ablation", ablation,
+                 "instead of the four methods, Wang's parts one by one: yu-turk; wang without the L/N fill "
+                 "with G, then with G'; with the fill; with deep-interior tiles (the default)");
     CLI11_PARSE(app, argc, argv);
 
     try {
@@ -88,24 +92,42 @@ int main(int argc, char** argv) {
                     threads > 0 ? std::to_string(threads).c_str() : "all");
         std::printf("# machine: %s, %u hardware threads\n\n", cpuModel().c_str(), std::thread::hardware_concurrency());
 
-        const SurfaceMethod methods[] = {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
-                                         SurfaceMethod::Wang};
+        struct Row {
+            std::string name;
+            SurfaceMethod method;
+            ResolvedSettings::WangParts parts;
+        };
+        std::vector<Row> rows;
+        if (ablation) {
+            rows = {{"yu-turk", SurfaceMethod::YuTurk, {}},
+                    {"wang: no fill, G", SurfaceMethod::Wang, {false, false, false}},
+                    {"wang: no fill, G'", SurfaceMethod::Wang, {true, false, false}},
+                    {"wang: L/N fill, G'", SurfaceMethod::Wang, {true, true, false}},
+                    {"wang: fill + tiles", SurfaceMethod::Wang, {true, true, true}}};
+        } else {
+            for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
+                                    SurfaceMethod::Wang})
+                rows.push_back({methodName(m), m, {}});
+        }
         const char* stageNames[] = {"neighbours", "statistics", "classification", "kernels", "rasterise", "mesh", "level set"};
         std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
         if (csv) std::fprintf(csv, "frame,particles,method,stage,median_seconds\n");
 
-        std::printf("| method | total s | x isotropic | near-surface | voxels | triangles |");
+        std::printf(ablation ? "| variant | total s | x yu-turk |" : "| method | total s | x isotropic |");
+        std::printf(" near-surface | voxels | triangles |");
         for (const char* s : stageNames) std::printf(" %s |", s);
         std::printf("\n|---|---|---|---|---|---|");
         for (std::size_t i = 0; i < std::size(stageNames); ++i) std::printf("---|");
         std::printf("\n");
         double baseline = 0;
-        for (SurfaceMethod m : methods) {
+        for (const Row& row : rows) {
+            const SurfaceMethod m = row.method;
             SurfaceSettings s;
             s.method = m;
             s.voxelSize = Length::parse(voxel);
             s.neighbourRadius = Length::parse(neighbour);
-            const ResolvedSettings rs = resolveSettings(s, frame.particle_radius);
+            ResolvedSettings rs = resolveSettings(s, frame.particle_radius);
+            rs.wang = row.parts;
             std::vector<double> totals;
             std::map<std::string, std::vector<double>> stages;
             SurfaceResult last;
@@ -116,16 +138,16 @@ int main(int argc, char** argv) {
                 for (const char* sn : stageNames) stages[sn].push_back(t.seconds(sn));
             }
             const double total = median(totals);
-            if (m == SurfaceMethod::Isotropic) baseline = total;
-            std::printf("| %s | %.3f | %.2f | %zu | %zu | %zu |", methodName(m), total, total / baseline,
+            if (baseline == 0) baseline = total;  // the first row: isotropic, or yu-turk for --ablation
+            std::printf("| %s | %.3f | %.2f | %zu | %zu | %zu |", row.name.c_str(), total, total / baseline,
                         last.nearSurfaceParticles, last.activeVoxels, last.mesh.triangles.size());
             for (const char* sn : stageNames) std::printf(" %.3f |", median(stages[sn]));
             std::printf("\n");
             if (csv) {
                 for (const char* sn : stageNames)
-                    std::fprintf(csv, "%s,%zu,%s,%s,%.6f\n", frameName.c_str(), frame.size(), methodName(m), sn,
+                    std::fprintf(csv, "%s,%zu,%s,%s,%.6f\n", frameName.c_str(), frame.size(), row.name.c_str(), sn,
                                  median(stages[sn]));
-                std::fprintf(csv, "%s,%zu,%s,total,%.6f\n", frameName.c_str(), frame.size(), methodName(m), total);
+                std::fprintf(csv, "%s,%zu,%s,total,%.6f\n", frameName.c_str(), frame.size(), row.name.c_str(), total);
             }
             std::fflush(stdout);
         }

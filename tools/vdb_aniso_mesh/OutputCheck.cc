@@ -3,11 +3,50 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
 namespace aniso::tool {
+
+namespace {
+
+/// Parses `count` numbers at `p` (space-separated), leaving p after them.
+bool floats(const char*& p, int count) {
+    for (int k = 0; k < count; ++k) {
+        if (*p != ' ') return false;
+        ++p;
+        char* end = nullptr;
+        const float v = std::strtof(p, &end);
+        if (end == p || !std::isfinite(v)) return false;
+        p = end;
+    }
+    return true;
+}
+
+/// A face "f a b c" or "f a//a b//b c//c" with 1 <= index <= vertices.
+bool face(const char*& p, unsigned long long vertices) {
+    for (int k = 0; k < 3; ++k) {
+        if (*p != ' ') return false;
+        ++p;
+        for (int part = 0; part < 2; ++part) {
+            if (*p < '0' || *p > '9') return false;
+            char* end = nullptr;
+            const unsigned long long i = std::strtoull(p, &end, 10);
+            if (i < 1 || i > vertices) return false;
+            p = end;
+            if (part == 0) {
+                if (p[0] != '/' || p[1] != '/') break;
+                p += 2;
+            }
+        }
+    }
+    return true;
+}
+
+}  // namespace
 
 bool completeObj(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
@@ -20,14 +59,31 @@ bool completeObj(const std::string& path) {
     } else if (std::sscanf(line.c_str(), "# vdb_aniso_mesh: %llu vertices, %llu triangles", &wantV, &wantF) != 2) {
         return false;  // not ours, or cut inside the header
     }
-    unsigned long long v = 0, f = 0;
-    bool lastComplete = true;
+    // Every line parses (a cut or overwritten file fails here), and the counts match the header.
+    unsigned long long v = 0, vn = 0, f = 0;
     while (std::getline(in, line)) {
-        lastComplete = !in.eof();  // getline hit the end before a '\n': a cut last line
-        if (line.size() >= 2 && line[0] == 'v' && line[1] == ' ') ++v;
-        else if (line.size() >= 2 && line[0] == 'f' && line[1] == ' ') ++f;
+        if (in.eof()) return false;  // the last line has no '\n': cut
+        const char* p = line.c_str();
+        if (line.rfind("v ", 0) == 0) {
+            ++p;
+            if (!floats(p, 3)) return false;
+            ++v;
+        } else if (line.rfind("vn ", 0) == 0) {
+            p += 2;
+            if (!floats(p, 3)) return false;
+            ++vn;
+        } else if (line.rfind("f ", 0) == 0) {
+            ++p;
+            if (!face(p, wantV)) return false;
+            ++f;
+        } else if (line.rfind("#", 0) == 0) {
+            continue;
+        } else {
+            return false;
+        }
+        if (*p != '\0') return false;  // trailing garbage
     }
-    return lastComplete && v == wantV && f == wantF;
+    return v == wantV && f == wantF && (vn == 0 || vn == v);
 }
 
 bool completeVdb(const std::string& path) {

@@ -1,5 +1,8 @@
 """results.md and the Pareto plots of the accuracy benchmark (run_accuracy.py).
 
+  report.py FOLDER    # rewrite FOLDER/results.md and the plots from its results.csv and
+                      # run_info.json (and FOLDER/notes.md, added as a Notes section)
+
 Aggregation of one (configuration, voxel size) over the shapes and seeds:
 - time: for each shape the median over its seeds (and each seed's value is already the median of
   the repeated runs), summed over the shapes: "seconds to mesh the whole shape set once";
@@ -163,12 +166,23 @@ def write_report(out_dir, rows, info, failures):
             cells = []
             for v in voxels:
                 a = agg.get((c, v))
-                cells.append(f"{_f(a['time'], 2)} / {_f(a['rms'])} / {_f(a['normal_rms_deg'], 1)}" if a else "-")
+                if not a:
+                    cells.append("-")
+                elif a["failed"] == a["n"]:
+                    cells.append(f"{_f(a['time'], 2)} / no mesh")
+                else:
+                    cells.append(f"{_f(a['time'], 2)} / {_f(a['rms'])} / {_f(a['normal_rms_deg'], 1)}"
+                                 + (f" ({a['failed']} of {a['n']} no mesh)" if a["failed"] else ""))
             L.append(f"| {c} | " + " | ".join(cells) + " |")
         L.append("")
     L.append("Plots: `pareto_rms.png` (time against RMS error), `pareto_normal.png` (time against normal error); "
              "one line per configuration through its voxel sizes, the Pareto front (no configuration both "
-             "faster and more accurate) drawn in black. Every mesh: `results.csv`.\n")
+             "faster and more accurate) drawn in black; x and dotted: isotropic, yu-turk and wang without "
+             "their 'level set' stage. Every mesh: `results.csv`.\n")
+    if info.get("notes"):
+        L.append("## Notes\n")
+        L.extend(info["notes"])
+        L.append("")
     if failures:
         L.append("## Failures\n")
         L.extend(f"- `{f}`" for f in failures)
@@ -208,6 +222,10 @@ def plots(out_dir, rows):
                 continue
             marker = "o" if agg[keys[0]]["kind"] not in ("splashsurf", "vdb_tool") else "s"
             ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=marker, color=cmap(i % 20), label=c, lw=1.2)
+            if c in ("isotropic", "yu-turk", "wang"):  # the same run without the level set stage
+                nols = [(agg[k]["time_nols"], agg[k][metric]) for k in keys if math.isfinite(agg[k][metric])]
+                ax.plot([p[0] for p in nols], [p[1] for p in nols], marker="x", ls=":", color=cmap(i % 20),
+                        lw=1.0, label=f"{c} w/o level set stage")
             for p in pts:
                 ax.annotate(f"{p[2]:g}", (p[0], p[1]), textcoords="offset points", xytext=(3, 3), fontsize=6,
                             color=cmap(i % 20))
@@ -229,3 +247,46 @@ def plots(out_dir, rows):
         fig.tight_layout()
         fig.savefig(os.path.join(out_dir, fname))
         plt.close(fig)
+
+
+def load_csv(path):
+    """results.csv back into rows with numbers and booleans (for regenerating the report)."""
+    import csv
+
+    rows = []
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            row = {}
+            for k, v in r.items():
+                if v == "":
+                    continue
+                if v in ("True", "False"):
+                    row[k] = v == "True"
+                elif k in ("shape", "config", "kind", "error"):
+                    row[k] = v
+                else:
+                    try:
+                        x = float(v)
+                        row[k] = int(x) if k in ("seed", "particles", "time_runs", "components", "euler",
+                                                 "boundary_edges", "nonmanifold_edges", "vertices",
+                                                 "triangles", "degenerate", "near_surface") else x
+                    except ValueError:
+                        row[k] = v
+            rows.append(row)
+    return rows
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    folder = sys.argv[1] if len(sys.argv) > 1 else "."
+    with open(os.path.join(folder, "run_info.json")) as f:
+        info = json.load(f)
+    notes = os.path.join(folder, "notes.md")
+    if os.path.exists(notes):
+        with open(notes) as f:
+            info["notes"] = [f.read()]
+    rows = load_csv(os.path.join(folder, "results.csv"))
+    write_report(folder, rows, info, [])
+    plots(folder, rows)
