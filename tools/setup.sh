@@ -30,11 +30,13 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Python for the bench, plot and check scripts: h5py, numpy, matplotlib for the python3 on PATH.
-# openjd-cli: the Open Job Description runner the farm test validates and runs the template with.
-if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null || ! command -v openjd > /dev/null; then
-  echo "setup: installing h5py numpy matplotlib openjd-cli for $(command -v python3)"
-  python3 -m pip install --quiet h5py numpy matplotlib openjd-cli 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib openjd-cli
+# openjd-cli: the Open Job Description runner the farm test validates and runs the template with;
+# pysplashsurf: splashsurf, the peer of the accuracy benchmark.
+if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null || ! command -v openjd > /dev/null \
+   || ! command -v pysplashsurf > /dev/null; then
+  echo "setup: installing h5py numpy matplotlib openjd-cli pysplashsurf for $(command -v python3)"
+  python3 -m pip install --quiet h5py numpy matplotlib openjd-cli pysplashsurf 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib openjd-cli pysplashsurf
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release > "$BUILD_DIR.configure.log" 2>&1 \

@@ -33,8 +33,10 @@ struct ReadOptions {
     /// (cache/Hdf5Lock.h). Costs one fork and a second read. Off also when the environment
     /// variable ANISO_READ_ISOLATION is "0".
     bool isolateHdf5 = true;
-    /// Longest time the child may take, seconds; then it is killed and the read is an InputError.
-    double isolationTimeout = 600;
+    /// Longest time the child may take, seconds; then it is killed and the read is an InputError
+    /// (HDF5 can also loop in H5HG_read on a corrupt file). A sound 50M-particle frame reads in
+    /// ~10 s from local disk.
+    double isolationTimeout = 120;
 };
 
 /// Reads one frame from any supported format. Throws InputError naming the file and problem

@@ -73,7 +73,7 @@ WcsphSolver::WcsphSolver(const SceneConfig& scene, SolverOptions options) : mSce
     const std::vector<double> vol = akinciVolumes(mBx, mKernel);
     mBpsi.resize(vol.size());
     for (std::size_t b = 0; b < vol.size(); ++b) mBpsi[b] = rho0 * vol[b];
-    mStaticGrid = NeighbourGrid(mBx, mH);
+    mStaticGrid = NeighbourGrid(mBx, mH + mSkin);  // cell >= the largest query radius
 
     // Rigid bodies.
     mBodyStart.push_back(0);

@@ -92,6 +92,10 @@ struct ResolvedSettings {
     EigenSolver eigenSolver = EigenSolver::Iterative;
     double adaptivity = 0, halfWidthVoxels = 3, maxVoxels = 2e9;
 
+    /// Build the narrow-band level set `surface` (and `v` on its band): only a .vdb needs it, and
+    /// it costs as much as the rest of the pipeline. Set by the program from the outputs asked for.
+    bool buildLevelSet = true;
+
     /// Switches of Wang's method for the ablation benchmark (tools/mesh_bench --ablation); the
     /// defaults are the method. Not user parameters: every combination gives a valid surface.
     struct WangParts {

@@ -20,7 +20,7 @@ void initialiseOpenVdb() {
 void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
     if (frame.velocity.size() != frame.size() || frame.empty()) return;
     auto t = timer.scope("velocity");
-    result.grids->velocity = velocityOnBand(frame, *result.grids->surface, s.kernelRadius);
+    if (result.grids->surface) result.grids->velocity = velocityOnBand(frame, *result.grids->surface, s.kernelRadius);
     velocityOnMesh(frame, result.mesh, s.kernelRadius);
 }
 
@@ -68,7 +68,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         auto t = timer.scope("mesh");
         result.mesh = meshIsoSurface(*result.grids->density, s.isoValue, s.adaptivity);
     }
-    {
+    if (s.buildLevelSet) {
         auto t = timer.scope("level set");
         result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, result.mesh, s.halfWidthVoxels);
     }

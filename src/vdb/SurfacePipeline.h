@@ -34,7 +34,8 @@ struct SurfaceResult {
     std::size_t leafNodes = 0;
 };
 
-/// Runs every stage on `frame` with `settings`. An empty frame gives an empty result.
+/// Runs every stage on `frame` with `settings` (the level set only with settings.buildLevelSet).
+/// An empty frame gives an empty result.
 /// Throws UsageError when the estimated voxel count exceeds settings.maxVoxels or the frame
 /// exceeds the 32-bit index range of VDB at this voxel size.
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);

@@ -6,6 +6,7 @@
 #include <openvdb/io/File.h>
 
 #include <cstdint>
+#include <stdexcept>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -44,6 +45,8 @@ void makeUuidDeterministic(const std::string& path) {
 }  // namespace _internal
 
 void writeVdb(const SurfaceResult& result, const std::string& path, bool withDensity) {
+    if (result.grids && result.grids->density && !result.grids->surface)
+        throw std::logic_error(path + ": writeVdb needs the level set: reconstruct with buildLevelSet");
     openvdb::GridPtrVec grids;
     if (result.grids && result.grids->surface) grids.push_back(result.grids->surface);
     if (withDensity && result.grids && result.grids->density) grids.push_back(result.grids->density);

@@ -125,6 +125,7 @@ TEST(HardRegressions, FilesFoundByFuzzingNeverCrash) {
             if (!isolate && entry.path().filename().string().rfind("hdf5lib-", 0) == 0) continue;  // crashes HDF5 itself
             ReadOptions o;
             o.isolateHdf5 = isolate;
+            o.isolationTimeout = 5;  // each file reads in milliseconds, or hangs HDF5
             try {
                 const ParticleFrame f = readParticleFile(entry.path().string(), o);
                 SUCCEED() << entry.path() << ": read " << f.size() << " particles";

@@ -28,6 +28,8 @@ ResolvedSettings settings(SurfaceMethod m = SurfaceMethod::Wang, double r = kR,
     SurfaceSettings s;
     s.method = m;
     s.eigenSolver = e;
+    // The voxel plays no part in stages 1-4; keep it above OpenVDB's smallest (1.44e-5) at r = 1e-5.
+    s.voxelSize = Length{std::max(0.5 * r, 1e-4), false};
     return resolveSettings(s, r);
 }
 

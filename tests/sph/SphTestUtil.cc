@@ -1,5 +1,7 @@
 #include "SphTestUtil.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -24,7 +26,10 @@ aniso::sph::SceneConfig tankScene(aniso::Vec3d tank, aniso::Vec3d fluidMax, doub
 }
 
 std::string scratchDir(const std::string& name) {
-    const std::string dir = std::string(ANISO_BINARY_DIR) + "/test_sph_scratch/" + name;
+    // One folder per test and name: ctest runs the tests of test_sph in parallel processes.
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::string test = info ? std::string(info->test_suite_name()) + "." + info->name() : "none";
+    const std::string dir = std::string(ANISO_BINARY_DIR) + "/test_sph_scratch/" + test + "/" + name;
     std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
     return dir;
 }

@@ -29,7 +29,9 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 
 // Expects InputError whose message names the file and contains every `needle`.
 void expectError(const std::string& text, std::initializer_list<std::string> needles) {
-    const std::string path = sphtest::writeFile(sphtest::scratchDir("scene") + "/bad_scene.json", text);
+    static int count = 0;
+    const std::string path =
+        sphtest::writeFile(sphtest::scratchDir("scene" + std::to_string(++count)) + "/bad_scene.json", text);
     try {
         loadScene(path);
         FAIL() << "no error for " << text;

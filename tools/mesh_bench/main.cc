@@ -14,6 +14,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -62,7 +63,9 @@ int main(int argc, char** argv) {
     double radius = 0.025;
     int runs = 3, threads = 0;
     std::string csvPath, voxel = "0.5r", neighbour = "8r";
-    app.add_option("--frame", frameName, "block64k (generated 40^3 jittered block), block216k (60^3), or a particle file")
+    app.add_option("--frame", frameName,
+                   "block64k (generated 40^3 jittered block), block216k (60^3), block:N (about N particles), "
+                   "or a particle file")
         ->capture_default_str();
     app.add_option("--radius", radius, "particle radius, world units, for files without one")->capture_default_str();
     app.add_option("--runs", runs, "runs per method; the median is reported")->capture_default_str();
@@ -70,6 +73,10 @@ int main(int argc, char** argv) {
     app.add_option("--voxel-size", voxel, "voxel size (0.5r = half a radius)")->capture_default_str();
     app.add_option("--neighbour-radius", neighbour, "l, neighbourhood radius")->capture_default_str();
     app.add_option("--csv", csvPath, "also write one CSV row per method and stage");
+    bool noLevelSet = false;
+    app.add_flag("--no-level-set", noLevelSet, "mesh only, as for an .obj-only run (no narrow-band level set)");
+    std::string only;
+    app.add_option("--method", only, "time only this method (default: all four)");
     bool ablation = false;
     app.add_flag("--ablation", ablation,
                  "instead of the four methods, Wang's parts one by one: yu-turk; wang without the L/N fill "
@@ -83,7 +90,10 @@ int main(int argc, char** argv) {
         ParticleFrame frame;
         if (frameName == "block64k") frame = block(40, 40, 40, radius);
         else if (frameName == "block216k") frame = block(60, 60, 60, radius);
-        else {
+        else if (frameName.rfind("block:", 0) == 0) {
+            const int n = int(std::lround(std::cbrt(std::stod(frameName.substr(6)))));
+            frame = block(n, n, n, radius);
+        } else {
             frame = readParticleFile(frameName);
             if (!frame.hasRadius()) frame.particle_radius = radius;
         }
@@ -107,7 +117,7 @@ int main(int argc, char** argv) {
         } else {
             for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
                                     SurfaceMethod::Wang})
-                rows.push_back({methodName(m), m, {}});
+                if (only.empty() || only == methodName(m)) rows.push_back({methodName(m), m, {}});
         }
         const char* stageNames[] = {"neighbours", "statistics", "classification", "kernels", "rasterise", "mesh", "level set"};
         std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
@@ -128,6 +138,7 @@ int main(int argc, char** argv) {
             s.neighbourRadius = Length::parse(neighbour);
             ResolvedSettings rs = resolveSettings(s, frame.particle_radius);
             rs.wang = row.parts;
+            rs.buildLevelSet = !noLevelSet;
             std::vector<double> totals;
             std::map<std::string, std::vector<double>> stages;
             SurfaceResult last;

@@ -132,6 +132,7 @@ ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
     const bool borrowed = frame.empty() && !frame.hasRadius() && std::isnan(mOptions.settings.particleRadius);
     if (borrowed) cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
     ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius);
+    resolved.buildLevelSet = !mOptions.vdbPath.empty();  // only the .vdb holds the level set
     if (borrowed) return resolved;
     mLastRadius = resolved.particleRadius;
     if (!mReport.resolved) mReport.resolved = resolved;
