@@ -53,6 +53,34 @@ IndexBox splatBox(const Splat& s, double invVoxel) {
 
 std::int64_t leafOf(std::int64_t v) { return v >> kLeafLog2; }  // arithmetic shift = floor(v / 8)
 
+/// floor and ceil of t in [-64, 64] by truncation of a positive number (std::floor and std::ceil
+/// are several instructions each without SSE4.1, and they sit in the rasteriser's row setup).
+inline int floorSmall(float t) { return int(t + 65.0f) - 65; }
+inline int ceilSmall(float t) { return 65 - int(65.0f - t); }
+
+/// P(sqrt(u)) for u = q^2 in [0, 1], tabulated at 2048 intervals with linear interpolation:
+/// no square root per voxel. Largest error 2e-5 (near u = 0, where P is least smooth in u).
+class SplineTable {
+public:
+    static constexpr int kSize = 2048;
+    SplineTable() {
+        for (int i = 0; i <= kSize; ++i) mValue[i] = splineShape(std::sqrt(double(i) / kSize));
+        mValue[kSize + 1] = 0.0f;
+    }
+    float operator()(float u) const {  // u in [0, 1)
+        const float x = u * float(kSize);
+        const int i = int(x);
+        return mValue[i] + (x - float(i)) * (mValue[i + 1] - mValue[i]);
+    }
+private:
+    float mValue[kSize + 2];
+};
+
+const SplineTable& splineTable() {
+    static const SplineTable table;
+    return table;
+}
+
 /// Adds one splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
     int lo[3], hi[3];
@@ -70,31 +98,45 @@ void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin,
                           gz = s.g.col(2) * float(voxel);
     const float amp = s.amplitude;
     const float gzz = gz.squaredNorm();  // > 0: G is invertible
+    const float invGzz = 1.0f / gzz;
+    const SplineTable& table = splineTable();
+    // For a slice x, the ellipsoid's y-range: minimise |u + Y gy + Z gz|^2 over Z (Schur
+    // complement), a quadratic a Y^2 + 2 b Y + c < 0 in Y = y - lo[1].
+    const float gyz = gy.dot(gz), ay = gy.squaredNorm() - gyz * gyz * invGzz;
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const Eigen::Vector3f rx = r0 + float(x - lo[0]) * gx;
-        for (int y = lo[1]; y <= hi[1]; ++y) {
+        int ylo = lo[1], yhi = hi[1];
+        if (ay > 0.0f) {
+            const float uz = rx.dot(gz);
+            const float by = rx.dot(gy) - uz * gyz * invGzz, cy = rx.squaredNorm() - uz * uz * invGzz - 1.0f;
+            const float dy = by * by - ay * cy;
+            if (dy <= 0.0f) continue;
+            const float ry = std::sqrt(dy);
+            ylo = std::max(lo[1], lo[1] + ceilSmall(std::clamp((-by - ry) / ay, -64.0f, 64.0f)) - 1);
+            yhi = std::min(hi[1], lo[1] + floorSmall(std::clamp((-by + ry) / ay, -64.0f, 64.0f)) + 1);
+        }
+        for (int y = ylo; y <= yhi; ++y) {
             const Eigen::Vector3f rxy = rx + float(y - lo[1]) * gy;
             // |rxy + t gz|^2 < 1 on an interval of t = z - lo[2]: only those voxels are visited.
             const float b = rxy.dot(gz), c = rxy.squaredNorm() - 1.0f;
             const float disc = b * b - gzz * c;
             if (disc <= 0.0f) continue;
             const float root = std::sqrt(disc);
-            const float t0 = std::clamp((-b - root) / gzz, -64.0f, 64.0f);  // clamped: a leaf is 8 wide
-            const float t1 = std::clamp((-b + root) / gzz, -64.0f, 64.0f);
-            const int z0 = std::max(lo[2], lo[2] + int(std::ceil(t0)));
-            const int z1 = std::min(hi[2], lo[2] + int(std::floor(t1)));
+            const float t0 = std::clamp((-b - root) * invGzz, -64.0f, 64.0f);  // clamped: a leaf is 8 wide
+            const float t1 = std::clamp((-b + root) * invGzz, -64.0f, 64.0f);
+            const int z0 = std::max(lo[2], lo[2] + ceilSmall(t0));
+            const int z1 = std::min(hi[2], lo[2] + floorSmall(t1));
+            if (z0 > z1) continue;
+            // q^2 along the row by second differences: q2(z + 1) = q2(z) + dq, dq += 2 |gz|^2.
+            const Eigen::Vector3f r = rxy + float(z0 - lo[2]) * gz;
+            float q2 = r.squaredNorm(), dq = 2.0f * r.dot(gz) + gzz;
             float* row = buf + (x << 6) + (y << 3);
             if (s.constant) {
-                for (int z = z0; z <= z1; ++z) {
-                    const Eigen::Vector3f r = rxy + float(z - lo[2]) * gz;
-                    if (r.squaredNorm() < 1.0f) row[z] += amp;
-                }
+                for (int z = z0; z <= z1; ++z, q2 += dq, dq += 2.0f * gzz)
+                    if (q2 < 1.0f) row[z] += amp;
             } else {
-                for (int z = z0; z <= z1; ++z) {
-                    const Eigen::Vector3f r = rxy + float(z - lo[2]) * gz;
-                    const float q2 = r.squaredNorm();
-                    if (q2 < 1.0f) row[z] += amp * splineShape(std::sqrt(q2));
-                }
+                for (int z = z0; z <= z1; ++z, q2 += dq, dq += 2.0f * gzz)
+                    if (q2 < 1.0f) row[z] += amp * table(q2);
             }
         }
     }
