@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Records the mesher's speed figures in bench/mesh_bench.md: mesh_bench on a generated
+64,000-particle block (all methods, with and without the level set; Wang's ablation) and on the
+46,843-particle hilbert frame of ../shared/data/external, and the peer splashsurf (pysplashsurf,
+raw, -l 2.0 -t 0.6 at cube size 0.5 r) against `vdb_aniso_mesh --method wang --obj` on the same
+files in the same invocation (median of --runs wall times, ratio to splashsurf).
+
+  tools/mesh_bench/record.py [--build build] [--runs 3] [--out bench/mesh_bench.md]
+"""
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+EXTERNAL = os.path.join(ROOT, "..", "shared", "data", "external")
+
+
+def sh(cmd):
+    return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+
+
+def wall(cmd, runs):
+    times = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build", default=os.path.join(ROOT, "build"))
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--out", default=os.path.join(ROOT, "bench", "mesh_bench.md"))
+    a = p.parse_args()
+    bench = os.path.join(a.build, "tools", "mesh_bench", "mesh_bench")
+    mesher = os.path.join(a.build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")
+    hilbert = os.path.join(EXTERNAL, "hilbert_46843_particles.bgeo")
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    runs = str(a.runs)
+    parts = [f"# Mesher speed\n\n`tools/mesh_bench/record.py --runs {a.runs}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+             f"{cpu}, {os.cpu_count()} hardware threads; load average before: {os.getloadavg()[0]:.2f}.\n"
+             "Times are wall seconds, median of the runs; ratios are against the first row, measured in the same invocation.\n"]
+    sections = [
+        ("Every method, 64,000-particle jittered block (r = 0.025, voxel 0.5 r, l = 8 r), with the level set (a .vdb run)",
+         [bench, "--frame", "block64k", "--runs", runs]),
+        ("The same, mesh only (an .obj run: no level set)", [bench, "--frame", "block64k", "--runs", runs, "--no-level-set"]),
+        ("Wang's parts one by one (ablation), 64,000-particle block, mesh only",
+         [bench, "--frame", "block64k", "--runs", runs, "--ablation", "--no-level-set"]),
+        ("hilbert_46843_particles.bgeo (SPlisHSPlasH frame, r = 0.025), mesh only",
+         [bench, "--frame", hilbert, "--runs", runs, "--no-level-set"]),
+    ]
+    for title, cmd in sections:
+        print(f"record: {title}", file=sys.stderr)
+        out = sh(cmd)
+        table = "\n".join(l for l in out.splitlines() if l.startswith("|") or l.startswith("peak"))
+        parts.append(f"## {title}\n\n`{' '.join(os.path.relpath(c, ROOT) if os.path.isabs(c) else c for c in cmd)}`\n\n{table}\n")
+    if shutil.which("pysplashsurf"):
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = []
+            for name in ["hilbert_46843_particles.bgeo", "dam_break_frame_23_24389_particles.bgeo"]:
+                path = os.path.join(EXTERNAL, name)
+                ss = wall(["pysplashsurf", "reconstruct", path, "-r", "0.025", "-l", "2.0", "-c", "0.5", "-t", "0.6",
+                           "-o", os.path.join(tmp, "ss.obj"), "-q"], a.runs)
+                w = wall([mesher, path, "--radius", "0.025", "--obj", os.path.join(tmp, "w.obj"), "-q"], a.runs)
+                wv = wall([mesher, path, "--radius", "0.025", "--vdb", os.path.join(tmp, "w.vdb"), "--obj",
+                           os.path.join(tmp, "w2.obj"), "-q"], a.runs)
+                rows.append(f"| {name} | {ss:.2f} | {w:.2f} | {w / ss:.2f} | {wv:.2f} | {wv / ss:.2f} |")
+            parts.append("## Against splashsurf (the fastest peer), whole processes\n\n"
+                         "`pysplashsurf reconstruct FILE -r 0.025 -l 2.0 -c 0.5 -t 0.6 -o ss.obj -q` against "
+                         "`vdb_aniso_mesh FILE --radius 0.025 --obj w.obj -q` (wang, voxel 0.5 r) and with `--vdb` too.\n\n"
+                         "| frame | splashsurf s | wang .obj s | x splashsurf | wang .vdb+.obj s | x splashsurf |\n"
+                         "|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
+    os.makedirs(os.path.dirname(a.out), exist_ok=True)
+    with open(a.out, "w") as f:
+        f.write("\n".join(parts))
+    print(f"record: wrote {a.out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
