@@ -115,6 +115,10 @@ def test_bad_inputs(c):
     with open(c.path("cut.3.h5part"), "wb") as f:
         f.write(data[: len(data) // 2])
     cases.append(("cut", "truncated or corrupt"))
+    # A file that crashes the HDF5 library itself (SIGSEGV in H5HG_read): read in a child first.
+    regressions = os.path.join(os.path.dirname(os.path.abspath(__file__)), "regressions")
+    shutil.copy(os.path.join(regressions, "hdf5lib-h5hg-read-segv.h5part"), c.path("segv.3.h5part"))
+    cases.append(("segv", "the HDF5 library crashed reading it (SIGSEGV"))
     if need_h5py():
         x, y, z = lattice()
         write_h5(c.path("nodata.3.h5part"), step={"x": x.astype("f4")})
