@@ -260,7 +260,9 @@ class WithCache(unittest.TestCase):
     def test_4_ctrl_c_stops_everything(self):
         slow = os.path.join(self.shot, "slow_mesher.sh")     # like the mesher: SIGINT -> exit 5
         with open(slow, "w") as f:
-            f.write("#!/usr/bin/env bash\ntrap 'exit 5' INT\nsleep 30 & wait\n")
+            # The background sleep ignores SIGINT (non-interactive shell): the trap ends it, so it
+            # cannot hold the log open after the "mesher" has exited.
+            f.write("#!/usr/bin/env bash\ntrap 'kill $! 2>/dev/null; exit 5' INT\nsleep 30 & wait\n")
         os.chmod(slow, 0o755)
         cmd = [sys.executable, os.path.join(FARM, "local_mesh.py"), "--mesher", slow, "--logs", "logs_int",
                "--frames", "1-6", "-j", "2", "--", "in.$F4", "--obj", "o.$F4.obj"]
@@ -271,7 +273,7 @@ class WithCache(unittest.TestCase):
             if os.path.exists(log):
                 break
             time.sleep(0.05)
-        time.sleep(0.3)
+        time.sleep(1.0)                                       # time for the scripts to set their traps
         os.killpg(p.pid, signal.SIGINT)                      # Ctrl-C: the whole process group
         out, _ = p.communicate(timeout=20)
         self.assertEqual(p.returncode, 5, out)
