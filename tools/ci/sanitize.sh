@@ -5,8 +5,9 @@
 #
 #   tools/ci/sanitize.sh [BUILD_DIR=build-asan]
 #
-# Prints the time of the build and of the tests at the end. Measured on the 2-core CI machine:
-# see the last line of its output (the lead decides whether .ci/run calls it).
+# Prints the time of the build and of the tests at the end. Measured here (2 cores shared with
+# other builds, load ~7): build 379 s + tests 27 s (101 tests) = 406 s; a quiet CI machine is faster.
+# The lead decides whether .ci/run calls it.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 build="${1:-$here/build-asan}"

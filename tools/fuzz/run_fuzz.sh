@@ -13,7 +13,8 @@
 # each: that finds crashes inside the HDF5 library itself, which the production path (a child
 # process) turns into InputError; keep those as regressions/hdf5lib-*.
 # Exit code: 0 when the production path never crashed, 1 otherwise. Not run in CI (too slow):
-# about 1 min to build plus SECONDS_PER_FORMAT x 4 (4.5 min with the default 60 s).
+# measured: build 12 s (ccache-free, 3 modules), then SECONDS_PER_FORMAT x 4, plus 2 x S with
+# --hdf5-lib S: `run_fuzz.sh 45 --hdf5-lib 20` took 284 s; the default 60 s per format ~4.5 min.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 seconds="${1:-60}"
