@@ -53,23 +53,38 @@ TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, dou
     return mesh;
 }
 
-openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, double isoValue, const TriangleMesh& mesh,
-                                             double halfWidthVoxels) {
+openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, double isoValue, double halfWidthVoxels) {
     const float voxel = float(fog.voxelSize()[0]);
     openvdb::FloatGrid::Ptr sdf;
-    if (!mesh.triangles.empty()) {
-        // 1. Band: the voxels around every mesh vertex, dilated to the half width.
+    if (fog.activeVoxelCount() > 0) {
+        // 1. Band: the voxels where the fog crosses the iso value towards a face neighbour (both
+        //    sides), found in index space (exact far from the origin, unlike float32 world
+        //    vertices), dilated to the half width.
         openvdb::MaskGrid mask(false);
         {
+            openvdb::tree::LeafManager<const openvdb::FloatTree> fogLeaves(fog.tree());
+            std::vector<std::vector<openvdb::Coord>> crossings(fogLeaves.leafCount());
+            const float iso = float(isoValue);
+            fogLeaves.foreach([&](const openvdb::FloatTree::LeafNodeType& leaf, std::size_t n) {
+                auto acc = fog.getConstAccessor();
+                for (auto it = leaf.cbeginValueAll(); it; ++it) {
+                    const openvdb::Coord c = it.getCoord();
+                    const bool inside = *it > iso;
+                    for (int a = 0; a < 3; ++a) {
+                        openvdb::Coord nb = c;
+                        nb[a] += 1;
+                        if ((acc.getValue(nb) > iso) != inside) {
+                            crossings[n].push_back(c);
+                            crossings[n].push_back(nb);
+                        }
+                        nb[a] -= 2;  // the -a neighbour may lie in a leaf-less (background) region
+                        if (!acc.probeConstLeaf(nb) && (acc.getValue(nb) > iso) != inside) crossings[n].push_back(nb);
+                    }
+                }
+            });
             auto acc = mask.getAccessor();
-            const openvdb::math::Transform& xf = fog.transform();
-            for (const auto& v : mesh.vertices) {
-                const openvdb::Vec3d idx = xf.worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z()));
-                const openvdb::Coord lo = openvdb::Coord::floor(idx);
-                for (int dx = 0; dx <= 1; ++dx)
-                    for (int dy = 0; dy <= 1; ++dy)
-                        for (int dz = 0; dz <= 1; ++dz) acc.setValueOn(lo.offsetBy(dx, dy, dz));
-            }
+            for (const auto& list : crossings)
+                for (const openvdb::Coord& c : list) acc.setValueOn(c);
         }
         openvdb::tools::dilateActiveValues(mask.tree(), int(std::ceil(halfWidthVoxels)),
                                            openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);

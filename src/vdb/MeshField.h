@@ -14,11 +14,11 @@ TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, dou
 
 /// The narrow-band signed distance of the iso-surface `phi = isoValue` of a fog volume:
 /// GRID_LEVEL_SET, negative inside (phi > iso), named "surface", `halfWidthVoxels` voxels on
-/// each side. The band is the voxels within halfWidth of the mesh's vertices; distances come
-/// from OpenVDB's fast sweeping (tools::fogToSdf) on the fog values there: an Eikonal solution
-/// whose zero crossing is the mesh's (both interpolate linearly between voxel centres).
-/// About 3x faster than tools::meshToVolume on the mesh, within 0.35 voxel of it (measured).
-openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, double isoValue, const TriangleMesh& mesh,
-                                             double halfWidthVoxels);
+/// each side. The band is the voxels within halfWidth of a crossing of the iso value between
+/// face neighbours (found in index space); distances come from OpenVDB's fast sweeping
+/// (tools::fogToSdf) on the fog values there: an Eikonal solution whose zero crossing is the
+/// mesh's (both interpolate linearly between voxel centres). About 3x faster than
+/// tools::meshToVolume on the mesh, within 0.35 voxel of it (measured).
+openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, double isoValue, double halfWidthVoxels);
 
 }  // namespace aniso

@@ -195,7 +195,9 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
         }
         visits += count;
     }
-    const double maxVisits = std::max(4.0e8, 4.0 * o.maxVoxels / 512.0);
+    // About 64 splats touch a leaf where kernels overlap most: the pairs follow --max-voxels, at
+    // most 4e8 (6.4 GB) whatever it says.
+    const double maxVisits = std::min(4.0e8, std::max(1.0e6, 64.0 * o.maxVoxels / 512.0));
     if (visits > maxVisits)
         throw UsageError("voxel size " + std::to_string(o.voxelSize) + " is too small for these particles: " +
                          std::to_string(visits) + " leaf visits (limit " + std::to_string(maxVisits) +

@@ -70,7 +70,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     }
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
-        result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, result.mesh, s.halfWidthVoxels);
+        result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, s.halfWidthVoxels);
     }
     addVelocities(frame, s, result, timer);
     return result;

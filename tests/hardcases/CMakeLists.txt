@@ -30,12 +30,11 @@ if(TARGET vdb_aniso_mesh AND TARGET make_test_cache)
           ${name})
       set_tests_properties(hardcases_cli_${name} PROPERTIES TIMEOUT 300 LABELS "cli;hardcases")
     endforeach()
-    # Disabled until src/vdb builds the level set band in index space (see test_Pipeline.cc,
-    # DISABLED_FarFromTheOrigin1e7Float64): float64 positions at 1e7 into a .vdb.
+    # Float64 positions at 1e7 into a .vdb (test_Pipeline.cc, FarFromTheOrigin1e7Float64).
     add_test(NAME hardcases_cli_far-vdb-float64
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_hardcases.py
         --exe $<TARGET_FILE:vdb_aniso_mesh> --maker $<TARGET_FILE:make_test_cache>
         --work ${CMAKE_CURRENT_BINARY_DIR}/cli_work/far-vdb-float64 far-vdb-float64)
-    set_tests_properties(hardcases_cli_far-vdb-float64 PROPERTIES DISABLED TRUE LABELS "cli;hardcases")
+    set_tests_properties(hardcases_cli_far-vdb-float64 PROPERTIES TIMEOUT 300 LABELS "cli;hardcases")
   endif()
 endif()

@@ -207,16 +207,16 @@ def test_far_from_origin(c):
     proc = c.run("far7.h5part", "--obj", "far7.obj", expect=3)
     for word in ("far7.h5part", "float32", "limit 0.5 r", "float64"):
         check(word in proc.stderr, f"1e7 float32: the message does not say {word!r}")
-    # 1e7 in float64: an OBJ (float32 vertices) is refused, and so is a .vdb until src/vdb builds
-    # its band in index space (test far-vdb-float64, disabled until then).
+    # 1e7 in float64: an OBJ or PLY (float32 vertices) is refused with the limit named; a .vdb
+    # alone is meshed (test far-vdb-float64: the level set band is found in index space).
     write_h5(c.path("far7d.h5part"), offset=1e7, dtype="f8")
-    for option, name in (("--obj", "OBJ"), ("--vdb", ".vdb")):
+    for option, name in (("--obj", "OBJ"), ("--ply", "PLY")):
         proc = c.run("far7d.h5part", option, "far7d" + ("." + option[2:]), expect=3)
         check(name in proc.stderr and "float32" in proc.stderr, f"{name} at 1e7: the limit is not named")
 
 
 def test_far_vdb_float64(c):
-    """Float64 positions at 1e7 into a .vdb: meshed (index space is exact). Needs the src/vdb fix."""
+    """Float64 positions at 1e7 into a .vdb: meshed (the level set band is found in index space)."""
     if not need_h5py():
         return
     write_h5(c.path("far7d.h5part"), offset=1e7, dtype="f8")

@@ -221,21 +221,17 @@ void farFromTheOrigin(const std::vector<double>& shifts, bool beyond, bool level
 }
 
 // The colour field and the mesh match at 1e5 (measured: field 2.4e-7, vertices within one
-// float32 ulp); the level set does not yet, see the DISABLED_ test below.
+// float32 ulp); the level set too, below.
 TEST(HardPipeline, FarFromTheOrigin) { farFromTheOrigin({1e5}, true, false); }
 
-// DISABLED until src/vdb builds the level set band in index space: at 1e5 the narrow band of
-// fogToSurfaceLevelSet (src/vdb/MeshField.cc) is placed from float32 mesh vertices (0.6 voxel
-// apart there), and fogToSdf's distances within 1.5 voxels of the surface then differ from the
-// origin scene's by up to 0.032 (1.3 r) although the colour fields agree to 2.4e-7.
-TEST(HardPipeline, DISABLED_FarFromTheOriginLevelSetMatches) { farFromTheOrigin({1e5}, false, true); }
+// The level set's band is found in index space from the fog (fogToSurfaceLevelSet), so at 1e5
+// it matches the origin scene's (it was placed from float32 mesh vertices before, 0.6 voxel
+// apart there, and differed by up to 1.3 r within 1.5 voxels of the surface).
+TEST(HardPipeline, FarFromTheOriginLevelSetMatches) { farFromTheOrigin({1e5}, false, true); }
 
-// DISABLED until src/vdb builds the level set band in index space: at 1e7 (float64 positions)
-// fogToSurfaceLevelSet (src/vdb/MeshField.cc) places the band from the float32 mesh vertices,
-// which are 1 unit (80 voxels) apart there, and OpenVDB throws "ChangeLevelSetBackgroundOp: the
-// outside value cannot be negative!". The command refuses such a frame meanwhile (exit 3, the
-// limit named: checkPositionPrecision on the .vdb output in tools/vdb_aniso_mesh/FrameLoop.cc).
-TEST(HardPipeline, DISABLED_FarFromTheOrigin1e7Float64) { farFromTheOrigin({1e7}, false, true); }
+// At 1e7 with float64 positions the level set matches too (float32 mesh vertices are 1 unit,
+// 80 voxels, apart there: the band used to come from them and OpenVDB threw).
+TEST(HardPipeline, FarFromTheOrigin1e7Float64) { farFromTheOrigin({1e7}, false, true); }
 
 // Radius 1e-4 and 1e3 give the mesh of radius 1, scaled. (1e-5: below.)
 void sameMeshAtScales(const std::vector<double>& radii) {

@@ -169,11 +169,9 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     if (!paths.obj.empty())  // OBJ vertices are float32 whatever the input
         checkPositionPrecision(frame, settings.particleRadius, paths.input, kMaxFloatUlpInRadii,
                                ("the OBJ output " + paths.obj).c_str());
-    // The .vdb's narrow band is placed from the float32 mesh vertices (src/vdb/MeshField.cc,
-    // fogToSurfaceLevelSet): the same limit, until it is built in index space.
-    if (!paths.vdb.empty())
+    if (!paths.ply.empty())  // PLY vertices are float32 too
         checkPositionPrecision(frame, settings.particleRadius, paths.input, kMaxFloatUlpInRadii,
-                               ("the .vdb output " + paths.vdb + " (its level set band, placed from float32 mesh vertices)").c_str());
+                               ("the PLY output " + paths.ply).c_str());
     record.particleRadius = settings.particleRadius;
     record.voxelSize = settings.voxelSize;
     if (frame.empty() && !quiet())
