@@ -159,13 +159,6 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius) {
     checkResolved("--voxel-size", s.voxelSize, out.voxelSize);
     checkResolved("--kernel-radius", s.kernelRadius, out.kernelRadius);
     checkResolved("--neighbour-radius", s.neighbourRadius, out.neighbourRadius);
-    // OpenVDB's linear transform refuses a voxel whose volume is below 3e-15 (ScaleMap: "Non-zero
-    // scale values required"), i.e. an edge below 1.44e-5 world units: say so before any work.
-    if (out.voxelSize * out.voxelSize * out.voxelSize < kMinVoxelVolume)
-        throw UsageError(optionText("--voxel-size", s.voxelSize.str()) + ": resolves to " +
-                         formatNumber(out.voxelSize) + " world units, below the smallest voxel OpenVDB accepts (" +
-                         "1.44e-5: voxel^3 must be >= 3e-15); use a larger "
-                         "--voxel-size or give the scene in smaller units (e.g. millimetres instead of metres)");
     return out;
 }
 

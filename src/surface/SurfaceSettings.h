@@ -106,7 +106,9 @@ struct ResolvedSettings {
 };
 
 /// Smallest voxel volume OpenVDB's linear transform accepts (3 x its double tolerance 1e-15):
-/// voxel edges below cbrt(3e-15) = 1.44e-5 world units are refused by resolveSettings.
+/// below an edge of cbrt(3e-15) = 1.44e-5 world units the pipeline works in units of the
+/// particle radius and scales the mesh back; a .vdb (whose transform would hold the voxel)
+/// is then refused.
 inline constexpr double kMinVoxelVolume = 3e-15;
 
 /// The iso value used when SurfaceSettings::isoValue is NaN: 0.5 isotropic, 0.3 yu-turk / wang.
@@ -116,8 +118,7 @@ double defaultIsoValue(SurfaceMethod method);
 void validateSettings(const SurfaceSettings& settings);
 
 /// Converts lengths to world units with r = settings.particleRadius if given, else
-/// `cacheRadius`. Throws UsageError when neither is a positive finite number, and when the
-/// voxel is below OpenVDB's smallest (kMinVoxelVolume).
+/// `cacheRadius`. Throws UsageError when neither is a positive finite number.
 ResolvedSettings resolveSettings(const SurfaceSettings& settings, double cacheRadius);
 
 }  // namespace aniso

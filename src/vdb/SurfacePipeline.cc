@@ -1,5 +1,7 @@
 #include "vdb/SurfacePipeline.h"
 
+#include "core/Errors.h"
+
 #include "surface/FieldSplats.h"
 #include "vdb/MeshField.h"
 #include "vdb/RasteriseField.h"
@@ -16,6 +18,7 @@ void initialiseOpenVdb() {
     static std::once_flag once;
     std::call_once(once, [] { openvdb::initialize(); });
 }
+
 /// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
 void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
     if (frame.velocity.size() != frame.size() || frame.empty()) return;
@@ -24,9 +27,37 @@ void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, Surfac
     velocityOnMesh(frame, result.mesh, s.kernelRadius);
 }
 
+/// Every length of `s` divided by `k` (the volume by k^3): the same method in other units.
+ResolvedSettings scaledSettings(ResolvedSettings s, double k) {
+    s.particleRadius /= k;
+    s.particleVolume /= k * k * k;
+    s.voxelSize /= k;
+    s.kernelRadius /= k;
+    s.neighbourRadius /= k;
+    return s;
+}
+
 }  // namespace
 
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+    if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume) {
+        // Below OpenVDB's smallest voxel: mesh in units of the particle radius and scale back.
+        if (s.buildLevelSet)
+            throw UsageError("voxel size " + std::to_string(s.voxelSize) +
+                             " world units is below the smallest voxel OpenVDB accepts (1.44e-5: voxel^3 must be "
+                             ">= 3e-15), so no .vdb can hold it: write --obj/--ply only, use a larger --voxel-size, "
+                             "or give the scene in smaller units (millimetres instead of metres)");
+        const double k = s.particleRadius;
+        ParticleFrame unit = frame;
+        for (auto& p : unit.position) p /= k;
+        for (auto& v : unit.velocity) v /= float(k);
+        if (!unit.mass.empty()) for (auto& m : unit.mass) m = float(double(m) / (k * k * k));
+        SurfaceResult result = reconstructSurface(unit, scaledSettings(s, k), timer);
+        for (auto& v : result.mesh.vertices) v = (v.cast<double>() * k).cast<float>();
+        for (auto& v : result.mesh.velocities) v *= float(k);
+        result.grids = std::make_shared<SurfaceGrids>();  // grids in radius units: not for output
+        return result;
+    }
     initialiseOpenVdb();
     SurfaceResult result;
     result.particles = frame.size();

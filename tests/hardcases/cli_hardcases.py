@@ -176,8 +176,11 @@ def test_memory_guard(c):
     """Too small a voxel or too low a --max-voxels: exit 2 at once, before any allocation."""
     cache = c.cache("lattice.h5part")
     start = time.monotonic()
-    proc = c.run(cache, "--obj", "m.obj", "--voxel-size", "0.0001r", expect=2)  # below OpenVDB's limit
+    proc = c.run(cache, "--vdb", "m.vdb", "--voxel-size", "0.0001r", expect=2)  # below OpenVDB's limit
     check("smallest voxel OpenVDB accepts" in proc.stderr, "the OpenVDB voxel limit is not named")
+    check(not os.path.exists(c.path("m.vdb")), "a .vdb was written")
+    proc = c.run(cache, "--obj", "m.obj", "--voxel-size", "0.0001r", expect=2)  # an OBJ: the memory guard
+    check("too small" in proc.stderr and "--voxel-size" in proc.stderr, "the memory guard did not name the voxel size")
     proc = c.run(cache, "--obj", "m.obj", "--voxel-size", "0.002r", expect=2)    # ~1e14 voxels
     seconds = time.monotonic() - start
     peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0

@@ -23,13 +23,15 @@ namespace {
 constexpr double kR = 0.025;
 
 SurfaceResult reconstruct(const ParticleFrame& f, SurfaceMethod m = SurfaceMethod::Wang, double r = kR,
-                          double maxVoxels = 2e9, double voxelInRadii = 0.5) {
+                          double maxVoxels = 2e9, double voxelInRadii = 0.5, bool levelSet = true) {
     SurfaceSettings s;
     s.method = m;
     s.maxVoxels = maxVoxels;
     s.voxelSize = Length{voxelInRadii, true};
     StageTimer t;
-    return reconstructSurface(f, resolveSettings(s, r), t);
+    ResolvedSettings rs = resolveSettings(s, r);
+    rs.buildLevelSet = levelSet;
+    return reconstructSurface(f, rs, t);
 }
 
 ParticleFrame frameOf(std::vector<Vec3d> p, double r = kR) {
@@ -245,7 +247,7 @@ void sameMeshAtScales(const std::vector<double>& radii) {
         ParticleFrame f = unit;
         f.particle_radius = r;
         for (auto& q : f.position) q *= r;
-        const SurfaceResult res = reconstruct(f, SurfaceMethod::Wang, r);
+        const SurfaceResult res = reconstruct(f, SurfaceMethod::Wang, r, 2e9, 0.5, false);  // mesh only
         expectFinite(res, "scale");
         ASSERT_EQ(res.mesh.vertices.size(), ref.mesh.vertices.size()) << r;
         ASSERT_EQ(res.mesh.triangles.size(), ref.mesh.triangles.size()) << r;
@@ -261,7 +263,7 @@ void sameMeshAtScales(const std::vector<double>& radii) {
 TEST(HardPipeline, TinyAndHugeScalesGiveTheSameMesh) { sameMeshAtScales({1e-4, 1e3}); }
 
 // r = 1e-5 puts the voxel (0.5 r = 5e-6) below OpenVDB's smallest linear transform (voxel^3 >=
-// 3e-15, i.e. 1.44e-5): a clear UsageError naming the limit, before any work.
+// 3e-15, i.e. 1.44e-5): a .vdb cannot hold it, a clear UsageError naming the limit, before any work.
 TEST(HardPipeline, VoxelBelowOpenVdbLimitIsAClearError) {
     ParticleFrame f = shapes::paperSphere(1e-5);
     try {
@@ -272,11 +274,9 @@ TEST(HardPipeline, VoxelBelowOpenVdbLimitIsAClearError) {
     }
 }
 
-// DISABLED until src/vdb meshes in voxel units: rasterise and mesh with a unit transform
-// (index space, positions / voxel) and scale the vertices back, so that an OBJ at r = 1e-5 is
-// possible (a .vdb cannot be: OpenVDB refuses its transform). Needs resolveSettings' check
-// (src/surface/SurfaceSettings.cc) to apply only when a .vdb is written.
-TEST(HardPipeline, DISABLED_RadiusOneE5GivesTheSameMesh) { sameMeshAtScales({1e-5}); }
+// Below OpenVDB's smallest voxel the pipeline meshes in units of the particle radius and scales
+// the vertices back: an OBJ at r = 1e-5 is the mesh of r = 1, scaled.
+TEST(HardPipeline, RadiusOneE5GivesTheSameMesh) { sameMeshAtScales({1e-5}); }
 
 // A voxel size far too small, or a --max-voxels below the need: UsageError before the grid is
 // allocated, quickly, without a memory spike.
