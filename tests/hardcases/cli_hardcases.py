@@ -20,16 +20,12 @@ import shutil
 import signal
 import subprocess
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from cli_harness import Context, Failure, check  # noqa: E402
 import time
 
 
-class Failure(Exception):
-    pass
-
-
-def check(condition, message):
-    if not condition:
-        raise Failure(message)
 
 
 try:
@@ -37,30 +33,6 @@ try:
     import numpy as np
 except ImportError:  # pragma: no cover
     h5py = None
-
-
-class Context:
-    def __init__(self, args):
-        self.exe = os.path.abspath(args.exe)
-        self.maker = os.path.abspath(args.maker)
-        self.work = os.path.abspath(args.work)
-
-    def path(self, *parts):
-        return os.path.join(self.work, *parts)
-
-    def run(self, *args, expect=None, timeout=300):
-        proc = subprocess.run([self.exe, *args], cwd=self.work, capture_output=True, text=True, timeout=timeout)
-        print(f"$ vdb_aniso_mesh {' '.join(args)}\n-> exit {proc.returncode}")
-        if proc.stderr.strip():
-            print("stderr:", proc.stderr[:2000])
-        if expect is not None:
-            check(proc.returncode == expect, f"exit code {proc.returncode}, expected {expect}")
-        return proc
-
-    def cache(self, name, *options):
-        path = self.path(name)
-        subprocess.run([self.maker, path, *options], check=True)
-        return path
 
 
 def need_h5py():

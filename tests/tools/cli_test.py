@@ -17,6 +17,9 @@ import shutil
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from cli_harness import Context, Failure, check  # noqa: E402
+
 OPTIONS = [
     "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
     "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
@@ -35,41 +38,6 @@ SETTINGS_FIELDS = [
 ]
 
 
-class Failure(Exception):
-    pass
-
-
-def check(condition, message):
-    if not condition:
-        raise Failure(message)
-
-
-class Context:
-    def __init__(self, args):
-        self.exe = os.path.abspath(args.exe)
-        self.maker = os.path.abspath(args.maker) if args.maker else None
-        self.golden = args.golden
-        self.work = os.path.abspath(args.work)
-
-    def path(self, *parts):
-        return os.path.join(self.work, *parts)
-
-    def run(self, *args, expect=None, timeout=300):
-        proc = subprocess.run([self.exe, *args], cwd=self.work, capture_output=True, text=True, timeout=timeout)
-        print(f"$ vdb_aniso_mesh {' '.join(args)}\n-> exit {proc.returncode}")
-        if proc.stdout.strip():
-            print("stdout:", proc.stdout[:3000])
-        if proc.stderr.strip():
-            print("stderr:", proc.stderr[:3000])
-        if expect is not None:
-            check(proc.returncode == expect, f"exit code {proc.returncode}, expected {expect}")
-        return proc
-
-    def cache(self, name, *options):
-        """Writes a lattice cache (10x10x10, radius 0.025, spacing 0.05 unless options say otherwise)."""
-        path = self.path(name)
-        subprocess.run([self.maker, path, *options], check=True)
-        return path
 
 
 def nonempty(path):
