@@ -13,21 +13,16 @@ namespace aniso {
 
 namespace _internal {
 
-/// Shepard-interpolated velocity at x; `grid` has cells of 2h.
+/// Shepard-interpolated velocity at x; `grid` has cells of h.
 Vec3f velocityAt(const ParticleFrame& f, const NeighbourGrid& grid, const Vec3d& x, double h) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    double weight = 0, nearest = std::numeric_limits<double>::infinity();
-    Vec3f nearestV = Vec3f::Zero();
-    grid.forEachWithin(x, 2 * h, [&](std::uint32_t j, const Vec3d& xj) {
-        const double d = (xj - x).norm();
-        if (d < h) {
-            const double w = splineShape(d / h);
-            sum += w * f.velocity[j].cast<double>();
-            weight += w;
-        }
-        if (d < nearest) { nearest = d; nearestV = f.velocity[j]; }
+    double weight = 0;
+    grid.forEachWithin(x, h, [&](std::uint32_t j, const Vec3d& xj) {
+        const double w = splineShape((xj - x).norm() / h);
+        sum += w * f.velocity[j].cast<double>();
+        weight += w;
     });
-    return weight > 0 ? Vec3f((sum / weight).cast<float>()) : nearestV;
+    return weight > 0 ? Vec3f((sum / weight).cast<float>()) : Vec3f::Zero();
 }
 
 }  // namespace _internal
@@ -39,7 +34,7 @@ openvdb::Vec3SGrid::Ptr velocityOnBand(const ParticleFrame& frame, const openvdb
     v->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
     if (frame.velocity.size() != frame.size() || frame.empty()) return v;
     v->tree().topologyUnion(band.tree());
-    const NeighbourGrid grid(frame.position, 2 * h);
+    const NeighbourGrid grid(frame.position, h);
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(v->tree());
     leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, std::size_t) {
         for (auto it = leaf.beginValueOn(); it; ++it) {
@@ -54,7 +49,7 @@ openvdb::Vec3SGrid::Ptr velocityOnBand(const ParticleFrame& frame, const openvdb
 void velocityOnMesh(const ParticleFrame& frame, TriangleMesh& mesh, double h) {
     mesh.velocities.clear();
     if (frame.velocity.size() != frame.size() || frame.empty()) return;
-    const NeighbourGrid grid(frame.position, 2 * h);
+    const NeighbourGrid grid(frame.position, h);
     mesh.velocities.resize(mesh.vertices.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.vertices.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& r) {

@@ -2,9 +2,9 @@
 //
 //   v(x) = sum_j W_iso(x - x_j, h) v_j / sum_j W_iso(x - x_j, h)     (Shepard interpolation)
 //
-// over the particles within h of x; a constant velocity field is reproduced exactly. Where no
-// particle is within h (rare: the outer edge of the exterior band), the nearest particle within
-// 2h gives its velocity, else zero.
+// over the particles within h of x; a constant velocity field is reproduced exactly. The band
+// reaches about 2.5 r beyond the particle centres, inside h = 4 r: where no particle is within h
+// (a wider band or a smaller h), the velocity is zero.
 #pragma once
 
 #include "core/ParticleFrame.h"
