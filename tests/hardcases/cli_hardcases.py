@@ -22,7 +22,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
-from cli_harness import Context, Failure, check  # noqa: E402
+from cli_harness import check, run_test  # noqa: E402
 import time
 
 
@@ -298,17 +298,7 @@ def main():
     parser.add_argument("--maker", required=True)
     parser.add_argument("--work", required=True)
     parser.add_argument("test", choices=sorted(TESTS))
-    args = parser.parse_args()
-    c = Context(args)
-    shutil.rmtree(c.work, ignore_errors=True)
-    os.makedirs(c.work)
-    try:
-        TESTS[args.test](c)
-    except Failure as e:
-        print("FAILED:", e)
-        return 1
-    print("PASSED")
-    return 0
+    return run_test(parser.parse_args(), TESTS)
 
 
 if __name__ == "__main__":

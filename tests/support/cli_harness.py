@@ -40,3 +40,18 @@ class Context:
         path = self.path(name)
         subprocess.run([self.maker, path, *options], check=True)
         return path
+
+
+def run_test(args, tests):
+    """Runs tests[args.test] in a fresh args.work folder; 0 when it passes, 1 with the failed check."""
+    import shutil
+    c = Context(args)
+    shutil.rmtree(c.work, ignore_errors=True)
+    os.makedirs(c.work)
+    try:
+        tests[args.test](c)
+    except Failure as e:
+        print("FAILED:", e)
+        return 1
+    print("PASSED")
+    return 0
