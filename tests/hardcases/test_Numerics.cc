@@ -182,10 +182,7 @@ TEST(HardNumerics, CoincidentDuplicatesGiveFiniteIsotropicSplats) {
 // N^2 = 1e8 pair visits (the stated bound: time O(sum of neighbour counts), memory O(N));
 // nothing else grows with N^2.
 TEST(HardNumerics, DenseClumpIsBoundedInTimeAndMemory) {
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(0, 2 * kR);
-    std::vector<Vec3d> p;
-    for (int i = 0; i < 10000; ++i) p.emplace_back(u(rng), u(rng), u(rng));
+    const std::vector<Vec3d> p = shapes::uniformClump(10000, 2 * kR, 5);
     const double before = currentMemoryMiB();
     const auto t0 = std::chrono::steady_clock::now();
     const FieldSplats fs = splatsOf(frameOf(p), settings());

@@ -136,10 +136,7 @@ TEST(HardPipeline, DuplicatesAndDenseClump) {
     for (const auto& v : pile.mesh.vertices) reach = std::max(reach, (v.cast<double>() - at).norm());
     EXPECT_LT(reach, 2.0 * kR + 0.5 * kR);
 
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> u(0, 2 * kR);
-    std::vector<Vec3d> p;
-    for (int i = 0; i < 10000; ++i) p.emplace_back(u(rng), u(rng), u(rng));
+    const std::vector<Vec3d> p = shapes::uniformClump(10000, 2 * kR, 5);
     const double before = currentMemoryMiB();
     const auto t0 = std::chrono::steady_clock::now();
     const SurfaceResult clump = reconstruct(frameOf(p));

@@ -61,4 +61,14 @@ inline std::vector<bool> latticeBoundary(const ParticleFrame& f, double d) {
     return boundary;
 }
 
+/// `n` positions uniform in the cube [0, side)^3 (seeded): a dense clump when side is one spacing.
+inline std::vector<Vec3d> uniformClump(int n, double side, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, side);
+    std::vector<Vec3d> p;
+    p.reserve(std::size_t(n));
+    for (int i = 0; i < n; ++i) p.emplace_back(u(rng), u(rng), u(rng));
+    return p;
+}
+
 }  // namespace aniso::shapes

@@ -16,6 +16,8 @@ import sys
 import tempfile
 import time
 
+from machine import machine_line
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 EXTERNAL = os.path.join(ROOT, "..", "shared", "data", "external")
@@ -43,10 +45,9 @@ def main():
     bench = os.path.join(a.build, "tools", "mesh_bench", "mesh_bench")
     mesher = os.path.join(a.build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")
     hilbert = os.path.join(EXTERNAL, "hilbert_46843_particles.bgeo")
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     runs = str(a.runs)
     parts = [f"# Mesher speed\n\n`tools/mesh_bench/record.py --runs {a.runs}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
-             f"{cpu}, {os.cpu_count()} hardware threads; load average before: {os.getloadavg()[0]:.2f}.\n"
+             f"{machine_line()} before the run.\n"
              "Times are wall seconds, median of the runs; ratios are against the first row, measured in the same invocation.\n"]
     sections = [
         ("Every method, 64,000-particle jittered block (r = 0.025, voxel 0.5 r, l = 8 r), with the level set (a .vdb run)",

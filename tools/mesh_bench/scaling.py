@@ -15,9 +15,10 @@ import subprocess
 import sys
 import time
 
+from machine import machine_line
+
 
 def run_one(bench, count, method, runs):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     out = subprocess.run([bench, "--frame", f"block:{int(count)}", "--method", method, "--runs", str(runs)],
                          capture_output=True, text=True, check=True).stdout
     # ru_maxrss of children is the max over all children so far: run counts in increasing order.
@@ -49,10 +50,9 @@ def main():
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     with open(os.path.join(a.out, "scaling.md"), "w") as f:
         f.write(f"# Scaling of `{a.method}`\n\n`{' '.join(sys.argv)}` on {time.strftime('%Y-%m-%d')}, "
-                f"{cpu}, {os.cpu_count()} threads, {platform.system()}.\n"
+                f"{machine_line()} before the run, {platform.system()}.\n"
                 f"Median of {a.runs} runs per count; peak memory of the whole process (ru_maxrss).\n\n")
         f.write("| particles | seconds | s per 1e5 particles | peak MiB | active voxels | triangles | block surface m^2 |\n")
         f.write("|---|---|---|---|---|---|---|\n")

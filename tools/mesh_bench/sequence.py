@@ -16,6 +16,8 @@ import sys
 import tempfile
 import time
 
+from machine import machine_line
+
 
 def run(mesher, pattern, frames, method, tmp):
     stats = os.path.join(tmp, f"{method}.json")
@@ -52,11 +54,9 @@ def main():
         wr.writeheader()
         wr.writerows(rows)
     ty, tw = sum(r["yu_turk_s"] for r in rows), sum(r["wang_s"] for r in rows)
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     with open(base + ".md", "w") as f:
         f.write(f"# {a.name}: yu-turk against wang per frame\n\n`{' '.join(sys.argv)}` on "
-                f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {cpu}, {os.cpu_count()} threads, load "
-                f"{os.getloadavg()[0]:.2f}. Per-frame seconds from `--stats` (whole frame: read to .obj written); "
+                f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {machine_line()}. Per-frame seconds from `--stats` (whole frame: read to .obj written); "
                 "the paper (Table 1) reports whole-run totals.\n\n")
         f.write(f"**Whole sequence: yu-turk {ty:.2f} s, wang {tw:.2f} s, speed-up {ty / tw:.2f}x** "
                 f"(wall of the two runs: {yt_wall:.1f} s and {wg_wall:.1f} s). The paper: 1.42x (double dam break), "
