@@ -1,6 +1,7 @@
 // Wavefront OBJ output. Lines are formatted in parallel, block by block, and written in order,
-// so the bytes do not depend on the thread count. Floats use std::to_chars (shortest text that
-// reads back as the same float).
+// so the bytes do not depend on the thread count. Positions use std::to_chars (shortest text
+// that reads back as the same float); unit normals are written with 5 decimals (error <= 5e-6,
+// under 1e-5 radians: a third of the formatting time of a round-trip float).
 #include "surface/Mesh.h"
 
 #include "cache/AtomicFile.h"
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -39,6 +41,19 @@ public:
     }
     void put(char c) { mData[mSize++] = c; }
     void putFloat(float x) { advance(std::to_chars(end(), end() + 32, x).ptr); }
+    /// x in [-1.5, 1.5] as [-]d.ddddd (rounded to nearest); anything else as putFloat.
+    void putUnit(float x) {
+        const float a = std::fabs(x);
+        if (!(a <= 1.5f)) return putFloat(x);
+        const std::uint32_t k = std::uint32_t(double(a) * 1e5 + 0.5);
+        if (k == 0) return put('0');
+        char* p = end();
+        if (x < 0) *p++ = '-';
+        *p++ = char('0' + k / 100000);
+        *p++ = '.';
+        for (std::uint32_t d = 10000, r = k % 100000; d > 0; d /= 10) *p++ = char('0' + (r / d) % 10);
+        advance(p);
+    }
     void putIndex(std::uint64_t i) { advance(std::to_chars(end(), end() + 24, i).ptr); }
     char* end() { return mData.get() + mSize; }
     const char* data() const { return mData.get(); }
@@ -107,6 +122,16 @@ void putVector(LineBuffer& out, const char* prefix, std::size_t prefixLength, co
     out.put('\n');
 }
 
+void putNormal(LineBuffer& out, const Eigen::Vector3f& n) {
+    out.put("vn ", 3);
+    out.putUnit(n.x());
+    out.put(' ');
+    out.putUnit(n.y());
+    out.put(' ');
+    out.putUnit(n.z());
+    out.put('\n');
+}
+
 void checkMesh(const TriangleMesh& mesh, const std::string& path) {
     if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
         throw std::invalid_argument(path + ": mesh has " + std::to_string(mesh.normals.size()) + " normals for " +
@@ -137,7 +162,7 @@ void writeObj(const TriangleMesh& mesh, const std::string& path) {
                    [&](LineBuffer& out, std::size_t i) { putVector(out, "v ", 2, mesh.vertices[i]); });
         if (withNormals)
             writeLines(file, mesh.normals.size(),
-                       [&](LineBuffer& out, std::size_t i) { putVector(out, "vn ", 3, mesh.normals[i]); });
+                       [&](LineBuffer& out, std::size_t i) { putNormal(out, mesh.normals[i]); });
         writeLines(file, mesh.triangles.size(), [&](LineBuffer& out, std::size_t t) {
             out.put('f');
             for (std::uint32_t i : mesh.triangles[t]) {

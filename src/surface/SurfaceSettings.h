@@ -95,6 +95,9 @@ struct ResolvedSettings {
     /// Build the narrow-band level set `surface` (and `v` on its band): only a .vdb needs it, and
     /// it costs as much as the rest of the pipeline. Set by the program from the outputs asked for.
     bool buildLevelSet = true;
+    /// Interpolate particle velocities onto the band and the mesh vertices (motion blur): only a
+    /// .vdb (`v`) or a .ply (vx vy vz) holds them, OBJ has no place for them. Set by the program.
+    bool buildVelocities = true;
 
     /// Switches of Wang's method for the ablation benchmark (tools/mesh_bench --ablation); the
     /// defaults are the method. Not user parameters: every combination gives a valid surface.

@@ -10,11 +10,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 
 namespace aniso {
 
@@ -58,48 +64,78 @@ std::int64_t leafOf(std::int64_t v) { return v >> kLeafLog2; }  // arithmetic sh
 inline int floorSmall(float t) { return int(t + 65.0f) - 65; }
 inline int ceilSmall(float t) { return 65 - int(65.0f - t); }
 
-/// P(sqrt(u)) for u = q^2 in [0, 1], tabulated at 2048 intervals with linear interpolation:
-/// no square root per voxel. Largest error 2e-5 (near u = 0, where P is least smooth in u).
-class SplineTable {
-public:
-    static constexpr int kSize = 2048;
-    SplineTable() {
-        for (int i = 0; i <= kSize; ++i) mValue[i] = splineShape(std::sqrt(double(i) / kSize));
-        mValue[kSize + 1] = 0.0f;
+/// row[z] += value(z) for z = 0..7, where q^2(z) = c + z (b2 + z gzz) and value = amp P(sqrt(q^2))
+/// (or amp for a constant splat) inside q^2 < 1, else 0: branch-free, several voxels per
+/// instruction. Two versions of the same arithmetic (no fused multiply-add: the same bits): scalar
+/// (any target) and SSE2 (every x86-64: 4 voxels at once). An AVX version (8 at once) was slower
+/// on the benchmark machine (Xeon, AVX-512): 0.86 s against 0.73 s of CPU time on hilbert.
+struct RowScalar {
+    static void add(float* row, float c, float b2, float gzz, float amp, bool constant) {
+        for (int z = 0; z < kLeafDim; ++z) {
+            const float fz = float(z), q2 = c + fz * (b2 + fz * gzz);
+            if (!(q2 < 1.0f)) continue;
+            const float q = std::sqrt(std::max(q2, 0.0f)), t = 1.0f - q;
+            row[z] += constant ? amp : amp * (q < 0.5f ? 1.0f - 6.0f * (q2 * t) : 2.0f * (t * (t * t)));
+        }
     }
-    float operator()(float u) const {  // u in [0, 1)
-        const float x = u * float(kSize);
-        const int i = int(x);
-        return mValue[i] + (x - float(i)) * (mValue[i + 1] - mValue[i]);
-    }
-private:
-    float mValue[kSize + 2];
 };
 
-const SplineTable& splineTable() {
-    static const SplineTable table;
-    return table;
-}
+#if defined(__SSE2__)
+struct RowSse2 {
+    static void add(float* row, float c, float b2, float gzz, float amp, bool constant) {
+        const __m128 vc = _mm_set1_ps(c), vb = _mm_set1_ps(b2), vg = _mm_set1_ps(gzz), va = _mm_set1_ps(amp);
+        const __m128 one = _mm_set1_ps(1.0f);
+        for (int h = 0; h < kLeafDim; h += 4) {
+            const __m128 z = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
+            const __m128 q2 = _mm_add_ps(vc, _mm_mul_ps(z, _mm_add_ps(vb, _mm_mul_ps(z, vg))));
+            const __m128 inside = _mm_cmplt_ps(q2, one);
+            __m128 add;
+            if (constant) {
+                add = _mm_and_ps(inside, va);
+            } else {
+                const __m128 q = _mm_sqrt_ps(_mm_max_ps(q2, _mm_setzero_ps()));
+                const __m128 t = _mm_sub_ps(one, q);
+                const __m128 inner = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(6.0f), _mm_mul_ps(q2, t)));
+                const __m128 outer = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_mul_ps(t, _mm_mul_ps(t, t)));
+                const __m128 near = _mm_cmplt_ps(q, _mm_set1_ps(0.5f));
+                const __m128 p = _mm_or_ps(_mm_and_ps(near, inner), _mm_andnot_ps(near, outer));
+                add = _mm_and_ps(inside, _mm_mul_ps(va, p));
+            }
+            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
+        }
+    }
+};
+#endif
+
 
 /// Adds one splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
-void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
-    int lo[3], hi[3];
+///
+/// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
+/// once in a fixed-length loop without branches, which the compiler turns into SIMD code:
+///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
+///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1 (kernel) or amplitude (constant).
+/// Only the rows' range per x slice is found analytically (the ellipse of the slice).
+template <class Row>
+inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
+    int lo[2], hi[2];
     for (int a = 0; a < 3; ++a) {
-        lo[a] = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
-        hi[a] = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
-        if (lo[a] > hi[a]) return;
+        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
+        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
+        if (l > u) return;
+        if (a < 2) lo[a] = l, hi[a] = u;
     }
     // r(x, y, z) = G (p(x, y, z) - centre) = r0 + x gx + y gy + z gz, in float relative to the
     // centre (computed in double first: exact for scenes far from the origin).
     Eigen::Vector3d d0;
-    for (int a = 0; a < 3; ++a) d0[a] = double(origin[a] + lo[a]) * voxel - s.centre[a];
+    d0[0] = double(origin[0] + lo[0]) * voxel - s.centre[0];
+    d0[1] = double(origin[1] + lo[1]) * voxel - s.centre[1];
+    d0[2] = double(origin[2]) * voxel - s.centre[2];
     const Eigen::Vector3f r0 = s.g * d0.cast<float>();
     const Eigen::Vector3f gx = s.g.col(0) * float(voxel), gy = s.g.col(1) * float(voxel),
                           gz = s.g.col(2) * float(voxel);
     const float amp = s.amplitude;
     const float gzz = gz.squaredNorm();  // > 0: G is invertible
     const float invGzz = 1.0f / gzz;
-    const SplineTable& table = splineTable();
     // For a slice x, the ellipsoid's y-range: minimise |u + Y gy + Z gz|^2 over Z (Schur
     // complement), a quadratic a Y^2 + 2 b Y + c < 0 in Y = y - lo[1].
     const float gyz = gy.dot(gz), ay = gy.squaredNorm() - gyz * gyz * invGzz;
@@ -117,38 +153,43 @@ void addSplat(const Splat& s, const IndexBox& box, const openvdb::Coord& origin,
         }
         for (int y = ylo; y <= yhi; ++y) {
             const Eigen::Vector3f rxy = rx + float(y - lo[1]) * gy;
-            // |rxy + t gz|^2 < 1 on an interval of t = z - lo[2]: only those voxels are visited.
-            const float b = rxy.dot(gz), c = rxy.squaredNorm() - 1.0f;
-            const float disc = b * b - gzz * c;
-            if (disc <= 0.0f) continue;
-            const float root = std::sqrt(disc);
-            const float t0 = std::clamp((-b - root) * invGzz, -64.0f, 64.0f);  // clamped: a leaf is 8 wide
-            const float t1 = std::clamp((-b + root) * invGzz, -64.0f, 64.0f);
-            const int z0 = std::max(lo[2], lo[2] + ceilSmall(t0));
-            const int z1 = std::min(hi[2], lo[2] + floorSmall(t1));
-            if (z0 > z1) continue;
-            // q^2 along the row by second differences: q2(z + 1) = q2(z) + dq, dq += 2 |gz|^2.
-            const Eigen::Vector3f r = rxy + float(z0 - lo[2]) * gz;
-            float q2 = r.squaredNorm(), dq = 2.0f * r.dot(gz) + gzz;
-            float* row = buf + (x << 6) + (y << 3);
-            if (s.constant) {
-                for (int z = z0; z <= z1; ++z, q2 += dq, dq += 2.0f * gzz)
-                    if (q2 < 1.0f) row[z] += amp;
-            } else {
-                for (int z = z0; z <= z1; ++z, q2 += dq, dq += 2.0f * gzz)
-                    if (q2 < 1.0f) row[z] += amp * table(q2);
-            }
+            const float b2 = 2.0f * rxy.dot(gz), c = rxy.squaredNorm();
+            if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
+            Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp, s.constant);
         }
     }
+}
+
+using AddSplatFn = void (*)(const Splat&, const IndexBox&, const openvdb::Coord&, double, float*);
+
+void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, float* buf) {
+    addSplatWith<RowScalar>(s, b, o, v, buf);
+}
+#if defined(__SSE2__)
+void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, float* buf) {
+    addSplatWith<RowSse2>(s, b, o, v, buf);
+}
+#endif
+
+/// SSE2 where the target has it; ANISO_RASTER_SIMD=scalar in the environment picks the scalar
+/// version (the tests compare them: the same bits).
+AddSplatFn selectAddSplat() {
+    const char* env = std::getenv("ANISO_RASTER_SIMD");
+    if (env && std::string(env) == "scalar") return addSplatScalar;
+#if defined(__SSE2__)
+    return addSplatSse2;
+#else
+    return addSplatScalar;
+#endif
 }
 
 /// The tile value of a deep-interior leaf, or 0 when the leaf must be evaluated voxel by voxel:
 /// some splat is a kernel (near the surface), or the field of the constant splats at the
 /// leaf's centre or at one of its 8 corner voxels is not above options.interiorTileAbove.
-float deepInteriorValue(const FieldSplats& fs, const std::vector<std::pair<std::uint64_t, std::uint32_t>>& pairs,
-                        std::size_t begin, std::size_t end, const openvdb::Coord& origin, const RasteriseOptions& o) {
-    for (std::size_t p = begin; p < end; ++p)
-        if (!fs.splats[pairs[p].second].constant) return 0.0f;
+float deepInteriorValue(const FieldSplats& fs, const std::uint32_t* first, const std::uint32_t* last,
+                        const openvdb::Coord& origin, const RasteriseOptions& o) {
+    for (const std::uint32_t* p = first; p != last; ++p)
+        if (!fs.splats[*p].constant) return 0.0f;
     const double v = o.voxelSize;
     const double h = kLeafDim - 1;
     const double probes[9][3] = {{h / 2, h / 2, h / 2}, {0, 0, 0}, {h, 0, 0}, {0, h, 0}, {0, 0, h},
@@ -157,14 +198,103 @@ float deepInteriorValue(const FieldSplats& fs, const std::vector<std::pair<std::
     for (int k = 0; k < 9; ++k) {
         const Vec3d x((origin.x() + probes[k][0]) * v, (origin.y() + probes[k][1]) * v, (origin.z() + probes[k][2]) * v);
         double sum = 0;
-        for (std::size_t p = begin; p < end; ++p) {
-            const Splat& s = fs.splats[pairs[p].second];
+        for (const std::uint32_t* p = first; p != last; ++p) {
+            const Splat& s = fs.splats[*p];
             if ((s.g.cast<double>() * (x - s.centre)).squaredNorm() < 1.0) sum += s.amplitude;
         }
         if (!(sum > o.interiorTileAbove)) return 0.0f;
         if (k == 0) centre = float(sum);
     }
     return centre;
+}
+
+/// The splats touching each leaf: leaf origins in ascending (x, y, z) leaf order, and for leaf L
+/// the splat indices splat[start[L] .. start[L + 1]) in ascending order (deterministic sums).
+struct LeafBins {
+    std::vector<openvdb::Coord> origin;
+    std::vector<std::size_t> start;
+    std::vector<std::uint32_t> splat;
+};
+
+template <class Fn>
+void forEachLeafOf(const IndexBox& b, Fn&& fn) {
+    for (std::int64_t lx = leafOf(b.lo[0]); lx <= leafOf(b.hi[0]); ++lx)
+        for (std::int64_t ly = leafOf(b.lo[1]); ly <= leafOf(b.hi[1]); ++ly)
+            for (std::int64_t lz = leafOf(b.lo[2]); lz <= leafOf(b.hi[2]); ++lz) fn(lx, ly, lz);
+}
+
+/// Bins the (leaf, splat) pairs. Where the leaves' bounding box has at most 8 cells per pair, a
+/// counting sort over that box (4 bytes a cell: memory still bounded by the work); otherwise (a
+/// sparse scene: two droplets far apart) a sort of (key, splat) pairs. Both give the same bins.
+LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t leafLo[3],
+                         const std::int64_t leafHi[3], std::size_t pairCount) {
+    const std::int64_t dim[3] = {leafHi[0] - leafLo[0] + 1, leafHi[1] - leafLo[1] + 1, leafHi[2] - leafLo[2] + 1};
+    const double cells = double(dim[0]) * double(dim[1]) * double(dim[2]);
+    LeafBins bins;
+    bins.splat.resize(pairCount);
+    auto originOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+        return openvdb::Coord(int(lx * kLeafDim), int(ly * kLeafDim), int(lz * kLeafDim));
+    };
+    if (cells <= 8.0 * double(pairCount) + 4096.0) {
+        auto cellOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+            return std::size_t(((lx - leafLo[0]) * dim[1] + (ly - leafLo[1])) * dim[2] + (lz - leafLo[2]));
+        };
+        std::vector<std::uint32_t> count(std::size_t(cells) + 1, 0);
+        for (const IndexBox& b : boxes)
+            forEachLeafOf(b, [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) { ++count[cellOf(lx, ly, lz)]; });
+        std::vector<std::size_t> write(count.size());
+        std::size_t total = 0;
+        for (std::int64_t lx = leafLo[0]; lx <= leafHi[0]; ++lx)
+            for (std::int64_t ly = leafLo[1]; ly <= leafHi[1]; ++ly)
+                for (std::int64_t lz = leafLo[2]; lz <= leafHi[2]; ++lz) {
+                    const std::size_t c = cellOf(lx, ly, lz);
+                    write[c] = total;
+                    if (count[c] == 0) continue;
+                    bins.origin.push_back(originOf(lx, ly, lz));
+                    bins.start.push_back(total);
+                    total += count[c];
+                }
+        bins.start.push_back(total);
+        for (std::size_t i = 0; i < boxes.size(); ++i)
+            forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                bins.splat[write[cellOf(lx, ly, lz)]++] = std::uint32_t(i);
+            });
+        return bins;
+    }
+    // Sparse: sort (key, splat) pairs, keys = leaf coordinates relative to the lowest leaf.
+    auto keyOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+        return (std::uint64_t(lx - leafLo[0]) << (2 * kKeyBits)) | (std::uint64_t(ly - leafLo[1]) << kKeyBits) |
+               std::uint64_t(lz - leafLo[2]);
+    };
+    std::vector<std::uint64_t> offsets(boxes.size() + 1, 0);
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+        std::uint64_t c = 0;
+        forEachLeafOf(boxes[i], [&](std::int64_t, std::int64_t, std::int64_t) { ++c; });
+        offsets[i + 1] = offsets[i] + c;
+    }
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(pairCount);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, boxes.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            std::uint64_t w = offsets[i];
+            forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                pairs[w++] = {keyOf(lx, ly, lz), std::uint32_t(i)};
+            });
+        }
+    });
+    tbb::parallel_sort(pairs.begin(), pairs.end());  // a total order: deterministic
+    const std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+        const std::uint64_t key = pairs[p].first;
+        if (p == 0 || key != pairs[p - 1].first) {
+            bins.origin.push_back(originOf(std::int64_t(key >> (2 * kKeyBits)) + leafLo[0],
+                                           std::int64_t((key >> kKeyBits) & mask) + leafLo[1],
+                                           std::int64_t(key & mask) + leafLo[2]));
+            bins.start.push_back(p);
+        }
+        bins.splat[p] = pairs[p].second;
+    }
+    bins.start.push_back(pairs.size());
+    return bins;
 }
 
 }  // namespace _internal
@@ -207,38 +337,9 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             throw UsageError("the fluid spans more than " + std::to_string(kKeyMax * kLeafDim) +
                              " voxels along an axis at voxel size " + std::to_string(o.voxelSize) +
                              "; use a larger --voxel-size");
-    auto keyOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
-        return (std::uint64_t(lx - leafLo[0]) << (2 * kKeyBits)) | (std::uint64_t(ly - leafLo[1]) << kKeyBits) |
-               std::uint64_t(lz - leafLo[2]);
-    };
-
-    // 2. (leaf key, splat) pairs: count, prefix sum, fill, sort (a total order: deterministic).
-    std::vector<std::uint64_t> offsets(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-        const IndexBox& b = boxes[i];
-        std::uint64_t c = 1;
-        for (int a = 0; a < 3; ++a) c *= std::uint64_t(leafOf(b.hi[a]) - leafOf(b.lo[a]) + 1);
-        offsets[i + 1] = offsets[i] + c;
-    }
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(offsets[n]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            const IndexBox& b = boxes[i];
-            std::uint64_t w = offsets[i];
-            for (std::int64_t lx = leafOf(b.lo[0]); lx <= leafOf(b.hi[0]); ++lx)
-                for (std::int64_t ly = leafOf(b.lo[1]); ly <= leafOf(b.hi[1]); ++ly)
-                    for (std::int64_t lz = leafOf(b.lo[2]); lz <= leafOf(b.hi[2]); ++lz)
-                        pairs[w++] = {keyOf(lx, ly, lz), std::uint32_t(i)};
-        }
-    });
-    tbb::parallel_sort(pairs.begin(), pairs.end());
-
-    // 3. Unique leaves and the memory guard.
-    std::vector<std::size_t> leafStart;
-    for (std::size_t p = 0; p < pairs.size(); ++p)
-        if (p == 0 || pairs[p].first != pairs[p - 1].first) leafStart.push_back(p);
-    const std::size_t leafCount = leafStart.size();
-    leafStart.push_back(pairs.size());
+    // 2.-3. The splats of every leaf, in splat order; the memory guard.
+    const LeafBins bins = binSplatsByLeaf(boxes, leafLo, leafHi, std::size_t(visits));
+    const std::size_t leafCount = bins.origin.size();
     if (double(leafCount) * 512.0 > o.maxVoxels)
         throw UsageError("the colour field would allocate " + std::to_string(leafCount * 512) + " voxels (limit " +
                          std::to_string(o.maxVoxels) + ", --max-voxels); use a larger --voxel-size");
@@ -246,23 +347,19 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     // 4. Gather per leaf, in parallel; each leaf sums its splats in index order.
     std::vector<LeafT*> leaves(leafCount, nullptr);
     std::vector<float> tiles(leafCount, 0.0f);  // > 0: the leaf is a deep-interior tile
-    const std::uint64_t mask = (std::uint64_t(1) << kKeyBits) - 1;
+    const AddSplatFn addSplat = selectAddSplat();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
         float buf[LeafT::SIZE];
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
-            const std::uint64_t key = pairs[leafStart[L]].first;
-            const openvdb::Coord origin(int((std::int64_t(key >> (2 * kKeyBits)) + leafLo[0]) * kLeafDim),
-                                        int((std::int64_t((key >> kKeyBits) & mask) + leafLo[1]) * kLeafDim),
-                                        int((std::int64_t(key & mask) + leafLo[2]) * kLeafDim));
+            const openvdb::Coord& origin = bins.origin[L];
+            const std::uint32_t* first = bins.splat.data() + bins.start[L];
+            const std::uint32_t* last = bins.splat.data() + bins.start[L + 1];
             if (std::isfinite(o.interiorTileAbove)) {
-                const float tile = deepInteriorValue(fs, pairs, leafStart[L], leafStart[L + 1], origin, o);
+                const float tile = deepInteriorValue(fs, first, last, origin, o);
                 if (tile > 0.0f) { tiles[L] = tile; continue; }
             }
             std::fill(buf, buf + LeafT::SIZE, 0.0f);
-            for (std::size_t p = leafStart[L]; p < leafStart[L + 1]; ++p) {
-                const std::uint32_t i = pairs[p].second;
-                addSplat(fs.splats[i], boxes[i], origin, o.voxelSize, buf);
-            }
+            for (const std::uint32_t* i = first; i != last; ++i) addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, buf);
             bool any = false;
             for (float v : buf) any = any || v > 0.0f;
             if (!any) continue;
@@ -277,13 +374,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     auto& tree = grid->tree();
     for (std::size_t L = 0; L < leafCount; ++L) {
         if (leaves[L]) tree.addLeaf(leaves[L]);
-        else if (tiles[L] > 0.0f) {
-            const std::uint64_t key = pairs[leafStart[L]].first;
-            const openvdb::Coord origin(int((std::int64_t(key >> (2 * kKeyBits)) + leafLo[0]) * kLeafDim),
-                                        int((std::int64_t((key >> kKeyBits) & mask) + leafLo[1]) * kLeafDim),
-                                        int((std::int64_t(key & mask) + leafLo[2]) * kLeafDim));
-            tree.addTile(1, origin, tiles[L], true);  // level 1: one leaf's 8^3 voxels
-        }
+        else if (tiles[L] > 0.0f) tree.addTile(1, bins.origin[L], tiles[L], true);  // level 1: one leaf's 8^3 voxels
     }
     return grid;
 }

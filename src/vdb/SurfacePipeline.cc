@@ -21,7 +21,7 @@ void initialiseOpenVdb() {
 
 /// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
 void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
-    if (frame.velocity.size() != frame.size() || frame.empty()) return;
+    if (!s.buildVelocities || frame.velocity.size() != frame.size() || frame.empty()) return;
     auto t = timer.scope("velocity");
     if (result.grids->surface) result.grids->velocity = velocityOnBand(frame, *result.grids->surface, s.kernelRadius);
     velocityOnMesh(frame, result.mesh, s.kernelRadius);

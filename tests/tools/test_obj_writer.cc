@@ -123,7 +123,8 @@ void expectSameMesh(const TriangleMesh& a, const ParsedObj& parsed) {
     for (std::size_t i = 0; i < a.vertices.size(); ++i)
         for (int k = 0; k < 3; ++k) ASSERT_EQ(a.vertices[i][k], b.vertices[i][k]) << "vertex " << i;
     for (std::size_t i = 0; i < a.normals.size(); ++i)
-        for (int k = 0; k < 3; ++k) ASSERT_EQ(a.normals[i][k], b.normals[i][k]) << "normal " << i;
+        for (int k = 0; k < 3; ++k)  // unit normals: 5 decimals, rounded to nearest
+            ASSERT_NEAR(a.normals[i][k], b.normals[i][k], 5.1e-6f) << "normal " << i;
     for (std::size_t t = 0; t < a.triangles.size(); ++t) {
         ASSERT_EQ(a.triangles[t], b.triangles[t]) << "triangle " << t;
         ASSERT_EQ(a.triangles[t], parsed.normalIndex[t]) << "triangle " << t;
@@ -139,6 +140,7 @@ TEST_F(ObjWriterTest, RoundTripIsExact) {
     EXPECT_EQ(parsed.otherLines, 0u);
     EXPECT_NE(readBytes(path).find("\nf 1//1 3//3 2//2\n"), std::string::npos);  // 1-based, v//vn
     EXPECT_EQ(std::signbit(parsed.mesh.vertices[3].y()), true);                 // -0 kept
+    EXPECT_NE(readBytes(path).find("\nvn 0.33333 0.66667 0.66667\n"), std::string::npos);  // 5 decimals
 }
 
 TEST_F(ObjWriterTest, LargeMeshRoundTripsAndBytesDoNotDependOnThreads) {

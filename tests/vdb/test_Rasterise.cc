@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <random>
 
 using namespace aniso;
@@ -96,4 +97,34 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
     std::printf("[ tiles ] %zu particles: %zu leaves -> %zu leaves + %zu tiles, same %zu triangles\n", f.size(),
                 std::size_t(a->tree().leafCount()), std::size_t(b->tree().leafCount()),
                 std::size_t(b->tree().activeTileCount()), mb.triangles.size());
+}
+
+// The rasteriser's row code exists in scalar and SSE2 versions (SSE2 on x86-64; scalar by
+// ANISO_RASTER_SIMD): the same arithmetic, so the same bits, for kernels and constant splats.
+TEST(Rasterise, SimdVersionsGiveTheSameBits) {
+    openvdb::initialize();
+    const double r = 0.025;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> jitter(-0.4 * r, 0.4 * r);
+    ParticleFrame f = shapes::latticeFrame(r, 9, [&](const Vec3d& p) { return p.norm() < 8.5 * 2 * r; });
+    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
+    StageTimer t;
+    const FieldSplats splats = buildFieldSplats(f, s, t);
+    ASSERT_GT(splats.interior, 0u);
+    ASSERT_GT(splats.nearSurface, 0u);
+    std::vector<openvdb::FloatGrid::Ptr> grids;
+    for (const char* simd : {"scalar", ""}) {
+        ::setenv("ANISO_RASTER_SIMD", simd, 1);
+        grids.push_back(rasteriseField(splats, {s.voxelSize, s.maxVoxels}));
+    }
+    ::unsetenv("ANISO_RASTER_SIMD");
+    for (std::size_t g = 1; g < grids.size(); ++g) {
+        ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
+        auto acc = grids[g]->getConstAccessor();
+        std::size_t compared = 0;
+        for (auto it = grids[0]->cbeginValueOn(); it; ++it, ++compared)
+            ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
+        EXPECT_GT(compared, 10000u);
+    }
 }

@@ -139,6 +139,7 @@ int main(int argc, char** argv) {
             ResolvedSettings rs = resolveSettings(s, frame.particle_radius);
             rs.wang = row.parts;
             rs.buildLevelSet = !noLevelSet;
+            rs.buildVelocities = !noLevelSet;  // as vdb_aniso_mesh: an .obj run has no use for v
             std::vector<double> totals;
             std::map<std::string, std::vector<double>> stages;
             SurfaceResult last;

@@ -133,6 +133,7 @@ ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
     if (borrowed) cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
     ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius);
     resolved.buildLevelSet = !mOptions.vdbPath.empty();  // only the .vdb holds the level set
+    resolved.buildVelocities = !mOptions.vdbPath.empty() || !mOptions.plyPath.empty();  // OBJ has no v
     if (borrowed) return resolved;
     mLastRadius = resolved.particleRadius;
     if (!mReport.resolved) mReport.resolved = resolved;
