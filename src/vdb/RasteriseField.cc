@@ -7,6 +7,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -190,22 +191,26 @@ float deepInteriorValue(const FieldSplats& fs, const std::uint32_t* first, const
                         const openvdb::Coord& origin, const RasteriseOptions& o) {
     for (const std::uint32_t* p = first; p != last; ++p)
         if (!fs.splats[*p].constant) return 0.0f;
+    // r_k = G (x_k - centre) = r_0 + f_x a_x + f_y a_y + f_z a_z at the probes x_k = origin +
+    // 7 (f_x, f_y, f_z) voxels, f in {0, 1/2, 1}: one matrix product per splat, in float.
+    static constexpr float kProbe[9][3] = {{0.5f, 0.5f, 0.5f}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1},
+                                           {1, 1, 0},          {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
     const double v = o.voxelSize;
-    const double h = kLeafDim - 1;
-    const double probes[9][3] = {{h / 2, h / 2, h / 2}, {0, 0, 0}, {h, 0, 0}, {0, h, 0}, {0, 0, h},
-                                 {h, h, 0},             {h, 0, h}, {0, h, h}, {h, h, h}};
-    float centre = 0.0f;
-    for (int k = 0; k < 9; ++k) {
-        const Vec3d x((origin.x() + probes[k][0]) * v, (origin.y() + probes[k][1]) * v, (origin.z() + probes[k][2]) * v);
-        double sum = 0;
-        for (const std::uint32_t* p = first; p != last; ++p) {
-            const Splat& s = fs.splats[*p];
-            if ((s.g.cast<double>() * (x - s.centre)).squaredNorm() < 1.0) sum += s.amplitude;
+    const float span = float((kLeafDim - 1) * v);
+    double sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (const std::uint32_t* p = first; p != last; ++p) {
+        const Splat& s = fs.splats[*p];
+        const Eigen::Vector3d d0 = Vec3d(origin.x() * v, origin.y() * v, origin.z() * v) - s.centre;
+        const Eigen::Vector3f r0 = s.g * d0.cast<float>();
+        const Eigen::Vector3f ax = s.g.col(0) * span, ay = s.g.col(1) * span, az = s.g.col(2) * span;
+        for (int k = 0; k < 9; ++k) {
+            const Eigen::Vector3f r = r0 + kProbe[k][0] * ax + kProbe[k][1] * ay + kProbe[k][2] * az;
+            if (r.squaredNorm() < 1.0f) sum[k] += s.amplitude;
         }
-        if (!(sum > o.interiorTileAbove)) return 0.0f;
-        if (k == 0) centre = float(sum);
     }
-    return centre;
+    for (double value : sum)
+        if (!(value > o.interiorTileAbove)) return 0.0f;
+    return float(sum[0]);
 }
 
 /// The splats touching each leaf: leaf origins in ascending (x, y, z) leaf order, and for leaf L
@@ -224,7 +229,7 @@ void forEachLeafOf(const IndexBox& b, Fn&& fn) {
 }
 
 /// Bins the (leaf, splat) pairs. Where the leaves' bounding box has at most 8 cells per pair, a
-/// counting sort over that box (4 bytes a cell: memory still bounded by the work); otherwise (a
+/// counting sort over that box (4 bytes a cell and chunk: memory bounded by the work); otherwise (a
 /// sparse scene: two droplets far apart) a sort of (key, splat) pairs. Both give the same bins.
 LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t leafLo[3],
                          const std::int64_t leafHi[3], std::size_t pairCount) {
@@ -235,30 +240,47 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
     auto originOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
         return openvdb::Coord(int(lx * kLeafDim), int(ly * kLeafDim), int(lz * kLeafDim));
     };
-    if (cells <= 8.0 * double(pairCount) + 4096.0) {
+    // Splats in C contiguous chunks, counted and filled in parallel: cell c holds chunk 0's
+    // splats, then chunk 1's, ...: ascending whatever C is (C only bounds the memory).
+    std::size_t chunks = std::min<std::size_t>(
+        {8, std::size_t(std::max(1, tbb::this_task_arena::max_concurrency())), (boxes.size() + 4095) / 4096 + 1});
+    const double budget = 8.0 * double(pairCount) + 4096.0;  // cells x chunks
+    while (chunks > 1 && cells * double(chunks) > budget) --chunks;
+    if (cells * double(chunks) <= budget && pairCount < std::size_t(UINT32_MAX)) {
         auto cellOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
             return std::size_t(((lx - leafLo[0]) * dim[1] + (ly - leafLo[1])) * dim[2] + (lz - leafLo[2]));
         };
-        std::vector<std::uint32_t> count(std::size_t(cells) + 1, 0);
-        for (const IndexBox& b : boxes)
-            forEachLeafOf(b, [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) { ++count[cellOf(lx, ly, lz)]; });
-        std::vector<std::size_t> write(count.size());
-        std::size_t total = 0;
+        const std::size_t perChunk = (boxes.size() + chunks - 1) / chunks;
+        std::vector<std::vector<std::uint32_t>> slot(chunks, std::vector<std::uint32_t>(std::size_t(cells), 0));
+        tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+            const std::size_t end = std::min(boxes.size(), (k + 1) * perChunk);
+            for (std::size_t i = k * perChunk; i < end; ++i)
+                forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                    ++slot[k][cellOf(lx, ly, lz)];
+                });
+        });
+        std::size_t total = 0;  // counts -> first write position of each chunk in each cell
         for (std::int64_t lx = leafLo[0]; lx <= leafHi[0]; ++lx)
             for (std::int64_t ly = leafLo[1]; ly <= leafHi[1]; ++ly)
                 for (std::int64_t lz = leafLo[2]; lz <= leafHi[2]; ++lz) {
-                    const std::size_t c = cellOf(lx, ly, lz);
-                    write[c] = total;
-                    if (count[c] == 0) continue;
+                    const std::size_t c = cellOf(lx, ly, lz), before = total;
+                    for (std::size_t k = 0; k < chunks; ++k) {
+                        const std::uint32_t n = slot[k][c];
+                        slot[k][c] = std::uint32_t(total);
+                        total += n;
+                    }
+                    if (total == before) continue;
                     bins.origin.push_back(originOf(lx, ly, lz));
-                    bins.start.push_back(total);
-                    total += count[c];
+                    bins.start.push_back(before);
                 }
         bins.start.push_back(total);
-        for (std::size_t i = 0; i < boxes.size(); ++i)
-            forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
-                bins.splat[write[cellOf(lx, ly, lz)]++] = std::uint32_t(i);
-            });
+        tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+            const std::size_t end = std::min(boxes.size(), (k + 1) * perChunk);
+            for (std::size_t i = k * perChunk; i < end; ++i)
+                forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                    bins.splat[slot[k][cellOf(lx, ly, lz)]++] = std::uint32_t(i);
+                });
+        });
         return bins;
     }
     // Sparse: sort (key, splat) pairs, keys = leaf coordinates relative to the lowest leaf.
