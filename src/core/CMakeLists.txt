@@ -1,6 +1,7 @@
 # aniso_core: particle frames, errors, neighbour search, timing. No OpenVDB, no HDF5.
 add_library(aniso_core STATIC
   NeighbourGrid.cc
+  CellStencil.cc
   StageTimer.cc
   ResourceUsage.cc)
 target_include_directories(aniso_core PUBLIC ${PROJECT_SOURCE_DIR}/src)

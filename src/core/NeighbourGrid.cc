@@ -12,7 +12,8 @@
 
 namespace aniso {
 
-NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize) : mCellSize(cellSize) {
+NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, double fallbackCellSize)
+    : mCellSize(cellSize) {
     if (!(cellSize > 0) || !std::isfinite(cellSize))
         throw std::invalid_argument("NeighbourGrid: cell size must be positive, got " + std::to_string(cellSize));
     const std::size_t n = positions.size();
@@ -39,8 +40,10 @@ NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSiz
         });
     if (!box.finite) throw std::invalid_argument("NeighbourGrid: non-finite particle position");
     mOrigin = box.lo;
-    const Vec3d cells = (box.hi - box.lo) / cellSize;
-    if (cells.maxCoeff() >= double(kMaxCell))
+    const double extent = (box.hi - box.lo).maxCoeff();
+    if (extent / cellSize >= double(kMaxCell) && std::isfinite(fallbackCellSize) && fallbackCellSize > cellSize)
+        cellSize = mCellSize = fallbackCellSize;
+    if (extent / cellSize >= double(kMaxCell))
         throw std::invalid_argument("NeighbourGrid: particles span more than 2^21 cells of size " +
                                     std::to_string(cellSize) + " along an axis");
 
@@ -73,8 +76,19 @@ NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSiz
     mCellStart.push_back(std::uint32_t(n));
 }
 
-std::size_t NeighbourGrid::lowerCell(std::uint64_t k) const {
-    return std::size_t(std::lower_bound(mCellKey.begin(), mCellKey.end(), k) - mCellKey.begin());
+std::size_t NeighbourGrid::lowerCell(std::uint64_t k, std::size_t from) const {
+    const auto begin = mCellKey.begin();
+    if (from == 0) return std::size_t(std::lower_bound(begin, mCellKey.end(), k) - begin);
+    // Galloping: steps of 1, 2, 4, ... from `from`, then a binary search in the last step.
+    const std::size_t n = mCellKey.size();
+    std::size_t lo = from, step = 1;
+    if (lo >= n || mCellKey[lo] >= k) return lo;
+    while (lo + step < n && mCellKey[lo + step] < k) {
+        lo += step;
+        step *= 2;
+    }
+    const std::size_t hi = std::min(n, lo + step);
+    return std::size_t(std::lower_bound(begin + std::ptrdiff_t(lo) + 1, begin + std::ptrdiff_t(hi), k) - begin);
 }
 
 }  // namespace aniso

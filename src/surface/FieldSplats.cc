@@ -70,21 +70,22 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         return out;
     }
 
-    // 1. Neighbour search.
+    StatsOptions o;
+    o.neighbourRadius = s.neighbourRadius;
+    o.kernelRadius = s.kernelRadius;
+    o.lambda = s.lambda;
+    o.eigenSolver = s.eigenSolver;
+    // 1. Neighbour search: cells of statsCellSize(), or of max(l, h) for a scene too wide for
+    //    2^21 of those along an axis.
     NeighbourGrid grid;
     {
         auto t = timer.scope("neighbours");
-        grid = NeighbourGrid(frame.position, std::max(s.neighbourRadius, s.kernelRadius));
+        grid = NeighbourGrid(frame.position, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius));
     }
     // 2. Statistics and eigen-analysis.
     std::vector<NeighbourhoodStats> stats;
     {
         auto t = timer.scope("statistics");
-        StatsOptions o;
-        o.neighbourRadius = s.neighbourRadius;
-        o.kernelRadius = s.kernelRadius;
-        o.lambda = s.lambda;
-        o.eigenSolver = s.eigenSolver;
         stats = computeNeighbourhoodStats(frame.position, volumes, grid, o);
     }
     // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).

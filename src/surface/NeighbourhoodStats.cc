@@ -1,12 +1,16 @@
 #include "surface/NeighbourhoodStats.h"
 
+#include "core/CellStencil.h"
 #include "surface/CubicSpline.h"
+#include "surface/NeighbourSums.h"
 
 #include <Eigen/Eigenvalues>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace aniso {
 
@@ -28,51 +32,67 @@ void symmetricEigen(const Eigen::Matrix3d& c, EigenSolver solver, Eigen::Vector3
     }
 }
 
+double statsCellSize(const StatsOptions& o) {
+    return std::max(o.neighbourRadius, o.kernelRadius) / 1.99;
+}
+
+namespace {
+
+constexpr std::uint32_t kChunk = 64;  // particles per work item: a crowded cell is split
+
+/// A work item: particles grid.cellOrder()[begin .. end) of occupied cell `cell`.
+struct WorkItem {
+    std::uint32_t cell, begin, end;
+};
+
+}  // namespace
+
 std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<Vec3d>& positions,
                                                           const std::vector<double>& volumes,
                                                           const NeighbourGrid& grid,
                                                           const StatsOptions& o) {
     const std::size_t n = positions.size();
     std::vector<NeighbourhoodStats> out(n);
-    const double l = o.neighbourRadius, h = o.kernelRadius;
-    const double queryRadius = std::max(l, h);
-    const double invL = 1.0 / l, invH = 1.0 / h;
+    if (n == 0) return out;
+    const SumRadii radii(o.neighbourRadius, o.kernelRadius);
+    const double h = o.kernelRadius;
     const double wIsoH = 8.0 / (kPi * h * h * h);
-    const auto& order = grid.cellOrder();  // cache-friendly: neighbours of consecutive i overlap
+    const CellStencil stencil(grid.cellSize(), radii.R);
+    const SumsCode code = usableSumsCode(o.sumsCode);
+    const auto& order = grid.cellOrder();
+    const auto& pos = grid.sortedPositions();
 
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t s = r.begin(); s < r.end(); ++s) {
-            const std::uint32_t i = order[s];
-            const Vec3d xi = positions[i];
-            double sumW = 0, colour = 0;
-            Vec3d sumWy = Vec3d::Zero();
-            Eigen::Matrix3d sumWyy = Eigen::Matrix3d::Zero();
-            std::int32_t nl = 0, nh = 0;
-            grid.forEachWithin(xi, queryRadius, [&](std::uint32_t j, const Vec3d& xj) {
-                const Vec3d y = xj - xi;  // relative: exact for far-away scenes
-                const double d = y.norm();
-                if (d < l) {
-                    const double w = splineShape(d * invL);  // W_iso(., l) up to its constant
-                    sumW += w;
-                    sumWy += w * y;
-                    sumWyy.noalias() += w * (y * y.transpose());
-                    if (j != i) ++nl;
-                }
-                if (d < h) {
-                    colour += volumes[j] * wIsoH * splineShape(d * invH);
-                    if (j != i) ++nh;
-                }
-            });
-            NeighbourhoodStats& st = out[i];
-            st.neighboursL = nl;
-            st.neighboursH = nh;
-            st.colourValue = colour;
-            // sumW > 0 always: particle i itself has w = P(0) = 1.
-            const Vec3d meanRel = sumWy / sumW;
-            st.smoothedCentre = xi + o.lambda * meanRel;  // (1-lambda) x_i + lambda xw_i
-            Eigen::Matrix3d cov = sumWyy / sumW - meanRel * meanRel.transpose();
-            cov = 0.5 * (cov + cov.transpose());
-            symmetricEigen(cov, o.eigenSolver, st.eigenvalues, st.eigenvectors);
+    std::vector<double> sortedVolumes(n);
+    for (std::size_t s = 0; s < n; ++s) sortedVolumes[s] = volumes[order[s]];
+    std::vector<WorkItem> items;
+    for (std::size_t c = 0; c < grid.occupiedCells(); ++c) {
+        const NeighbourGrid::Cell cell = grid.cell(c);
+        for (std::uint32_t b = cell.begin; b < cell.end; b += kChunk)
+            items.push_back({std::uint32_t(c), b, std::min(cell.end, b + kChunk)});
+    }
+
+    // Parallel over work items; a thread gathers the candidates of an item's cell once, then sums
+    // them for each particle of the item.
+    tbb::enumerable_thread_specific<CellCandidates> candidates;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        CellCandidates& cand = candidates.local();
+        for (std::size_t it = r.begin(); it < r.end(); ++it) {
+            const WorkItem& item = items[it];
+            cand.gather(grid, stencil, item.cell, sortedVolumes, radii);
+            for (std::uint32_t self = item.begin; self < item.end; ++self) {
+                const Vec3d& xi = pos[self];
+                const NeighbourSums sum = cand.sum(xi, radii, code);
+                NeighbourhoodStats& st = out[order[self]];
+                st.neighboursL = sum.inL - 1;  // minus i itself
+                st.neighboursH = sum.inH - 1;
+                st.colourValue = wIsoH * sum.colour;
+                // sum.w > 0 always: particle i itself has w = P(0) = 1.
+                const Vec3d meanRel = sum.wy / sum.w;
+                st.smoothedCentre = xi + o.lambda * meanRel;  // (1-lambda) x_i + lambda xw_i
+                Eigen::Matrix3d cov = sum.wyy / sum.w - meanRel * meanRel.transpose();
+                cov = 0.5 * (cov + cov.transpose());
+                symmetricEigen(cov, o.eigenSolver, st.eigenvalues, st.eigenvectors);
+            }
         }
     });
     return out;

@@ -6,12 +6,15 @@
 //   C_i   = sum_j w_ij (x_j - xw_i)(x_j - xw_i)^T / sum_j w_ij = R diag(s1,s2,s3) R^T
 //   L_i   = sum_j V_j W_iso(x_i - x_j, h)                isotropic colour field at x_i (j incl. i)
 //
-// Sums are accumulated in double precision relative to x_i, in the neighbour grid's fixed
-// order, so a scene far from the origin and any thread count give the same values.
+// Sums are accumulated in double precision relative to x_i (exact for a scene far from the
+// origin), cell by cell: the candidates of a grid cell (its CellStencil) are gathered once for
+// all of its particles and summed in a fixed order (surface/NeighbourSums.h), so any thread
+// count and any instruction set give the same bits.
 #pragma once
 
 #include "core/NeighbourGrid.h"
 #include "core/ParticleFrame.h"
+#include "surface/NeighbourSums.h"
 #include "surface/SurfaceSettings.h"
 
 #include <Eigen/Core>
@@ -36,14 +39,20 @@ struct StatsOptions {
     double kernelRadius = 0;     ///< h, world units
     double lambda = 0.9;
     EigenSolver eigenSolver = EigenSolver::Iterative;
+    SumsCode sumsCode = SumsCode::Fastest;  ///< instruction set of the sums (same bits from each)
 };
 
 /// Eigen-decomposition of a symmetric 3x3 matrix, eigenvalues descending, clamped >= 0.
 void symmetricEigen(const Eigen::Matrix3d& c, EigenSolver solver, Eigen::Vector3d& values,
                     Eigen::Matrix3d& vectors);
 
-/// Computes stage 1 for every particle (parallel). `grid` must have been built on `positions`
-/// with cell size >= max(l, h). `volumes` are V_j in world units^3 (one per particle).
+/// The grid cell size for which computeNeighbourhoodStats is fastest: max(l, h) / 1.99, just
+/// under half the radius, so a cell's stencil is its 5 x 5 x 5 block (core/CellStencil.h).
+double statsCellSize(const StatsOptions& options);
+
+/// Computes stage 1 for every particle (parallel). `grid` must have been built on `positions`,
+/// with any cell size of at least max(l, h) / 64 (statsCellSize() is fastest). `volumes` are V_j
+/// in world units^3 (one per particle).
 std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<Vec3d>& positions,
                                                           const std::vector<double>& volumes,
                                                           const NeighbourGrid& grid,
