@@ -139,7 +139,7 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
     const float invGzz = 1.0f / gzz;
     // For a slice x, the ellipsoid's y-range: minimise |u + Y gy + Z gz|^2 over Z (Schur
     // complement), a quadratic a Y^2 + 2 b Y + c < 0 in Y = y - lo[1].
-    const float gyz = gy.dot(gz), ay = gy.squaredNorm() - gyz * gyz * invGzz;
+    const float gyz = gy.dot(gz), gyy = gy.squaredNorm(), ay = gyy - gyz * gyz * invGzz, db2 = 2.0f * gyz;
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const Eigen::Vector3f rx = r0 + float(x - lo[0]) * gx;
         int ylo = lo[1], yhi = hi[1];
@@ -152,9 +152,10 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
             ylo = std::max(lo[1], lo[1] + ceilSmall(std::clamp((-by - ry) / ay, -64.0f, 64.0f)) - 1);
             yhi = std::min(hi[1], lo[1] + floorSmall(std::clamp((-by + ry) / ay, -64.0f, 64.0f)) + 1);
         }
-        for (int y = ylo; y <= yhi; ++y) {
-            const Eigen::Vector3f rxy = rx + float(y - lo[1]) * gy;
-            const float b2 = 2.0f * rxy.dot(gz), c = rxy.squaredNorm();
+        // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
+        const Eigen::Vector3f r = rx + float(ylo - lo[1]) * gy;
+        float c = r.squaredNorm(), dc = 2.0f * r.dot(gy) + gyy, b2 = 2.0f * r.dot(gz);
+        for (int y = ylo; y <= yhi; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
             if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
             Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp, s.constant);
         }
