@@ -15,6 +15,7 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <future>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -25,7 +26,7 @@ namespace aniso {
 namespace {
 
 constexpr std::size_t kLinesPerBlock = 1 << 15;  // lines formatted by one task
-constexpr std::size_t kBlocksPerBatch = 16;      // blocks in memory at once: at most ~42 MB
+constexpr std::size_t kBlocksPerBatch = 8;       // blocks per batch; two batches in memory: ~42 MB
 /// Longest line: "f a//a b//b c//c\n" with 10-digit indices is 71 bytes; "vn x y z\n" with
 /// 15-character floats ("-1.17549435e-38") is 51.
 constexpr std::size_t kMaxLine = 80;
@@ -94,22 +95,30 @@ private:
     std::string mFinalPath;
 };
 
-/// Formats lines [0, count) with `formatLine(buffer, i)` in parallel blocks and writes them in order.
+/// Formats lines [0, count) with `formatLine(buffer, i)` in parallel blocks and writes them in
+/// order. Two sets of buffers: batch k + 1 is formatted while a second thread writes batch k.
 template <class FormatLine>
 void writeLines(ObjFile& file, std::size_t count, const FormatLine& formatLine) {
     const std::size_t blocks = (count + kLinesPerBlock - 1) / kLinesPerBlock;
-    std::vector<std::unique_ptr<LineBuffer>> buffers(std::min(kBlocksPerBatch, blocks));
-    for (std::size_t first = 0; first < blocks; first += kBlocksPerBatch) {
+    std::vector<std::unique_ptr<LineBuffer>> buffers[2];
+    for (auto& set : buffers) set.resize(std::min(kBlocksPerBatch, blocks));
+    std::future<void> writer;  // writes the previous batch
+    for (std::size_t first = 0, k = 0; first < blocks; first += kBlocksPerBatch, ++k) {
         const std::size_t batch = std::min(kBlocksPerBatch, blocks - first);
+        auto& set = buffers[k % 2];  // its last writer (batch k - 2) has finished
         tbb::parallel_for(std::size_t(0), batch, [&](std::size_t b) {
             const std::size_t begin = (first + b) * kLinesPerBlock;
             const std::size_t end = std::min(count, begin + kLinesPerBlock);
-            if (!buffers[b]) buffers[b] = std::make_unique<LineBuffer>(kLinesPerBlock);
-            buffers[b]->clear();
-            for (std::size_t i = begin; i < end; ++i) formatLine(*buffers[b], i);
+            if (!set[b]) set[b] = std::make_unique<LineBuffer>(kLinesPerBlock);
+            set[b]->clear();
+            for (std::size_t i = begin; i < end; ++i) formatLine(*set[b], i);
         });
-        for (std::size_t b = 0; b < batch; ++b) file.write(buffers[b]->data(), buffers[b]->size());
+        if (writer.valid()) writer.get();  // in order; rethrows an OutputError
+        writer = std::async(std::launch::async, [&file, &set, batch] {
+            for (std::size_t b = 0; b < batch; ++b) file.write(set[b]->data(), set[b]->size());
+        });
     }
+    if (writer.valid()) writer.get();
 }
 
 void putVector(LineBuffer& out, const char* prefix, std::size_t prefixLength, const Eigen::Vector3f& v) {
