@@ -6,8 +6,10 @@ raw, -l 2.0 -t 0.6 at cube size 0.5 r) against `vdb_aniso_mesh --method wang --o
 files in the same invocation (median of --runs wall times, ratio to splashsurf).
 
   tools/mesh_bench/record.py [--build build] [--runs 3] [--out bench/mesh_bench.md]
+      [--frame fc/fluid_cube.0008.h5part:0.01 ...]
 """
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -28,12 +30,32 @@ def sh(cmd):
 
 
 def wall(cmd, runs):
-    times = []
+    return walls([cmd], runs)[0]
+
+
+def walls(cmds, runs):
+    """Median wall seconds of each command, the commands alternated run by run (same drift)."""
+    times = [[] for _ in cmds]
     for _ in range(runs):
-        t = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=True)
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        for k, cmd in enumerate(cmds):
+            t = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=True)
+            times[k].append(time.perf_counter() - t)
+    return [statistics.median(t) for t in times]
+
+
+def xyz_for_splashsurf(path, tmp):
+    """splashsurf reads no H5Part: the positions as raw little-endian float32 triplets."""
+    if not path.endswith(".h5part"):
+        return path
+    import h5py
+    import numpy as np
+    with h5py.File(path, "r") as f:
+        step = f[sorted(k for k in f if k.startswith("Step#"))[0]]
+        pts = np.stack([step[a][...] for a in ("x", "y", "z")], axis=1).astype("<f4")
+    out = os.path.join(tmp, os.path.basename(path) + ".xyz")
+    pts.tofile(out)
+    return out
 
 
 def main():
@@ -41,6 +63,9 @@ def main():
     p.add_argument("--build", default=os.path.join(ROOT, "build"))
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--out", default=os.path.join(ROOT, "bench", "mesh_bench.md"))
+    p.add_argument("--frame", action="append", default=[], metavar="FILE:RADIUS",
+                   help="another frame for the splashsurf table (an .h5part is converted to .xyz for it), "
+                        "e.g. fc/fluid_cube.0008.h5part:0.01")
     a = p.parse_args()
     bench = os.path.join(a.build, "tools", "mesh_bench", "mesh_bench")
     mesher = os.path.join(a.build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")
@@ -66,19 +91,33 @@ def main():
     if shutil.which("pysplashsurf"):
         with tempfile.TemporaryDirectory() as tmp:
             rows = []
-            for name in ["hilbert_46843_particles.bgeo", "dam_break_frame_23_24389_particles.bgeo"]:
-                path = os.path.join(EXTERNAL, name)
-                ss = wall(["pysplashsurf", "reconstruct", path, "-r", "0.025", "-l", "2.0", "-c", "0.5", "-t", "0.6",
-                           "-o", os.path.join(tmp, "ss.obj"), "-q"], a.runs)
-                w = wall([mesher, path, "--radius", "0.025", "--obj", os.path.join(tmp, "w.obj"), "-q"], a.runs)
-                wv = wall([mesher, path, "--radius", "0.025", "--vdb", os.path.join(tmp, "w.vdb"), "--obj",
-                           os.path.join(tmp, "w2.obj"), "-q"], a.runs)
-                rows.append(f"| {name} | {ss:.2f} | {w:.2f} | {w / ss:.2f} | {wv:.2f} | {wv / ss:.2f} |")
+            frames = [(os.path.join(EXTERNAL, n), "0.025") for n in
+                      ["hilbert_46843_particles.bgeo", "dam_break_frame_23_24389_particles.bgeo"]]
+            frames += [tuple(f.rsplit(":", 1)) for f in a.frame]
+            for path, radius in frames:
+                print(f"record: splashsurf against wang on {path}", file=sys.stderr)
+                ss, w, wv, yt = walls([
+                    ["pysplashsurf", "reconstruct", xyz_for_splashsurf(path, tmp), "-r", radius, "-l", "2.0", "-c",
+                     "0.5", "-t", "0.6", "-o", os.path.join(tmp, "ss.obj"), "-q"],
+                    [mesher, path, "--radius", radius, "--obj", os.path.join(tmp, "w.obj"), "-q"],
+                    [mesher, path, "--radius", radius, "--vdb", os.path.join(tmp, "w.vdb"), "--obj",
+                     os.path.join(tmp, "w2.obj"), "-q"],
+                    [mesher, path, "--radius", radius, "--method", "yu-turk", "--obj", os.path.join(tmp, "y.obj"), "-q"],
+                ], a.runs)
+                sh([mesher, path, "--radius", radius, "--obj", os.path.join(tmp, "w.obj"), "--stats",
+                    os.path.join(tmp, "s.json"), "-q"])
+                with open(os.path.join(tmp, "s.json")) as f:
+                    count = json.load(f)["frames"][0]["particles"]
+                rows.append(f"| {os.path.basename(path)} | {count:,} | {radius} | {ss:.2f} | {w:.2f} | {w / ss:.2f} | "
+                            f"{wv:.2f} | {wv / ss:.2f} | {yt:.2f} | {yt / w:.2f} |")
             parts.append("## Against splashsurf (the fastest peer), whole processes\n\n"
-                         "`pysplashsurf reconstruct FILE -r 0.025 -l 2.0 -c 0.5 -t 0.6 -o ss.obj -q` against "
-                         "`vdb_aniso_mesh FILE --radius 0.025 --obj w.obj -q` (wang, voxel 0.5 r) and with `--vdb` too.\n\n"
-                         "| frame | splashsurf s | wang .obj s | x splashsurf | wang .vdb+.obj s | x splashsurf |\n"
-                         "|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
+                         "`pysplashsurf reconstruct FILE -r R -l 2.0 -c 0.5 -t 0.6 -o ss.obj -q` against "
+                         "`vdb_aniso_mesh FILE --radius R --obj w.obj -q` (wang, voxel 0.5 r, every default), with "
+                         "`--vdb` too, and with `--method yu-turk`; the four commands alternated run by run, median "
+                         "of the runs. x yu-turk: yu-turk's time over wang's (the speed-up of the classification).\n\n"
+                         "| frame | particles | r | splashsurf s | wang .obj s | x splashsurf | wang .vdb+.obj s | "
+                         "x splashsurf | yu-turk .obj s | x wang |\n"
+                         "|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as f:
         f.write("\n".join(parts))
