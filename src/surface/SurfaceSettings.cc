@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -115,6 +116,10 @@ void validateSettings(const SurfaceSettings& s) {
     requireClosed("--adaptivity", s.adaptivity, 0.0, 1.0);
     requireAtLeast("--half-width", s.halfWidthVoxels, 1.0);
     requirePositive("--max-voxels", s.maxVoxels);
+    if (s.meshSmoothingIterations < 0 || s.meshSmoothingIterations > 1000)
+        throw UsageError(optionText("--mesh-smoothing-iters", std::to_string(s.meshSmoothingIterations)) +
+                         ": must be in [0, 1000]");
+    requireClosed("--mesh-smoothing-feature-angle", s.meshSmoothingFeatureAngle, 0.0, 180.0);
 }
 
 ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius) {
@@ -159,6 +164,20 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius) {
     checkResolved("--voxel-size", s.voxelSize, out.voxelSize);
     checkResolved("--kernel-radius", s.kernelRadius, out.kernelRadius);
     checkResolved("--neighbour-radius", s.neighbourRadius, out.neighbourRadius);
+
+    // Mesh smoothing: the filter works in mesh edges (voxels); scaled so that it damps the same
+    // wavelengths in particle radii at any voxel size (eigenvalues of the umbrella operator go
+    // as the edge length squared, the Chebyshev stop band's damping as n sqrt(k_c)).
+    out.meshSmoothing.featureAngle = s.meshSmoothingFeatureAngle;
+    out.meshSmoothing.iterations = 0;
+    if (s.meshSmoothingIterations > 0) {
+        const double q = out.voxelSize / (kMeshSmoothingVoxelRadii * r);
+        const MeshSmoothingSettings d;
+        const auto scaled = [q](int n, long most) { return int(std::clamp(std::lround(n / q), 1L, most)); };
+        out.meshSmoothing.iterations = scaled(s.meshSmoothingIterations, 1000);
+        out.meshSmoothing.featurePreSmoothing = scaled(d.featurePreSmoothing, 100);
+        out.meshSmoothing.passBand = std::min(0.5, d.passBand * q * q);
+    }
     return out;
 }
 

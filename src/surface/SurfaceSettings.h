@@ -3,6 +3,8 @@
 // particle radius r; resolveSettings() is the one place that converts them.
 #pragma once
 
+#include "surface/MeshSmoothing.h"
+
 #include <limits>
 #include <string>
 
@@ -73,6 +75,18 @@ struct SurfaceSettings {
     double halfWidthVoxels = 3.0;
     /// Refuse a frame whose estimated active voxel count exceeds this (memory guard); > 0.
     double maxVoxels = 2.0e9;
+    /// Post-smoothing of the mesh (surface/MeshSmoothing.h: a non-shrinking, feature-preserving
+    /// Chebyshev low-pass in Taubin's framework), every method. Only the mesh (OBJ, PLY) is
+    /// smoothed: the .vdb grids (level set, colour field) are not.
+    /// Strength: filter iterations (2 umbrella passes each) at the voxel size 0.5 r; 0: off.
+    /// At another voxel size v the filter is scaled to damp the same wavelengths in particle
+    /// radii: q = v / 0.5r, iterations and pre-smoothing divided by q (rounded, >= 1), pass band
+    /// 0.05 q^2 (<= 0.5). Default 14; [0, 1000]. Cost linear in vertices x iterations (~0.55 ms
+    /// per iteration per 100k vertices on 2 threads); more smooths wider bumps, rounds more.
+    int meshSmoothingIterations = MeshSmoothingSettings{}.iterations;
+    /// theta: normal angle between neighbouring vertices from which their edge counts as a
+    /// feature (smoothed less), degrees. Default 6; [0, 180]; 0: no feature weights (uniform).
+    double meshSmoothingFeatureAngle = MeshSmoothingSettings{}.featureAngle;
 };
 
 /// Settings with every length in world units: what the stages read.
@@ -91,6 +105,9 @@ struct ResolvedSettings {
     double ks = 1400;
     EigenSolver eigenSolver = EigenSolver::Iterative;
     double adaptivity = 0, halfWidthVoxels = 3, maxVoxels = 2e9;
+    /// Of the mesh only, not the grids; iterations, pass band and pre-smoothing scaled to the
+    /// voxel size (resolveSettings).
+    MeshSmoothingSettings meshSmoothing;
 
     /// Build the narrow-band level set `surface` (and `v` on its band): only a .vdb needs it, and
     /// it costs as much as the rest of the pipeline. Set by the program from the outputs asked for.
@@ -110,6 +127,11 @@ struct ResolvedSettings {
 /// particle radius and scales the mesh back; a .vdb (whose transform would hold the voxel)
 /// is then refused.
 inline constexpr double kMinVoxelVolume = 3e-15;
+
+/// The voxel size, in particle radii, at which SurfaceSettings::meshSmoothingIterations and
+/// MeshSmoothingSettings' passBand and featurePreSmoothing hold as given (resolveSettings
+/// scales them to other voxel sizes).
+inline constexpr double kMeshSmoothingVoxelRadii = 0.5;
 
 /// The iso value used when SurfaceSettings::isoValue is NaN: 0.5 isotropic, 0.3 yu-turk / wang.
 double defaultIsoValue(SurfaceMethod method);

@@ -3,6 +3,7 @@
 #include "core/Errors.h"
 
 #include "surface/FieldSplats.h"
+#include "surface/MeshSmoothing.h"
 #include "vdb/MeshField.h"
 #include "vdb/RasteriseField.h"
 #include "vdb/SurfaceGrids.h"
@@ -73,8 +74,11 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
             o.halfWidthVoxels = s.halfWidthVoxels;
             result.grids->surface = zhuBridsonLevelSet(frame, o);
         }
-        auto t = timer.scope("mesh");
-        result.mesh = meshIsoSurface(*result.grids->surface, 0.0, s.adaptivity);
+        {
+            auto t = timer.scope("mesh");
+            result.mesh = meshIsoSurface(*result.grids->surface, 0.0, s.adaptivity);
+        }
+        smoothMesh(result.mesh, s.meshSmoothing, timer);
         result.nearSurfaceParticles = frame.size();
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
@@ -99,6 +103,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         auto t = timer.scope("mesh");
         result.mesh = meshIsoSurface(*result.grids->density, s.isoValue, s.adaptivity);
     }
+    smoothMesh(result.mesh, s.meshSmoothing, timer);  // the mesh only: the level set is built from the field
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
         result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, s.halfWidthVoxels);

@@ -8,8 +8,11 @@
 //   4. "classification"  near-surface / interior                    (surface/Classification)
 //   5. "rasterise"       colour field into a sparse FloatGrid       (vdb/RasteriseField)
 //   6. "mesh"            volumeToMesh at the iso value              (vdb/MeshField)
-//   7. "level set"       narrow-band signed distance                (vdb/MeshField)
-//   8. "velocity"        v on the band and the mesh (motion blur)   (vdb/VelocityField)
+//   7. "smooth mesh"     non-shrinking low-pass of the mesh         (surface/MeshSmoothing)
+//                        (every method; the grids are not smoothed)
+//   8. "level set"       narrow-band signed distance                (vdb/MeshField)
+//   9. "velocity"        v on the band and the mesh (motion blur)   (vdb/VelocityField)
+//                        (after the smoothing: sampled at the smoothed vertices)
 #pragma once
 
 #include "core/ParticleFrame.h"

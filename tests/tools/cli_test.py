@@ -24,8 +24,8 @@ OPTIONS = [
     "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
     "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
-    "--max-voxels", "--threads", "--verbose", "-v", "--quiet", "-q", "--skip-existing",
-    "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
+    "--max-voxels", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
+    "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
 ]
 FRAME_FIELDS = [
     "frame", "input", "status", "particles", "dropped", "near_surface_particles", "active_voxels",
@@ -34,7 +34,8 @@ FRAME_FIELDS = [
 SETTINGS_FIELDS = [
     "method", "particle_radius", "particle_volume", "voxel_size", "kernel_radius", "neighbour_radius",
     "iso", "kr", "kn", "neps", "lambda", "eta", "kernel_scale", "ks", "eigen", "adaptivity",
-    "half_width_voxels", "max_voxels",
+    "half_width_voxels", "max_voxels", "mesh_smoothing_iters_given", "mesh_smoothing_iters",
+    "mesh_smoothing_pass_band", "mesh_smoothing_feature_angle",
 ]
 
 
@@ -105,6 +106,9 @@ def test_usage_errors(c):
         ([cache, "--obj", "a.obj", "--eigen", "qr"], "qr"),
         ([cache, "--obj", "a.obj", "--kernel-scale", "big"], "big"),
         ([cache, "--obj", "a.obj", "--threads", "-1"], "--threads"),
+        ([cache, "--obj", "a.obj", "--mesh-smoothing-iters", "-1"], "--mesh-smoothing-iters -1: must be in [0, 1000]"),
+        ([cache, "--obj", "a.obj", "--mesh-smoothing-feature-angle", "200"],
+         "--mesh-smoothing-feature-angle 200: must be in [0, 180]"),
         ([cache, "--obj", "a.obj", "--frame", "1", "--frames", "1-3"], "--frame"),
         ([cache, "--obj", "a.obj", "--frames", "3-1"], "3-1"),
         ([cache, "--obj", "a.obj", "--frames", "1-3"], "a.obj"),  # 3 frames, one output name

@@ -120,6 +120,11 @@ TEST(SettingsValidate, EveryRangeIsChecked) {
         {"--adaptivity", [](SurfaceSettings& s) { s.adaptivity = 1.01; }},
         {"--half-width", [](SurfaceSettings& s) { s.halfWidthVoxels = 0.5; }},
         {"--max-voxels", [](SurfaceSettings& s) { s.maxVoxels = 0; }},
+        {"--mesh-smoothing-iters", [](SurfaceSettings& s) { s.meshSmoothingIterations = -1; }},
+        {"--mesh-smoothing-iters", [](SurfaceSettings& s) { s.meshSmoothingIterations = 1001; }},
+        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = -1; }},
+        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = kNaN; }},
+        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = 180.5; }},
     };
     for (const Case& c : cases) {
         SurfaceSettings s;
@@ -138,9 +143,13 @@ TEST(SettingsValidate, BoundariesAreInside) {
     s.lambda = 0;
     s.adaptivity = 1;
     s.halfWidthVoxels = 1;
+    s.meshSmoothingIterations = 0;
+    s.meshSmoothingFeatureAngle = 0;
     EXPECT_NO_THROW(validateSettings(s));
     s.lambda = 1;
     s.adaptivity = 0;
+    s.meshSmoothingIterations = 1000;
+    s.meshSmoothingFeatureAngle = 180;
     EXPECT_NO_THROW(validateSettings(s));
 }
 
@@ -210,6 +219,8 @@ TEST(SettingsResolve, ValidatesFirstAndCopiesScalars) {
     s.adaptivity = 0.2;
     s.halfWidthVoxels = 4;
     s.maxVoxels = 1e6;
+    s.meshSmoothingIterations = 7;
+    s.meshSmoothingFeatureAngle = 12;
     const ResolvedSettings r = resolveSettings(s, 1.0);
     EXPECT_EQ(r.method, SurfaceMethod::YuTurk);
     EXPECT_EQ(r.isoValue, 0.6);
@@ -224,8 +235,39 @@ TEST(SettingsResolve, ValidatesFirstAndCopiesScalars) {
     EXPECT_EQ(r.adaptivity, 0.2);
     EXPECT_EQ(r.halfWidthVoxels, 4);
     EXPECT_EQ(r.maxVoxels, 1e6);
+    EXPECT_EQ(r.meshSmoothing.iterations, 7);
+    EXPECT_EQ(r.meshSmoothing.featureAngle, 12);
+    EXPECT_EQ(r.meshSmoothing.passBand, MeshSmoothingSettings{}.passBand);  // not a user setting
     s.eta = 0.5;
     EXPECT_FALSE(usageMessage([&] { resolveSettings(s, 1.0); }).empty());
+}
+
+// The mesh smoothing holds as given at voxel 0.5 r and is scaled to smooth the same wavelengths
+// in particle radii at other voxel sizes; 0 stays off.
+TEST(SettingsResolve, MeshSmoothingScalesWithTheVoxel) {
+    SurfaceSettings s;
+    const MeshSmoothingSettings d;
+    ResolvedSettings r = resolveSettings(s, 0.02);  // voxel 0.5 r
+    EXPECT_EQ(r.meshSmoothing.iterations, s.meshSmoothingIterations);
+    EXPECT_EQ(r.meshSmoothing.featurePreSmoothing, d.featurePreSmoothing);
+    EXPECT_DOUBLE_EQ(r.meshSmoothing.passBand, d.passBand);
+    EXPECT_EQ(r.meshSmoothing.featureAngle, s.meshSmoothingFeatureAngle);
+    s.voxelSize = Length{1.0, true};  // twice as coarse: half the iterations, 4 x the pass band
+    s.meshSmoothingIterations = 14;
+    r = resolveSettings(s, 0.02);
+    EXPECT_EQ(r.meshSmoothing.iterations, 7);
+    EXPECT_EQ(r.meshSmoothing.featurePreSmoothing, (d.featurePreSmoothing + 1) / 2);
+    EXPECT_NEAR(r.meshSmoothing.passBand, 4 * d.passBand, 1e-12);
+    s.voxelSize = Length{0.005, false};  // 0.25 r in world units
+    r = resolveSettings(s, 0.02);
+    EXPECT_EQ(r.meshSmoothing.iterations, 28);
+    EXPECT_NEAR(r.meshSmoothing.passBand, d.passBand / 4, 1e-12);
+    s.voxelSize = Length{100.0, true};  // far too coarse: clamped to valid values
+    r = resolveSettings(s, 0.02);
+    EXPECT_EQ(r.meshSmoothing.iterations, 1);
+    EXPECT_EQ(r.meshSmoothing.passBand, 0.5);
+    s.meshSmoothingIterations = 0;
+    EXPECT_EQ(resolveSettings(s, 0.02).meshSmoothing.iterations, 0);
 }
 
 TEST(SettingsResolve, UnderflowToZeroIsRejected) {

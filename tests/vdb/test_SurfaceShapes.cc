@@ -15,9 +15,11 @@ namespace {
 
 constexpr double kR = 0.025;  // particle radius, world units (spacing 0.05)
 
-SurfaceResult reconstruct(const ParticleFrame& f, SurfaceMethod m) {
+/// With the default mesh smoothing, or with `smoothing` iterations (0: the kernels' mesh alone).
+SurfaceResult reconstruct(const ParticleFrame& f, SurfaceMethod m, int smoothing = SurfaceSettings{}.meshSmoothingIterations) {
     SurfaceSettings s;
     s.method = m;
+    s.meshSmoothingIterations = smoothing;
     StageTimer t;
     return reconstructSurface(f, resolveSettings(s, kR), t);
 }
@@ -35,29 +37,37 @@ ParticleFrame jitteredSphere(int cells, unsigned seed) {
 }  // namespace
 
 // A sphere of lattice particles meshes closed, in one piece, with vertices near the sphere
-// whose volume is that of the particles' cells (N d^3).
+// whose volume is that of the particles' cells (N d^3). The anisotropic kernels alone (no mesh
+// smoothing) are rounder than the isotropic ones; the mesh smoothing makes every method rounder
+// without shrinking it.
 TEST(SurfaceShapes, SphereIsClosedAndRound) {
     const ParticleFrame f = jitteredSphere(8, 1);
     const double d = 2 * kR;
     const double R = std::cbrt(3.0 * double(f.size()) * d * d * d / (4.0 * kPi));
-    double rms[4] = {0, 0, 0, 0};
+    double rms[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}}, bias[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+    for (const bool smoothed : {false, true})
+        for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
+            const SurfaceResult res = smoothed ? reconstruct(f, m) : reconstruct(f, m, 0);
+            EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
+            EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
+            const double volume = shapes::signedVolume(res.mesh);  // > 0: outward normals
+            EXPECT_NEAR(volume / (4.0 / 3.0 * kPi * R * R * R), 1.0, 0.1) << methodName(m);
+            const auto dist = shapes::vertexDistances(res.mesh, [&](const Vec3d& v) { return v.norm() - R; });
+            const double area = shapes::meshArea(res.mesh);
+            std::printf("[ sphere ] %-12s %-8s N=%zu R=%.4f: bias %+.3f r, rms %.3f r, max %.3f r, area/4piR^2 %.3f, %zu tris\n",
+                        methodName(m), smoothed ? "smoothed" : "raw", f.size(), R, dist.mean / kR, dist.rms / kR,
+                        dist.max / kR, area / (4 * kPi * R * R), res.mesh.triangles.size());
+            rms[smoothed][int(m)] = dist.rms;
+            bias[smoothed][int(m)] = dist.mean;
+            EXPECT_LT(dist.max, 1.0 * kR) << methodName(m);        // every vertex within 1 r
+            EXPECT_NEAR(area / (4 * kPi * R * R), 1.0, 0.15) << methodName(m);
+        }
+    EXPECT_LT(rms[0][int(SurfaceMethod::YuTurk)], rms[0][int(SurfaceMethod::Isotropic)]);
+    EXPECT_LT(rms[0][int(SurfaceMethod::Wang)], rms[0][int(SurfaceMethod::Isotropic)]);
     for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
-        const SurfaceResult res = reconstruct(f, m);
-        EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
-        EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
-        const double volume = shapes::signedVolume(res.mesh);  // > 0: outward normals
-        EXPECT_NEAR(volume / (4.0 / 3.0 * kPi * R * R * R), 1.0, 0.1) << methodName(m);
-        const auto dist = shapes::vertexDistances(res.mesh, [&](const Vec3d& v) { return v.norm() - R; });
-        const double area = shapes::meshArea(res.mesh);
-        std::printf("[ sphere ] %-12s N=%zu R=%.4f: bias %+.3f r, rms %.3f r, max %.3f r, area/4piR^2 %.3f, %zu tris\n",
-                    methodName(m), f.size(), R, dist.mean / kR, dist.rms / kR, dist.max / kR,
-                    area / (4 * kPi * R * R), res.mesh.triangles.size());
-        rms[int(m)] = dist.rms;
-        EXPECT_LT(dist.max, 1.0 * kR) << methodName(m);        // every vertex within 1 r
-        EXPECT_NEAR(area / (4 * kPi * R * R), 1.0, 0.15) << methodName(m);
+        EXPECT_LT(rms[1][int(m)], 0.85 * rms[0][int(m)]) << methodName(m);           // measured 0.63 to 0.78
+        EXPECT_NEAR(bias[1][int(m)], bias[0][int(m)], 0.03 * kR) << methodName(m);  // measured 0.006 to 0.01 r
     }
-    EXPECT_LT(rms[int(SurfaceMethod::YuTurk)], rms[int(SurfaceMethod::Isotropic)]);
-    EXPECT_LT(rms[int(SurfaceMethod::Wang)], rms[int(SurfaceMethod::Isotropic)]);
 }
 
 // A flat slab gives flat faces. Flatness: standard deviation of the height of the top-face
@@ -71,29 +81,33 @@ TEST(SurfaceShapes, SlabIsFlat) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> jitter(-0.2 * kR, 0.2 * kR);
     for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
-    double flatness[4] = {0, 0, 0, 0};
-    for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
-        const SurfaceResult res = reconstruct(f, m);
-        EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
-        EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
-        double sum = 0, sum2 = 0;
-        int n = 0;
-        for (std::size_t i = 0; i < res.mesh.vertices.size(); ++i) {
-            const Eigen::Vector3d v = res.mesh.vertices[i].cast<double>();
-            if (res.mesh.normals[i].z() < std::cos(25 * kPi / 180) || v.z() < 0) continue;
-            if (std::fabs(v.x()) > half - 5 * d || std::fabs(v.y()) > half - 5 * d) continue;
-            sum += v.z();
-            sum2 += v.z() * v.z();
-            ++n;
+    double flatness[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+    for (const bool smoothed : {false, true})
+        for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
+            const SurfaceResult res = smoothed ? reconstruct(f, m) : reconstruct(f, m, 0);
+            EXPECT_TRUE(shapes::isClosedManifold(res.mesh)) << methodName(m);
+            EXPECT_EQ(shapes::componentCount(res.mesh), 1) << methodName(m);
+            double sum = 0, sum2 = 0;
+            int n = 0;
+            for (std::size_t i = 0; i < res.mesh.vertices.size(); ++i) {
+                const Eigen::Vector3d v = res.mesh.vertices[i].cast<double>();
+                if (res.mesh.normals[i].z() < std::cos(25 * kPi / 180) || v.z() < 0) continue;
+                if (std::fabs(v.x()) > half - 5 * d || std::fabs(v.y()) > half - 5 * d) continue;
+                sum += v.z();
+                sum2 += v.z() * v.z();
+                ++n;
+            }
+            ASSERT_GT(n, 100) << methodName(m);
+            const double mean = sum / n, sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+            std::printf("[ slab ] %-12s %-8s top face: %d vertices, height %.4f (lattice top + %.3f r), sd %.5f r\n",
+                        methodName(m), smoothed ? "smoothed" : "raw", n, mean, (mean - top) / kR, sd / kR);
+            flatness[smoothed][int(m)] = sd;
         }
-        ASSERT_GT(n, 100) << methodName(m);
-        const double mean = sum / n, sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
-        std::printf("[ slab ] %-12s top face: %d vertices, height %.4f (lattice top + %.3f r), sd %.5f r\n",
-                    methodName(m), n, mean, (mean - top) / kR, sd / kR);
-        flatness[int(m)] = sd;
-    }
-    EXPECT_LT(flatness[int(SurfaceMethod::Wang)], flatness[int(SurfaceMethod::Isotropic)]);
-    EXPECT_LT(flatness[int(SurfaceMethod::YuTurk)], flatness[int(SurfaceMethod::Isotropic)]);
+    // The kernels alone: anisotropic flatter than isotropic. Smoothed: every method flatter.
+    EXPECT_LT(flatness[0][int(SurfaceMethod::Wang)], flatness[0][int(SurfaceMethod::Isotropic)]);
+    EXPECT_LT(flatness[0][int(SurfaceMethod::YuTurk)], flatness[0][int(SurfaceMethod::Isotropic)]);
+    for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::YuTurk, SurfaceMethod::Wang})
+        EXPECT_LT(flatness[1][int(m)], 0.85 * flatness[0][int(m)]) << methodName(m);
 }
 
 // No hollow interior with Wang's fill: a solid block meshes as one closed component.

@@ -119,7 +119,8 @@ int main(int argc, char** argv) {
                                     SurfaceMethod::Wang})
                 if (only.empty() || only == methodName(m)) rows.push_back({methodName(m), m, {}});
         }
-        const char* stageNames[] = {"neighbours", "statistics", "classification", "kernels", "rasterise", "mesh", "level set"};
+        const char* stageNames[] = {"neighbours", "statistics", "classification", "kernels", "rasterise", "mesh",
+                                    "smooth mesh", "level set"};
         std::FILE* csv = csvPath.empty() ? nullptr : std::fopen(csvPath.c_str(), "w");
         if (csv) std::fprintf(csv, "frame,particles,method,stage,median_seconds\n");
 

@@ -155,6 +155,17 @@ void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
                    "Refuse a frame estimated above this many active voxels (memory guard), > 0." +
                        defaultText(formatNumber(d.maxVoxels)))
         ->type_name("COUNT");
+    app.add_option("--mesh-smoothing-iters", s.meshSmoothingIterations,
+                   "Smoothing of the mesh (OBJ/PLY; non-shrinking; the .vdb grids are not smoothed):\n"
+                   "iterations at voxel 0.5r, scaled as 1/voxel (the same smoothing in radii), in\n"
+                   "[0, 1000]; 0: off; cost linear in vertices x iterations." +
+                       defaultText(std::to_string(d.meshSmoothingIterations)))
+        ->type_name("N");
+    app.add_option("--mesh-smoothing-feature-angle", s.meshSmoothingFeatureAngle,
+                   "Normal angle between neighbouring vertices, degrees, in [0, 180], from which the mesh\n"
+                   "smoothing spares an edge (sharp features); 0: smooth everything alike." +
+                       defaultText(formatNumber(d.meshSmoothingFeatureAngle)))
+        ->type_name("DEGREES");
 }
 
 void addRunOptions(CLI::App& app, Options& o) {

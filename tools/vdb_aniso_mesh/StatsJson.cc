@@ -80,6 +80,9 @@ void writeSettings(std::ostringstream& out, const RunReport& report) {
         s.kr = g.kr, s.kn = g.kn, s.nEps = g.nEps, s.lambda = g.lambda, s.eta = g.eta;
         s.scale = g.scale, s.ks = g.ks, s.eigenSolver = g.eigenSolver;
         s.adaptivity = g.adaptivity, s.halfWidthVoxels = g.halfWidthVoxels, s.maxVoxels = g.maxVoxels;
+        s.meshSmoothing.iterations = g.meshSmoothingIterations;  // as given: scaled with the voxel
+        s.meshSmoothing.passBand = nan;
+        s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
     }
     JsonObject o(out, 2);
     o.str("method", methodName(s.method));
@@ -92,6 +95,10 @@ void writeSettings(std::ostringstream& out, const RunReport& report) {
     o.num("lambda", s.lambda).num("eta", s.eta).str("kernel_scale", kernelScaleName(s.scale)).num("ks", s.ks);
     o.str("eigen", eigenSolverName(s.eigenSolver)).num("adaptivity", s.adaptivity);
     o.num("half_width_voxels", s.halfWidthVoxels).num("max_voxels", s.maxVoxels);
+    o.count("mesh_smoothing_iters_given", std::size_t(g.meshSmoothingIterations));
+    o.count("mesh_smoothing_iters", std::size_t(s.meshSmoothing.iterations));
+    o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
+    o.num("mesh_smoothing_feature_angle", s.meshSmoothing.featureAngle);
     o.close();
 }
 

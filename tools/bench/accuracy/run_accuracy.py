@@ -46,7 +46,8 @@ RADIUS = 1.0  # particle radius, world units: every length below is in r
 
 def our_configs(full):
     """(label, method, extra options) of vdb_aniso_mesh; defaults: h = 4r, l = 2h = 8r,
-    lambda = 0.3, eta = 1.1, iso 0.5 (isotropic, zhu-bridson) / 0.3 (yu-turk, wang)."""
+    lambda = 0.3, eta = 1.1, iso 0.5 (isotropic, zhu-bridson) / 0.3 (yu-turk, wang), mesh
+    smoothing 14 iterations (at voxel 0.5 r) with feature angle 6 degrees."""
     base = [
         ("isotropic", "isotropic", []),
         ("zhu-bridson", "zhu-bridson", []),
@@ -61,6 +62,9 @@ def our_configs(full):
         ("wang eta=1.5", "wang", ["--eta", "1.5"]),
         ("wang lambda=0.9 iso=0.5 (paper)", "wang", ["--lambda", "0.9", "--iso", "0.5"]),
         ("wang lambda=0 iso=0.5", "wang", ["--lambda", "0", "--iso", "0.5"]),
+        # Without the mesh smoothing, and with it but without its feature weights (edges).
+        ("wang smooth=0", "wang", ["--mesh-smoothing-iters", "0"]),
+        ("wang feature-angle=0", "wang", ["--mesh-smoothing-feature-angle", "0"]),
     ]
 
 
