@@ -255,7 +255,10 @@ void computeVertexNormals(TriangleMesh& mesh) {
 void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
     validate(s);
     const std::size_t nv = mesh.vertices.size();
-    if (s.iterations == 0 || nv == 0 || mesh.triangles.empty()) return;
+    if (s.iterations == 0 || nv == 0 || mesh.triangles.empty()) {
+        if (mesh.normals.size() != nv) computeVertexNormals(mesh);
+        return;
+    }
     const Fans fans = buildFans(mesh);
     Field x(nv), a, b, work[2];
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[v], 0.0f; });

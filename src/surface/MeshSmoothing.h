@@ -105,7 +105,8 @@ void computeVertexNormals(TriangleMesh& mesh);
 
 /// Smooths mesh.vertices in place (fixed vertices stay), then recomputes the normals.
 /// Velocities are left as they are. Bit-identical results for any thread count. With
-/// settings.iterations == 0 or a mesh without triangles nothing changes.
+/// settings.iterations == 0 or a mesh without triangles the vertices do not move (normals are
+/// computed if the mesh has none: meshIsoSurface leaves them to this stage).
 /// Throws std::invalid_argument for settings outside their ranges.
 void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings);
 

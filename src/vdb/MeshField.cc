@@ -1,5 +1,7 @@
 #include "vdb/MeshField.h"
 
+#include "surface/MeshSmoothing.h"
+
 #include <Eigen/Geometry>
 #include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/ChangeBackground.h>
@@ -16,7 +18,7 @@
 
 namespace aniso {
 
-TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, double adaptivity) {
+TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, double adaptivity, bool withNormals) {
     std::vector<openvdb::Vec3s> points;
     std::vector<openvdb::Vec3I> tris;
     std::vector<openvdb::Vec4I> quads;
@@ -37,19 +39,7 @@ TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, dou
         add(q[0], q[2], q[3]);
     }
 
-    // Area-weighted vertex normals (serial over triangles: deterministic sums).
-    std::vector<Eigen::Vector3d> acc(mesh.vertices.size(), Eigen::Vector3d::Zero());
-    for (const auto& t : mesh.triangles) {
-        const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
-                              c = mesh.vertices[t[2]].cast<double>();
-        const Eigen::Vector3d n = (b - a).cross(c - a);  // |n| = 2 area
-        for (auto v : t) acc[v] += n;
-    }
-    mesh.normals.resize(acc.size());
-    for (std::size_t i = 0; i < acc.size(); ++i) {
-        const double len = acc[i].norm();
-        mesh.normals[i] = len > 0 ? (acc[i] / len).cast<float>() : Eigen::Vector3f(0, 0, 1);
-    }
+    if (withNormals) computeVertexNormals(mesh);  // parallel, deterministic
     return mesh;
 }
 

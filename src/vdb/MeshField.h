@@ -8,9 +8,12 @@
 namespace aniso {
 
 /// Meshes `grid` at `isoValue` with openvdb::tools::volumeToMesh. Inside follows the grid
-/// class: below iso for GRID_LEVEL_SET, above iso for a fog volume. Quads are split into triangles, wound counter-clockwise seen from outside; per-vertex
-/// normals are area-weighted face normals.
-TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, double adaptivity);
+/// class: below iso for GRID_LEVEL_SET, above iso for a fog volume. Quads are split into
+/// triangles, wound counter-clockwise seen from outside; with `withNormals`, per-vertex normals
+/// are area-weighted face normals (computeVertexNormals); without (the mesh smoothing will
+/// replace them anyway) mesh.normals stays empty.
+TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, double adaptivity,
+                            bool withNormals = true);
 
 /// The narrow-band signed distance of the iso-surface `phi = isoValue` of a fog volume:
 /// GRID_LEVEL_SET, negative inside (phi > iso), named "surface", `halfWidthVoxels` voxels on

@@ -76,7 +76,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         }
         {
             auto t = timer.scope("mesh");
-            result.mesh = meshIsoSurface(*result.grids->surface, 0.0, s.adaptivity);
+            result.mesh = meshIsoSurface(*result.grids->surface, 0.0, s.adaptivity, /*withNormals=*/false);
         }
         smoothMesh(result.mesh, s.meshSmoothing, timer);
         result.nearSurfaceParticles = frame.size();
@@ -101,9 +101,9 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     result.leafNodes = result.grids->density->tree().leafCount();
     {
         auto t = timer.scope("mesh");
-        result.mesh = meshIsoSurface(*result.grids->density, s.isoValue, s.adaptivity);
+        result.mesh = meshIsoSurface(*result.grids->density, s.isoValue, s.adaptivity, /*withNormals=*/false);
     }
-    smoothMesh(result.mesh, s.meshSmoothing, timer);  // the mesh only: the level set is built from the field
+    smoothMesh(result.mesh, s.meshSmoothing, timer);  // and the normals; the level set is built from the field
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
         result.grids->surface = fogToSurfaceLevelSet(*result.grids->density, s.isoValue, s.halfWidthVoxels);
