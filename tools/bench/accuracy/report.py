@@ -108,8 +108,8 @@ def write_report(out_dir, rows, info, failures):
     L.append("Errors: mean over shapes and seeds of the area-weighted values of each mesh (distance to the true "
              "surface, in r; normal error in degrees). closed: closed and edge-manifold; topology: also the "
              "right number of components and genus.\n")
-    L.append("time s: wall clock; w/o LS: minus vdb_aniso_mesh's 'level set' stage, which it runs even "
-             "when only --obj is asked for (peers: the same as time s).\n")
+    L.append("time s: wall clock; w/o LS: minus vdb_aniso_mesh's 'level set' stage (built only for a .vdb "
+             "output since issue 4, so the same as time s in an --obj run like this one; peers: time s).\n")
     L.append("| configuration | time s | w/o LS s | x isotropic | bias | roughness | RMS | p99 | max | normal RMS deg | "
              "volume err | closed | topology | failed |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
