@@ -53,7 +53,8 @@ def main():
     with open(os.path.join(a.out, "scaling.md"), "w") as f:
         f.write(f"# Scaling of `{a.method}`\n\n`{' '.join(sys.argv)}` on {time.strftime('%Y-%m-%d')}, "
                 f"{machine_line()} before the run, {platform.system()}.\n"
-                f"Median of {a.runs} runs per count; peak memory of the whole process (ru_maxrss).\n\n")
+                f"Median of {a.runs} runs per count; peak memory of the whole process (ru_maxrss). Every stage "
+                "including the level set (as for a .vdb output; an .obj-only run skips it).\n\n")
         f.write("| particles | seconds | s per 1e5 particles | peak MiB | active voxels | triangles | block surface m^2 |\n")
         f.write("|---|---|---|---|---|---|---|\n")
         for r in rows:
