@@ -71,7 +71,8 @@ def main():
     mesher = os.path.join(a.build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")
     hilbert = os.path.join(EXTERNAL, "hilbert_46843_particles.bgeo")
     runs = str(a.runs)
-    parts = [f"# Mesher speed\n\n`tools/mesh_bench/record.py --runs {a.runs}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+    command = " ".join(["tools/mesh_bench/record.py"] + sys.argv[1:])
+    parts = [f"# Mesher speed\n\n`{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{machine_line()} before the run.\n"
              "Times are wall seconds, median of the runs; ratios are against the first row, measured in the same invocation.\n"]
     sections = [
@@ -111,6 +112,9 @@ def main():
                 rows.append(f"| {os.path.basename(path)} | {count:,} | {radius} | {ss:.2f} | {w:.2f} | {w / ss:.2f} | "
                             f"{wv:.2f} | {wv / ss:.2f} | {yt:.2f} | {yt / w:.2f} |")
             parts.append("## Against splashsurf (the fastest peer), whole processes\n\n"
+                         "Extra frames (--frame) are simulated by aniso_sph, e.g. `aniso_sph scenes/fluid_cube.json "
+                         "--out 'fc/fluid_cube.$F4.h5part' --frames 1-8` (the paper's figure 7 scene at full "
+                         "resolution, frame 8: the cube still falling).\n\n"
                          "`pysplashsurf reconstruct FILE -r R -l 2.0 -c 0.5 -t 0.6 -o ss.obj -q` against "
                          "`vdb_aniso_mesh FILE --radius R --obj w.obj -q` (wang, voxel 0.5 r, every default), with "
                          "`--vdb` too, and with `--method yu-turk`; the four commands alternated run by run, median "
