@@ -21,7 +21,7 @@ std::vector<Vec3d> randomCloud(std::size_t n, double extent, Vec3d offset, unsig
 
 // The grid finds exactly the particles a brute-force scan finds.
 TEST(NeighbourGrid, MatchesBruteForce) {
-    for (const Vec3d offset : {Vec3d(0, 0, 0), Vec3d(-3.5, 1e5, 7)}) {
+    for (const Vec3d& offset : {Vec3d(0, 0, 0), Vec3d(-3.5, 1e5, 7)}) {
         const auto p = randomCloud(3000, 1.0, offset, 7);
         const double radius = 0.08;
         NeighbourGrid grid(p, radius);
