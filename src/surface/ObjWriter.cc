@@ -121,23 +121,14 @@ void writeLines(ObjFile& file, std::size_t count, const FormatLine& formatLine) 
     if (writer.valid()) writer.get();
 }
 
-void putVector(LineBuffer& out, const char* prefix, std::size_t prefixLength, const Eigen::Vector3f& v) {
+/// "prefix x y z": positions as round-trip floats, unit normals with 5 decimals (putUnit).
+void putVector(LineBuffer& out, const char* prefix, std::size_t prefixLength, const Eigen::Vector3f& v, bool unit) {
     out.put(prefix, prefixLength);
-    out.putFloat(v.x());
-    out.put(' ');
-    out.putFloat(v.y());
-    out.put(' ');
-    out.putFloat(v.z());
-    out.put('\n');
-}
-
-void putNormal(LineBuffer& out, const Eigen::Vector3f& n) {
-    out.put("vn ", 3);
-    out.putUnit(n.x());
-    out.put(' ');
-    out.putUnit(n.y());
-    out.put(' ');
-    out.putUnit(n.z());
+    for (int k = 0; k < 3; ++k) {
+        if (k) out.put(' ');
+        if (unit) out.putUnit(v[k]);
+        else out.putFloat(v[k]);
+    }
     out.put('\n');
 }
 
@@ -168,10 +159,10 @@ void writeObj(const TriangleMesh& mesh, const std::string& path) {
                        std::to_string(mesh.triangles.size()) + " triangles\n");
         }
         writeLines(file, mesh.vertices.size(),
-                   [&](LineBuffer& out, std::size_t i) { putVector(out, "v ", 2, mesh.vertices[i]); });
+                   [&](LineBuffer& out, std::size_t i) { putVector(out, "v ", 2, mesh.vertices[i], false); });
         if (withNormals)
             writeLines(file, mesh.normals.size(),
-                       [&](LineBuffer& out, std::size_t i) { putNormal(out, mesh.normals[i]); });
+                       [&](LineBuffer& out, std::size_t i) { putVector(out, "vn ", 3, mesh.normals[i], true); });
         writeLines(file, mesh.triangles.size(), [&](LineBuffer& out, std::size_t t) {
             out.put('f');
             for (std::uint32_t i : mesh.triangles[t]) {

@@ -2,7 +2,6 @@
 
 #include "surface/MeshSmoothing.h"
 
-#include <Eigen/Geometry>
 #include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Morphology.h>

@@ -1,7 +1,6 @@
 #include "vdb/RasteriseField.h"
 
 #include "core/Errors.h"
-#include "surface/CubicSpline.h"
 #include "vdb/SurfaceGrids.h"
 
 #include <tbb/blocked_range.h>
@@ -21,7 +20,6 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-
 
 namespace aniso {
 
@@ -59,6 +57,14 @@ IndexBox splatBox(const Splat& s, double invVoxel) {
 }
 
 std::int64_t leafOf(std::int64_t v) { return v >> kLeafLog2; }  // arithmetic shift = floor(v / 8)
+
+/// The number of leaves a box touches (a double: no overflow for absurd boxes, which the pair
+/// budget then refuses; exact up to 2^53).
+double leavesOf(const IndexBox& b) {
+    double count = 1;
+    for (int a = 0; a < 3; ++a) count *= double(leafOf(b.hi[a]) - leafOf(b.lo[a]) + 1);
+    return count;
+}
 
 /// floor and ceil of t in [-64, 64] by truncation of a positive number (std::floor and std::ceil
 /// are several instructions each without SSE4.1, and they sit in the rasteriser's row setup).
@@ -108,11 +114,10 @@ struct RowSse2 {
 };
 #endif
 
-
 /// Adds one splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
-/// once in a fixed-length loop without branches, which the compiler turns into SIMD code:
+/// once by Row::add (RowSse2: branch-free SSE2; RowScalar: the same arithmetic, one at a time):
 ///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
 ///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1 (kernel) or amplitude (constant).
 /// Only the rows' range per x slice is found analytically (the ellipse of the slice).
@@ -290,11 +295,7 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
                std::uint64_t(lz - leafLo[2]);
     };
     std::vector<std::uint64_t> offsets(boxes.size() + 1, 0);
-    for (std::size_t i = 0; i < boxes.size(); ++i) {
-        std::uint64_t c = 0;
-        forEachLeafOf(boxes[i], [&](std::int64_t, std::int64_t, std::int64_t) { ++c; });
-        offsets[i + 1] = offsets[i] + c;
-    }
+    for (std::size_t i = 0; i < boxes.size(); ++i) offsets[i + 1] = offsets[i] + std::uint64_t(leavesOf(boxes[i]));
     std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(pairCount);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, boxes.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
@@ -332,7 +333,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     if (n == 0) return grid;
     const double invVoxel = 1.0 / o.voxelSize;
 
-    // 1. Index boxes and the leaf range (keys are leaf coordinates relative to the lowest leaf).
+    // 1. Index boxes, the leaf range and the number of (leaf, splat) pairs.
     std::vector<IndexBox> boxes(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i) boxes[i] = splatBox(fs.splats[i], invVoxel);
@@ -340,13 +341,11 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     std::int64_t leafLo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, leafHi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
     double visits = 0;  // (leaf, splat) pairs
     for (const IndexBox& b : boxes) {
-        double count = 1;
         for (int a = 0; a < 3; ++a) {
             leafLo[a] = std::min(leafLo[a], leafOf(b.lo[a]));
             leafHi[a] = std::max(leafHi[a], leafOf(b.hi[a]));
-            count *= double(leafOf(b.hi[a]) - leafOf(b.lo[a]) + 1);
         }
-        visits += count;
+        visits += leavesOf(b);
     }
     // About 64 splats touch a leaf where kernels overlap most: the pairs follow --max-voxels, at
     // most 4e8 (6.4 GB) whatever it says.

@@ -7,13 +7,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 template=$(cd "$here/../../tools/farm" && pwd)/openjd_mesh.yaml
-sim="" mesher="" work=""
-while [ $# -gt 0 ]; do
-  case $1 in --sim) sim=$2 ;; --mesher) mesher=$2 ;; --work) work=$2 ;; *) echo "bad option $1"; exit 2 ;; esac
-  shift 2
-done
-[ -x "$sim" ] && [ -x "$mesher" ] && [ -n "$work" ] || { echo "usage: $0 --sim EXE --mesher EXE --work DIR"; exit 2; }
-sim=$(realpath "$sim"); mesher=$(realpath "$mesher")
+. "$here/farm_args.sh"
+parse_farm_args "$@"
 
 if ! command -v openjd > /dev/null; then
   echo "openjd_test: installing openjd-cli with pip"

@@ -10,13 +10,8 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 farm=$(cd "$here/../../tools/farm" && pwd)
 check_py=$(cd "$here/../../tools" && pwd)/h5part_check.py
-sim="" mesher="" work=""
-while [ $# -gt 0 ]; do
-  case $1 in --sim) sim=$2 ;; --mesher) mesher=$2 ;; --work) work=$2 ;; *) echo "bad option $1"; exit 2 ;; esac
-  shift 2
-done
-[ -x "$sim" ] && [ -x "$mesher" ] && [ -n "$work" ] || { echo "usage: $0 --sim EXE --mesher EXE --work DIR"; exit 2; }
-sim=$(realpath "$sim"); mesher=$(realpath "$mesher"); work=$(realpath -m "$work")
+. "$here/farm_args.sh"
+parse_farm_args "$@"
 
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }

@@ -29,10 +29,6 @@ def sh(cmd):
     return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
 
 
-def wall(cmd, runs):
-    return walls([cmd], runs)[0]
-
-
 def walls(cmds, runs):
     """Median wall seconds of each command, the commands alternated run by run (same drift)."""
     times = [[] for _ in cmds]

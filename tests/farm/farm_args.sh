@@ -1,0 +1,12 @@
+# Sourced by the farm tests (openjd_test.sh, slurm_test.sh): parse_farm_args "$@" reads
+# --sim EXE --mesher EXE --work DIR into $sim, $mesher (absolute, executable) and $work
+# (absolute); bad or missing options print the usage and exit 2.
+parse_farm_args() {
+  sim="" mesher="" work=""
+  while [ $# -gt 0 ]; do
+    case $1 in --sim) sim=$2 ;; --mesher) mesher=$2 ;; --work) work=$2 ;; *) echo "bad option $1"; exit 2 ;; esac
+    shift 2
+  done
+  [ -x "$sim" ] && [ -x "$mesher" ] && [ -n "$work" ] || { echo "usage: $0 --sim EXE --mesher EXE --work DIR"; exit 2; }
+  sim=$(realpath "$sim"); mesher=$(realpath "$mesher"); work=$(realpath -m "$work")
+}
