@@ -202,7 +202,7 @@ void farFromTheOrigin(const std::vector<double>& shifts, bool beyond, bool level
                                                  a.mesh.vertices[i].cast<double>()).norm());
         std::printf("[ far ] shift %.0e: level set differs by %.2e (world units), vertices by %.3g (float32 ulp %.3g)\n",
                     shift, maxDiff, maxVertex, vertexUlp);
-        if (levelSet) EXPECT_LT(maxDiff, 1e-3 * kR) << shift;
+        if (levelSet) { EXPECT_LT(maxDiff, 1e-3 * kR) << shift; }
         EXPECT_LE(maxVertex, 2 * vertexUlp) << shift;
     }
     if (!beyond) return;
