@@ -122,6 +122,7 @@ struct ResolvedSettings {
         bool primeMatrix = true;    ///< G' = (1/h) T^-1 R^T (else Yu & Turk's G = R G')
         bool interiorFill = true;   ///< interior particles add L/N (else a full kernel each)
         bool interiorTiles = true;  ///< deep-interior leaves as tiles (rasteriser)
+        bool skipSettled = true;    ///< no kernel rows where the fill alone is above iso (rasteriser)
     } wang;
 };
 

@@ -114,6 +114,70 @@ struct RowSse2 {
 };
 #endif
 
+/// The rows [ylo, yhi] of the slices x = 0 .. n - 1 (n <= 8) of a leaf whose lines may meet the
+/// ellipsoid |r0 + x gx + Y gy + Z gz| < 1, Y = y - yLeafLo, clipped to [yLeafLo, yLeafHi] (ylo >
+/// yhi: none). Slice x: the minimum over Z of |u + Y gy + Z gz|^2 (u = r0 + x gx; a Schur
+/// complement) is the quadratic ay Y^2 + 2 by Y + cy, with ay = |gy|^2 - (gy.gz)^2 / |gz|^2,
+/// by = u.gy - (u.gz)(gy.gz) / |gz|^2, cy = |u|^2 - (u.gz)^2 / |gz|^2 - 1; its roots widened by
+/// one row (the rows' own test is exact, so float rounding here cannot lose a voxel). SSE2: 4
+/// slices per instruction (the square root and the divisions of a slice cost more than a row).
+inline void sliceRowRanges(const Eigen::Vector3f& r0, const Eigen::Vector3f& gx, const Eigen::Vector3f& gy,
+                           const Eigen::Vector3f& gz, int n, int yLeafLo, int yLeafHi, int* ylo, int* yhi) {
+    const float gzz = gz.squaredNorm(), invGzz = 1.0f / gzz;  // > 0: G is invertible
+    const float gyz = gy.dot(gz), ay = gy.squaredNorm() - gyz * gyz * invGzz;
+    if (!(ay > 0.0f)) {  // only for a singular G (never): every row
+        for (int x = 0; x < n; ++x) ylo[x] = yLeafLo, yhi[x] = yLeafHi;
+        return;
+    }
+    const float invAy = 1.0f / ay, k = gyz * invGzz;
+#if defined(__SSE2__)
+    const __m128 vk = _mm_set1_ps(k), vinvGzz = _mm_set1_ps(invGzz), vay = _mm_set1_ps(ay),
+                 vinvAy = _mm_set1_ps(invAy), one = _mm_set1_ps(1.0f), lim = _mm_set1_ps(64.0f),
+                 c65 = _mm_set1_ps(65.0f);
+    for (int h = 0; h < n; h += 4) {
+        const __m128 X = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
+        const __m128 u0 = _mm_add_ps(_mm_set1_ps(r0[0]), _mm_mul_ps(X, _mm_set1_ps(gx[0])));
+        const __m128 u1 = _mm_add_ps(_mm_set1_ps(r0[1]), _mm_mul_ps(X, _mm_set1_ps(gx[1])));
+        const __m128 u2 = _mm_add_ps(_mm_set1_ps(r0[2]), _mm_mul_ps(X, _mm_set1_ps(gx[2])));
+        auto dot = [&](float a, float b, float c) {
+            return _mm_add_ps(_mm_add_ps(_mm_mul_ps(u0, _mm_set1_ps(a)), _mm_mul_ps(u1, _mm_set1_ps(b))),
+                              _mm_mul_ps(u2, _mm_set1_ps(c)));
+        };
+        const __m128 uz = dot(gz[0], gz[1], gz[2]), uy = dot(gy[0], gy[1], gy[2]);
+        const __m128 uu = _mm_add_ps(_mm_add_ps(_mm_mul_ps(u0, u0), _mm_mul_ps(u1, u1)), _mm_mul_ps(u2, u2));
+        const __m128 by = _mm_sub_ps(uy, _mm_mul_ps(uz, vk));
+        const __m128 cy = _mm_sub_ps(_mm_sub_ps(uu, _mm_mul_ps(_mm_mul_ps(uz, uz), vinvGzz)), one);
+        const __m128 dy = _mm_sub_ps(_mm_mul_ps(by, by), _mm_mul_ps(vay, cy));
+        const __m128 root = _mm_sqrt_ps(_mm_max_ps(dy, _mm_setzero_ps()));
+        const __m128 nby = _mm_sub_ps(_mm_setzero_ps(), by);
+        const __m128 tlo = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(nby, root), vinvAy), _mm_sub_ps(_mm_setzero_ps(), lim)), lim);
+        const __m128 thi = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_add_ps(nby, root), vinvAy), _mm_sub_ps(_mm_setzero_ps(), lim)), lim);
+        // ceil(t) = 65 - int(65 - t) and floor(t) = int(t + 65) - 65 for t in [-64, 64]
+        alignas(16) int lo4[4], hi4[4], ok4[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(lo4), _mm_cvttps_epi32(_mm_sub_ps(c65, tlo)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(hi4), _mm_cvttps_epi32(_mm_add_ps(thi, c65)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(ok4), _mm_castps_si128(_mm_cmpgt_ps(dy, _mm_setzero_ps())));
+        for (int j = 0; j < 4 && h + j < n; ++j) {
+            ylo[h + j] = ok4[j] ? std::max(yLeafLo, yLeafLo + (65 - lo4[j]) - 1) : yLeafHi + 1;
+            yhi[h + j] = std::min(yLeafHi, yLeafLo + (hi4[j] - 65) + 1);
+        }
+    }
+#else
+    for (int x = 0; x < n; ++x) {
+        const Eigen::Vector3f u = r0 + float(x) * gx;
+        const float uz = u.dot(gz), by = u.dot(gy) - uz * k, cy = u.squaredNorm() - uz * uz * invGzz - 1.0f;
+        const float dy = by * by - ay * cy;
+        if (!(dy > 0.0f)) {
+            ylo[x] = yLeafHi + 1, yhi[x] = yLeafHi;
+            continue;
+        }
+        const float root = std::sqrt(dy);
+        ylo[x] = std::max(yLeafLo, yLeafLo + ceilSmall(std::clamp((-by - root) * invAy, -64.0f, 64.0f)) - 1);
+        yhi[x] = std::min(yLeafHi, yLeafLo + floorSmall(std::clamp((-by + root) * invAy, -64.0f, 64.0f)) + 1);
+    }
+#endif
+}
+
 /// Adds one splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
@@ -121,8 +185,10 @@ struct RowSse2 {
 ///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
 ///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1 (kernel) or amplitude (constant).
 /// Only the rows' range per x slice is found analytically (the ellipse of the slice).
+/// Rows whose bit (8 x + y) is set in `skipRows` are left alone (settled voxels, see settledRows).
 template <class Row>
-inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
+inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
+                         std::uint64_t skipRows, float* buf) {
     int lo[2], hi[2];
     for (int a = 0; a < 3; ++a) {
         const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
@@ -141,40 +207,34 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
                           gz = s.g.col(2) * float(voxel);
     const float amp = s.amplitude;
     const float gzz = gz.squaredNorm();  // > 0: G is invertible
-    const float invGzz = 1.0f / gzz;
-    // For a slice x, the ellipsoid's y-range: minimise |u + Y gy + Z gz|^2 over Z (Schur
-    // complement), a quadratic a Y^2 + 2 b Y + c < 0 in Y = y - lo[1].
-    const float gyz = gy.dot(gz), gyy = gy.squaredNorm(), ay = gyy - gyz * gyz * invGzz, db2 = 2.0f * gyz;
+    const float gyy = gy.squaredNorm(), db2 = 2.0f * gy.dot(gz);
+    int ylo[kLeafDim], yhi[kLeafDim];
+    sliceRowRanges(r0, gx, gy, gz, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
     for (int x = lo[0]; x <= hi[0]; ++x) {
-        const Eigen::Vector3f rx = r0 + float(x - lo[0]) * gx;
-        int ylo = lo[1], yhi = hi[1];
-        if (ay > 0.0f) {
-            const float uz = rx.dot(gz);
-            const float by = rx.dot(gy) - uz * gyz * invGzz, cy = rx.squaredNorm() - uz * uz * invGzz - 1.0f;
-            const float dy = by * by - ay * cy;
-            if (dy <= 0.0f) continue;
-            const float ry = std::sqrt(dy);
-            ylo = std::max(lo[1], lo[1] + ceilSmall(std::clamp((-by - ry) / ay, -64.0f, 64.0f)) - 1);
-            yhi = std::min(hi[1], lo[1] + floorSmall(std::clamp((-by + ry) / ay, -64.0f, 64.0f)) + 1);
-        }
+        const int slice = x - lo[0];
+        if (ylo[slice] > yhi[slice]) continue;
+        const Eigen::Vector3f rx = r0 + float(slice) * gx;
         // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
-        const Eigen::Vector3f r = rx + float(ylo - lo[1]) * gy;
+        const Eigen::Vector3f r = rx + float(ylo[slice] - lo[1]) * gy;
         float c = r.squaredNorm(), dc = 2.0f * r.dot(gy) + gyy, b2 = 2.0f * r.dot(gz);
-        for (int y = ylo; y <= yhi; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
+        for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
             if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
+            if ((skipRows >> ((x << 3) + y)) & 1u) continue;
             Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp, s.constant);
         }
     }
 }
 
-using AddSplatFn = void (*)(const Splat&, const IndexBox&, const openvdb::Coord&, double, float*);
+using AddSplatFn = void (*)(const Splat&, const IndexBox&, const openvdb::Coord&, double, std::uint64_t, float*);
 
-void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, float* buf) {
-    addSplatWith<RowScalar>(s, b, o, v, buf);
+void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
+                    float* buf) {
+    addSplatWith<RowScalar>(s, b, o, v, skip, buf);
 }
 #if defined(__SSE2__)
-void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, float* buf) {
-    addSplatWith<RowSse2>(s, b, o, v, buf);
+void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
+                  float* buf) {
+    addSplatWith<RowSse2>(s, b, o, v, skip, buf);
 }
 #endif
 
@@ -190,13 +250,11 @@ AddSplatFn selectAddSplat() {
 #endif
 }
 
-/// The tile value of a deep-interior leaf, or 0 when the leaf must be evaluated voxel by voxel:
-/// some splat is a kernel (near the surface), or the field of the constant splats at the
-/// leaf's centre or at one of its 8 corner voxels is not above options.interiorTileAbove.
+/// The tile value of a deep-interior leaf touched by constant splats only, or 0 when the leaf
+/// must be evaluated voxel by voxel: the field of the constant splats at the leaf's centre or at
+/// one of its 8 corner voxels is not above options.interiorTileAbove.
 float deepInteriorValue(const FieldSplats& fs, const std::uint32_t* first, const std::uint32_t* last,
                         const openvdb::Coord& origin, const RasteriseOptions& o) {
-    for (const std::uint32_t* p = first; p != last; ++p)
-        if (!fs.splats[*p].constant) return 0.0f;
     // r_k = G (x_k - centre) = r_0 + f_x a_x + f_y a_y + f_z a_z at the probes x_k = origin +
     // 7 (f_x, f_y, f_z) voxels, f in {0, 1/2, 1}: one matrix product per splat, in float.
     static constexpr float kProbe[9][3] = {{0.5f, 0.5f, 0.5f}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1},
@@ -226,6 +284,65 @@ struct LeafBins {
     std::vector<std::size_t> start;
     std::vector<std::uint32_t> splat;
 };
+
+/// The rows (bit 8 x + y) of leaf L whose 8 voxels are settled: the voxel and its 26 neighbours
+/// all hold a constant fill above `iso` (the values after pass 1: a deep-interior tile counts as
+/// above, a voxel of no leaf as below). Kernels only add to the field (rounding is monotonic), so
+/// a settled voxel stays inside, and every cell of the mesher that has it as a corner has all its
+/// corners inside: its value cannot move the surface, and its kernel rows can be skipped.
+std::uint64_t settledRows(const LeafBins& bins, std::size_t L, const std::vector<LeafT*>& leaves,
+                          const std::vector<float>& tiles, float iso) {
+    const float* own = leaves[L]->buffer().data();
+    if (std::none_of(own, own + LeafT::SIZE, [iso](float v) { return v > iso; })) return 0;
+    static const std::vector<float> kAbove(LeafT::SIZE, std::numeric_limits<float>::infinity());
+    const float* nb[3][3][3];  // the leaf and its 26 neighbours; nullptr: no values (background 0)
+    const openvdb::Coord& origin = bins.origin[L];
+    for (int dx = 0; dx < 3; ++dx)
+        for (int dy = 0; dy < 3; ++dy)
+            for (int dz = 0; dz < 3; ++dz) {
+                const openvdb::Coord o = origin.offsetBy((dx - 1) * kLeafDim, (dy - 1) * kLeafDim, (dz - 1) * kLeafDim);
+                const auto it = std::lower_bound(bins.origin.begin(), bins.origin.end(), o);
+                const float* p = nullptr;
+                if (it != bins.origin.end() && *it == o) {
+                    const std::size_t k = std::size_t(it - bins.origin.begin());
+                    p = tiles[k] > 0.0f ? kAbove.data() : leaves[k] ? leaves[k]->buffer().data() : nullptr;
+                }
+                nb[dx][dy][dz] = p;
+            }
+    // m[x + 1][y + 1] bit z + 1: the voxel (x, y, z) of the 10^3 block around the leaf is above iso.
+    std::uint16_t m[10][10];
+    for (int px = 0; px < 10; ++px)
+        for (int py = 0; py < 10; ++py) {
+            const int x = px - 1, y = py - 1;
+            const int dx = x < 0 ? 0 : x < kLeafDim ? 1 : 2, dy = y < 0 ? 0 : y < kLeafDim ? 1 : 2;
+            const int row = ((x & 7) << 6) + ((y & 7) << 3);
+            std::uint16_t bits = 0;
+            for (int dz = 0; dz < 3; ++dz) {
+                const float* p = nb[dx][dy][dz];
+                if (!p) continue;
+                if (dz == 1) {
+                    for (int z = 0; z < kLeafDim; ++z) bits |= std::uint16_t((p[row + z] > iso) << (z + 1));
+                } else {
+                    const int z = dz == 0 ? 7 : 0;
+                    bits |= std::uint16_t((p[row + z] > iso) << (dz == 0 ? 0 : 9));
+                }
+            }
+            m[px][py] = bits;
+        }
+    // Erosion by the 3^3 box, one axis after the other.
+    std::uint16_t ez[10][10], ey[10][8];
+    for (int px = 0; px < 10; ++px)
+        for (int py = 0; py < 10; ++py) ez[px][py] = m[px][py] & std::uint16_t(m[px][py] << 1) & (m[px][py] >> 1);
+    for (int px = 0; px < 10; ++px)
+        for (int y = 0; y < kLeafDim; ++y) ey[px][y] = ez[px][y] & ez[px][y + 1] & ez[px][y + 2];
+    std::uint64_t rows = 0;
+    for (int x = 0; x < kLeafDim; ++x)
+        for (int y = 0; y < kLeafDim; ++y) {
+            const unsigned e = ey[x][y] & ey[x + 1][y] & ey[x + 2][y];
+            if (((e >> 1) & 0xFFu) == 0xFFu) rows |= std::uint64_t(1) << ((x << 3) + y);
+        }
+    return rows;
+}
 
 template <class Fn>
 void forEachLeafOf(const IndexBox& b, Fn&& fn) {
@@ -366,33 +483,77 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
         throw UsageError("the colour field would allocate " + std::to_string(leafCount * 512) + " voxels (limit " +
                          std::to_string(o.maxVoxels) + ", --max-voxels); use a larger --voxel-size");
 
-    // 4. Gather per leaf, in parallel; each leaf sums its splats in index order.
+    // 4. Pass 1, per leaf in parallel: a leaf of constant splats only is a deep-interior tile
+    //    or is summed whole; otherwise its constant splats (the L/N fill) are summed first, in
+    //    index order, and its 512 values kept for the kernels of pass 3.
     std::vector<LeafT*> leaves(leafCount, nullptr);
-    std::vector<float> tiles(leafCount, 0.0f);  // > 0: the leaf is a deep-interior tile
+    std::vector<float> tiles(leafCount, 0.0f);           // > 0: the leaf is a deep-interior tile
+    std::vector<std::uint8_t> hasKernels(leafCount, 0);  // 1: the leaf waits for pass 3
     const AddSplatFn addSplat = selectAddSplat();
+    auto splatsOf = [&](std::size_t L) {
+        return std::make_pair(bins.splat.data() + bins.start[L], bins.splat.data() + bins.start[L + 1]);
+    };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
         float buf[LeafT::SIZE];
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
             const openvdb::Coord& origin = bins.origin[L];
-            const std::uint32_t* first = bins.splat.data() + bins.start[L];
-            const std::uint32_t* last = bins.splat.data() + bins.start[L + 1];
-            if (std::isfinite(o.interiorTileAbove)) {
+            const auto [first, last] = splatsOf(L);
+            const bool kernels = std::any_of(first, last, [&](std::uint32_t i) { return !fs.splats[i].constant; });
+            if (!kernels && std::isfinite(o.interiorTileAbove)) {
                 const float tile = deepInteriorValue(fs, first, last, origin, o);
                 if (tile > 0.0f) { tiles[L] = tile; continue; }
             }
             std::fill(buf, buf + LeafT::SIZE, 0.0f);
-            for (const std::uint32_t* i = first; i != last; ++i) addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, buf);
-            bool any = false;
-            for (float v : buf) any = any || v > 0.0f;
-            if (!any) continue;
+            for (const std::uint32_t* i = first; i != last; ++i)
+                if (fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, 0, buf);
+            if (kernels) {
+                leaves[L] = new LeafT(origin, 0.0f, false);
+                std::copy(buf, buf + LeafT::SIZE, leaves[L]->buffer().data());
+                hasKernels[L] = 1;
+                continue;
+            }
+            if (std::none_of(buf, buf + LeafT::SIZE, [](float v) { return v > 0.0f; })) continue;
             auto* leaf = new LeafT(origin, 0.0f, false);
             for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
                 if (buf[k] > 0.0f) leaf->setValueOn(k, buf[k]);
             leaves[L] = leaf;
         }
     });
+    // 5. Pass 2 (reads pass 1's values only): the settled rows of every leaf with kernels.
+    std::vector<std::uint64_t> skip(leafCount, 0);
+    if (std::isfinite(o.skipSettledAbove)) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 16), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t L = r.begin(); L < r.end(); ++L)
+                if (hasKernels[L]) skip[L] = settledRows(bins, L, leaves, tiles, float(o.skipSettledAbove));
+        });
+    }
+    // 6. Pass 3: the kernel splats, in index order, on the rows not settled; a leaf settled
+    //    whole becomes a tile of its centre value (above iso, like the deep-interior tiles).
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t L = r.begin(); L < r.end(); ++L) {
+            if (!hasKernels[L]) continue;
+            LeafT* leaf = leaves[L];
+            float* buf = leaf->buffer().data();
+            if (skip[L] == ~std::uint64_t(0)) {
+                tiles[L] = buf[(4 << 6) + (4 << 3) + 4];
+                delete leaf;
+                leaves[L] = nullptr;
+                continue;
+            }
+            const auto [first, last] = splatsOf(L);
+            for (const std::uint32_t* i = first; i != last; ++i)
+                if (!fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
+            bool any = false;
+            for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
+                if (buf[k] > 0.0f) leaf->setValueOn(k), any = true;
+            if (!any) {
+                delete leaf;
+                leaves[L] = nullptr;
+            }
+        }
+    });
 
-    // 5. Insert the leaves in key order (serial: the tree is not thread-safe to grow).
+    // 7. Insert the leaves in key order (serial: the tree is not thread-safe to grow).
     auto& tree = grid->tree();
     for (std::size_t L = 0; L < leafCount; ++L) {
         if (leaves[L]) tree.addLeaf(leaves[L]);

@@ -1,8 +1,8 @@
 // Stage 4: the colour field phi = sum of splats, sampled at voxel centres of a sparse FloatGrid.
 //
 // Per-leaf gather: every splat is binned to the 8^3-voxel leaves its bounding box touches,
-// the (leaf, splat) pairs are sorted, and each leaf sums its splats in splat order in a local
-// buffer. No locks, no per-voxel atomics, and the result does not depend on the thread count.
+// the (leaf, splat) pairs are binned, and each leaf sums its constant splats, then its kernel
+// splats, each in splat order. No locks, no per-voxel atomics, and the result does not depend on the thread count.
 // Only leaves inside some splat's support exist: memory follows the fluid.
 #pragma once
 
@@ -22,6 +22,13 @@ struct RasteriseOptions {
     /// tile holding the centre value instead of 512 evaluated voxels. No voxel next to the
     /// surface is in such a leaf, so the mesh does not change (tested). +inf: off.
     double interiorTileAbove = std::numeric_limits<double>::infinity();
+    /// Settled voxels (Wang's fill, skipped work): where a voxel and its 26 neighbours all hold a
+    /// constant fill above this value (the iso value), the kernel splats skip the voxel's row
+    /// of 8 (a leaf settled whole becomes a tile). Kernels only add to the field, so such voxels
+    /// stay inside and no cell of the mesher with a sign change has them as a corner: the mesh
+    /// is the same (tested), the field there a lower bound above iso. Saves about a third of the
+    /// kernel rows of a large fluid (bench/mesh_bench.md). +inf: off.
+    double skipSettledAbove = std::numeric_limits<double>::infinity();
 };
 
 /// Rasterises the splats into a fog volume named "density" (background 0, active where phi > 0).

@@ -95,6 +95,8 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         o.maxVoxels = s.maxVoxels;
         // Wang: leaves deep inside (constant fill only, field well above iso) become tiles.
         if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
+        // Wang: kernel rows skipped where the fill alone settles the voxels (above iso).
+        if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
         result.grids->density = rasteriseField(splats, o);
     }
     result.activeVoxels = result.grids->density->activeVoxelCount();

@@ -5,6 +5,7 @@ real binaries, plus a fake mesher for the retry path) and the syntax of every fa
   farm_scripts_test.py --sim ANISO_SPH --mesher VDB_ANISO_MESH --work DIR [unittest options]
 """
 import argparse
+import glob
 import os
 import shutil
 import signal
@@ -262,18 +263,23 @@ class WithCache(unittest.TestCase):
         with open(slow, "w") as f:
             # The background sleep ignores SIGINT (non-interactive shell): the trap ends it, so it
             # cannot hold the log open after the "mesher" has exited.
-            f.write("#!/usr/bin/env bash\ntrap 'kill $! 2>/dev/null; exit 5' INT\nsleep 30 & wait\n")
+            # It says it is ready (its trap set) with a file named after its process id.
+            f.write("#!/usr/bin/env bash\ntrap 'kill $! 2>/dev/null; exit 5' INT\ntouch \"ready.$$\"\n"
+                    "sleep 30 & wait\n")
         os.chmod(slow, 0o755)
         cmd = [sys.executable, os.path.join(FARM, "local_mesh.py"), "--mesher", slow, "--logs", "logs_int",
                "--frames", "1-6", "-j", "2", "--", "in.$F4", "--obj", "o.$F4.obj"]
+        for r in glob.glob(os.path.join(self.shot, "ready.*")):
+            os.remove(r)
         p = subprocess.Popen(cmd, cwd=self.shot, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True)
-        log = os.path.join(self.shot, "logs_int", "mesh.0002.log")
-        for _ in range(100):
-            if os.path.exists(log):
+        # Both frames of -j 2 running, their traps set (a loaded machine can take seconds).
+        ready = os.path.join(self.shot, "ready.*")
+        for _ in range(600):
+            if len(glob.glob(ready)) >= 2:
                 break
             time.sleep(0.05)
-        time.sleep(1.0)                                       # time for the scripts to set their traps
+        self.assertGreaterEqual(len(glob.glob(ready)), 2, "the slow mesher did not start twice in 30 s")
         os.killpg(p.pid, signal.SIGINT)                      # Ctrl-C: the whole process group
         out, _ = p.communicate(timeout=20)
         self.assertEqual(p.returncode, 5, out)

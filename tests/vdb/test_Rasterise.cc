@@ -128,3 +128,53 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
         EXPECT_GT(compared, 10000u);
     }
 }
+
+// Wang's settled rows: where the L/N fill alone puts a voxel and its 26 neighbours above iso,
+// the kernels skip the voxel's row. Such voxels only get lower values (still above iso); the
+// mesh and the narrow-band level set are the same, bit for bit.
+TEST(Rasterise, SettledRowsLeaveTheSurfaceUnchanged) {
+    openvdb::initialize();
+    const double r = 0.025;
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> jitter(-0.2 * r, 0.2 * r);
+    ParticleFrame f = shapes::latticeFrame(r, 14, [&](const Vec3d& p) { return p.norm() < 13.5 * 2 * r; });
+    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
+    StageTimer t;
+    const FieldSplats splats = buildFieldSplats(f, s, t);
+    RasteriseOptions plain{s.voxelSize, s.maxVoxels};
+    plain.interiorTileAbove = 1.5 * s.isoValue;
+    RasteriseOptions settled = plain;
+    settled.skipSettledAbove = s.isoValue;
+    const auto a = rasteriseField(splats, plain), b = rasteriseField(splats, settled);
+    // Every voxel of b is a voxel of a with at most a's value; lower only above iso. A leaf
+    // settled whole is a tile of b (any value above iso).
+    auto acc = a->getConstAccessor();
+    std::size_t lower = 0, voxels = 0;
+    for (auto it = b->cbeginValueOn(); it; ++it) {
+        const float va = acc.getValue(it.getCoord()), vb = *it;
+        if (it.isTileValue()) {
+            ASSERT_GT(vb, float(s.isoValue)) << it.getCoord();
+            continue;
+        }
+        ++voxels;
+        ASSERT_LE(vb, va) << it.getCoord();
+        if (vb < va) {
+            ++lower;
+            ASSERT_GT(vb, float(s.isoValue)) << it.getCoord();
+        }
+    }
+    EXPECT_GT(lower, voxels / 20) << "rows were skipped";
+    const TriangleMesh ma = meshIsoSurface(*a, s.isoValue, 0.0), mb = meshIsoSurface(*b, s.isoValue, 0.0);
+    ASSERT_GT(ma.triangles.size(), 1000u);
+    ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
+    EXPECT_EQ(ma.triangles, mb.triangles);
+    for (std::size_t i = 0; i < ma.vertices.size(); ++i) ASSERT_EQ(ma.vertices[i], mb.vertices[i]) << i;
+    const auto la = fogToSurfaceLevelSet(*a, s.isoValue, s.halfWidthVoxels),
+               lb = fogToSurfaceLevelSet(*b, s.isoValue, s.halfWidthVoxels);
+    ASSERT_EQ(la->activeVoxelCount(), lb->activeVoxelCount());
+    auto lacc = lb->getConstAccessor();
+    for (auto it = la->cbeginValueOn(); it; ++it) ASSERT_EQ(lacc.getValue(it.getCoord()), *it) << it.getCoord();
+    std::printf("[ settled ] %zu particles: %zu of %zu voxels left at the fill (above iso), same %zu triangles\n",
+                f.size(), lower, voxels, mb.triangles.size());
+}

@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     bool ablation = false;
     app.add_flag("--ablation", ablation,
                  "instead of the four methods, Wang's parts one by one: yu-turk; wang without the L/N fill "
-                 "with G, then with G'; with the fill; with deep-interior tiles (the default)");
+                 "with G, then with G'; with the fill; with deep-interior tiles; with the settled rows skipped (the default)");
     CLI11_PARSE(app, argc, argv);
 
     try {
@@ -110,10 +110,11 @@ int main(int argc, char** argv) {
         std::vector<Row> rows;
         if (ablation) {
             rows = {{"yu-turk", SurfaceMethod::YuTurk, {}},
-                    {"wang: no fill, G", SurfaceMethod::Wang, {false, false, false}},
-                    {"wang: no fill, G'", SurfaceMethod::Wang, {true, false, false}},
-                    {"wang: L/N fill, G'", SurfaceMethod::Wang, {true, true, false}},
-                    {"wang: fill + tiles", SurfaceMethod::Wang, {true, true, true}}};
+                    {"wang: no fill, G", SurfaceMethod::Wang, {false, false, false, false}},
+                    {"wang: no fill, G'", SurfaceMethod::Wang, {true, false, false, false}},
+                    {"wang: L/N fill, G'", SurfaceMethod::Wang, {true, true, false, false}},
+                    {"wang: fill + tiles", SurfaceMethod::Wang, {true, true, true, false}},
+                    {"wang: + settled rows", SurfaceMethod::Wang, {true, true, true, true}}};
         } else {
             for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::ZhuBridson, SurfaceMethod::YuTurk,
                                     SurfaceMethod::Wang})
