@@ -290,12 +290,45 @@ struct LeafBins {
 /// above, a voxel of no leaf as below). Kernels only add to the field (rounding is monotonic), so
 /// a settled voxel stays inside, and every cell of the mesher that has it as a corner has all its
 /// corners inside: its value cannot move the surface, and its kernel rows can be skipped.
+/// The rows (bit 8 x + y) of a leaf whose 8 voxels are above iso with their 26 neighbours, from
+/// m[x + 1][y + 1] bit z + 1: voxel (x, y, z) of the 10^3 block around the leaf is above iso
+/// (an erosion by the 3^3 box, one axis after the other).
+std::uint64_t erodedRows(const std::uint16_t (&m)[10][10]) {
+    std::uint16_t ez[10][10], ey[10][8];
+    for (int px = 0; px < 10; ++px)
+        for (int py = 0; py < 10; ++py) ez[px][py] = m[px][py] & std::uint16_t(m[px][py] << 1) & (m[px][py] >> 1);
+    for (int px = 0; px < 10; ++px)
+        for (int y = 0; y < kLeafDim; ++y) ey[px][y] = ez[px][y] & ez[px][y + 1] & ez[px][y + 2];
+    std::uint64_t rows = 0;
+    for (int x = 0; x < kLeafDim; ++x)
+        for (int y = 0; y < kLeafDim; ++y) {
+            const unsigned e = ey[x][y] & ey[x + 1][y] & ey[x + 2][y];
+            if (((e >> 1) & 0xFFu) == 0xFFu) rows |= std::uint64_t(1) << ((x << 3) + y);
+        }
+    return rows;
+}
+
 std::uint64_t settledRows(const LeafBins& bins, std::size_t L, const std::vector<LeafT*>& leaves,
                           const std::vector<float>& tiles, float iso) {
+    // 1. The leaf's own voxels, the block's rim taken as above: no rows here, none at all
+    //    (most leaves near the surface stop here, before the 26 neighbour look-ups).
     const float* own = leaves[L]->buffer().data();
-    if (std::none_of(own, own + LeafT::SIZE, [iso](float v) { return v > iso; })) return 0;
+    std::uint16_t m[10][10];
+    for (int px = 0; px < 10; ++px)
+        for (int py = 0; py < 10; ++py) {
+            if (px == 0 || px == 9 || py == 0 || py == 9) {
+                m[px][py] = 0x3FF;
+                continue;
+            }
+            const float* row = own + ((px - 1) << 6) + ((py - 1) << 3);
+            std::uint16_t bits = 0x201;
+            for (int z = 0; z < kLeafDim; ++z) bits |= std::uint16_t((row[z] > iso) << (z + 1));
+            m[px][py] = bits;
+        }
+    if (erodedRows(m) == 0) return 0;
+    // 2. The rim from the 26 neighbours: a deep-interior tile is above, no leaf is below.
     static const std::vector<float> kAbove(LeafT::SIZE, std::numeric_limits<float>::infinity());
-    const float* nb[3][3][3];  // the leaf and its 26 neighbours; nullptr: no values (background 0)
+    const float* nb[3][3][3];  // nullptr: no values (background 0)
     const openvdb::Coord& origin = bins.origin[L];
     for (int dx = 0; dx < 3; ++dx)
         for (int dy = 0; dy < 3; ++dy)
@@ -309,39 +342,24 @@ std::uint64_t settledRows(const LeafBins& bins, std::size_t L, const std::vector
                 }
                 nb[dx][dy][dz] = p;
             }
-    // m[x + 1][y + 1] bit z + 1: the voxel (x, y, z) of the 10^3 block around the leaf is above iso.
-    std::uint16_t m[10][10];
     for (int px = 0; px < 10; ++px)
         for (int py = 0; py < 10; ++py) {
             const int x = px - 1, y = py - 1;
             const int dx = x < 0 ? 0 : x < kLeafDim ? 1 : 2, dy = y < 0 ? 0 : y < kLeafDim ? 1 : 2;
             const int row = ((x & 7) << 6) + ((y & 7) << 3);
-            std::uint16_t bits = 0;
+            std::uint16_t bits = dx == 1 && dy == 1 ? std::uint16_t(m[px][py] & 0x1FE) : std::uint16_t(0);
             for (int dz = 0; dz < 3; ++dz) {
                 const float* p = nb[dx][dy][dz];
-                if (!p) continue;
+                if (!p || (dz == 1 && dx == 1 && dy == 1)) continue;
                 if (dz == 1) {
                     for (int z = 0; z < kLeafDim; ++z) bits |= std::uint16_t((p[row + z] > iso) << (z + 1));
                 } else {
-                    const int z = dz == 0 ? 7 : 0;
-                    bits |= std::uint16_t((p[row + z] > iso) << (dz == 0 ? 0 : 9));
+                    bits |= std::uint16_t((p[row + (dz == 0 ? 7 : 0)] > iso) << (dz == 0 ? 0 : 9));
                 }
             }
             m[px][py] = bits;
         }
-    // Erosion by the 3^3 box, one axis after the other.
-    std::uint16_t ez[10][10], ey[10][8];
-    for (int px = 0; px < 10; ++px)
-        for (int py = 0; py < 10; ++py) ez[px][py] = m[px][py] & std::uint16_t(m[px][py] << 1) & (m[px][py] >> 1);
-    for (int px = 0; px < 10; ++px)
-        for (int y = 0; y < kLeafDim; ++y) ey[px][y] = ez[px][y] & ez[px][y + 1] & ez[px][y + 2];
-    std::uint64_t rows = 0;
-    for (int x = 0; x < kLeafDim; ++x)
-        for (int y = 0; y < kLeafDim; ++y) {
-            const unsigned e = ey[x][y] & ey[x + 1][y] & ey[x + 2][y];
-            if (((e >> 1) & 0xFFu) == 0xFFu) rows |= std::uint64_t(1) << ((x << 3) + y);
-        }
-    return rows;
+    return erodedRows(m);
 }
 
 template <class Fn>
