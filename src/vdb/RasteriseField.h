@@ -26,8 +26,10 @@ struct RasteriseOptions {
     /// constant fill above this value (the iso value), the kernel splats skip the voxel's row
     /// of 8 (a leaf settled whole becomes a tile). Kernels only add to the field, so such voxels
     /// stay inside and no cell of the mesher with a sign change has them as a corner: the mesh
-    /// is the same (tested), the field there a lower bound above iso. Saves about a third of the
-    /// kernel rows of a large fluid (bench/mesh_bench.md). +inf: off.
+    /// is the same (tested), the field there a lower bound above iso. Skips 19 % of the kernel
+    /// rows on the fluid_cube frame 8, 6 % on the thin hilbert frame (its interior is small).
+    /// Costs one look at the leaf's own values per leaf with kernels, and the 26 neighbours'
+    /// where rows may be settled. +inf: off.
     double skipSettledAbove = std::numeric_limits<double>::infinity();
 };
 
