@@ -6,11 +6,13 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 namespace aniso {
@@ -21,7 +23,9 @@ using Vec3f = Eigen::Vector3f;
 using Vec4f = Eigen::Vector4f;  // x, y, z, 0: one SIMD register per position
 using Field = std::vector<Vec4f>;
 
-constexpr std::size_t kGrain = 2048;  // vertices per task
+constexpr std::size_t kGrain = 2048;             // vertices per task and per tile (Fans)
+constexpr std::size_t kCornerParts = 4;          // the counting sort of the corners: up to that many parallel parts
+constexpr std::size_t kPartTriangles = 1 << 16;  // of at least that many triangles each
 constexpr double kPi = 3.14159265358979323846;
 
 /// body(i) for i in [0, count), in parallel; every i writes only its own outputs.
@@ -32,62 +36,204 @@ void forEach(std::size_t count, const Body& body) {
     });
 }
 
+/// Vertices [begin, end) of one valence in the numbering of the fans; valence 0: of any valence
+/// (each its own, from the offsets).
+struct Run {
+    std::uint32_t begin, end, valence;
+};
+
+/// f(std::integral_constant<std::uint32_t, N>) with N the valence for the valences whose loops
+/// are unrolled (3 to 8: nearly every vertex of volumeToMesh's surfaces), else N = 0.
+template <typename F>
+void withValence(std::uint32_t valence, const F& f) {
+    switch (valence) {
+        case 3: return f(std::integral_constant<std::uint32_t, 3>{});
+        case 4: return f(std::integral_constant<std::uint32_t, 4>{});
+        case 5: return f(std::integral_constant<std::uint32_t, 5>{});
+        case 6: return f(std::integral_constant<std::uint32_t, 6>{});
+        case 7: return f(std::integral_constant<std::uint32_t, 7>{});
+        case 8: return f(std::integral_constant<std::uint32_t, 8>{});
+        default: return f(std::integral_constant<std::uint32_t, 0>{});
+    }
+}
+
+/// The valence class of a run: the valence where unrolled (withValence), else 0.
+std::uint32_t runValence(std::uint32_t valence) { return valence >= 3 && valence <= 8 ? valence : 0; }
+
 /// The fan of every vertex v: for each triangle (v, a, b) around it, in the order of
-/// mesh.triangles (a serial counting sort: the same for any thread count), its next corner a
-/// and its previous corner b. On a closed oriented manifold the next corners are the one-ring.
+/// mesh.triangles (a counting sort: the same for any thread count), its next corner a and its
+/// previous corner b. On a closed oriented manifold the next corners are the one-ring.
+/// The vertices are numbered either as in the mesh or, for the smoothing passes, tile by tile
+/// (kGrain consecutive mesh vertices) and within a tile grouped by valence (in mesh order within
+/// a group), so that a pass runs over runs of one valence with a kernel unrolled for it instead
+/// of branching on the valence of every vertex (4 to 8, mixed, on volumeToMesh's surfaces: a
+/// branch that mispredicts), the neighbours staying as near in memory as in the mesh. What a
+/// vertex computes does not depend on where it is stored: the results are those of mesh order.
 struct Fans {
+    std::vector<std::uint32_t> toMesh;   ///< index here -> mesh vertex; empty: the mesh's numbering
     std::vector<std::uint32_t> offsets;  ///< vertices + 1
     std::vector<std::uint32_t> next, previous;
     std::vector<std::uint8_t> fixed;     ///< see VertexRings
+    std::vector<Run> runs;                ///< tile by tile, every vertex once
+    std::vector<std::uint32_t> tileRuns;  ///< tiles + 1: the runs of tile t are tileRuns[t] .. tileRuns[t + 1] - 1
 };
 
-Fans buildFans(const TriangleMesh& mesh) {
-    const std::size_t nv = mesh.vertices.size();
-    if (mesh.triangles.size() > std::size_t(UINT32_MAX / 3))
-        throw std::out_of_range("mesh smoothing: more than 1431655765 triangles");
-    Fans f;
-    f.offsets.assign(nv + 1, 0);
-    for (const auto& t : mesh.triangles)
-        for (const std::uint32_t v : t) {
-            if (v >= nv)
-                throw std::out_of_range("mesh smoothing: triangle vertex index " + std::to_string(v) + " >= " +
-                                        std::to_string(nv) + " vertices");
-            ++f.offsets[v + 1];
+/// The corners of every vertex per part of mesh.triangles (consecutive triangles, counted in
+/// parallel): count[part][vertex]. Throws std::out_of_range for the first index (in triangle
+/// order) >= mesh.vertices.size(), and for more triangles than 32-bit offsets hold.
+std::vector<std::vector<std::uint32_t>> countCorners(const TriangleMesh& mesh) {
+    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
+    if (nt > std::size_t(UINT32_MAX / 3)) throw std::out_of_range("mesh smoothing: more than 1431655765 triangles");
+    const std::size_t parts = std::clamp<std::size_t>(nt / kPartTriangles, 1, kCornerParts);
+    std::vector<std::vector<std::uint32_t>> count(parts);
+    std::vector<std::size_t> firstBad(parts, SIZE_MAX);  // 3 triangle + corner
+    tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
+        std::vector<std::uint32_t>& c = count[part];
+        c.assign(nv, 0);
+        for (std::size_t t = nt * part / parts, end = nt * (part + 1) / parts; t < end; ++t)
+            for (std::size_t corner = 0; corner < 3; ++corner) {
+                const std::uint32_t v = mesh.triangles[t][corner];
+                if (v >= nv) {
+                    firstBad[part] = 3 * t + corner;
+                    return;
+                }
+                ++c[v];
+            }
+    });
+    for (const std::size_t bad : firstBad)
+        if (bad != SIZE_MAX)
+            throw std::out_of_range("mesh smoothing: triangle vertex index " +
+                                    std::to_string(mesh.triangles[bad / 3][bad % 3]) + " >= " + std::to_string(nv) +
+                                    " vertices");
+    return count;
+}
+
+/// f.toMesh, f.runs and f.tileRuns (see Fans) from the valences of the mesh vertices: grouped
+/// by valence within each tile, or in the mesh's numbering (one run of any valence per tile).
+void numberVertices(const std::vector<std::uint32_t>& valence, bool byValence, Fans& f) {
+    const std::size_t nv = valence.size(), tiles = (nv + kGrain - 1) / kGrain;
+    constexpr std::uint32_t kClasses = 9;  // runValence: 0, 3 .. 8
+    std::vector<std::array<std::uint32_t, kClasses>> size(tiles);  // vertices per class and tile
+    if (byValence) f.toMesh.resize(nv);
+    tbb::parallel_for(std::size_t(0), tiles, [&](std::size_t tile) {
+        const std::uint32_t begin = std::uint32_t(tile * kGrain);
+        const std::uint32_t end = std::uint32_t(std::min(nv, (tile + 1) * kGrain));
+        auto& n = size[tile];
+        n.fill(0);
+        if (!byValence) {
+            n[0] = end - begin;
+            return;
         }
-    for (std::size_t v = 0; v < nv; ++v) f.offsets[v + 1] += f.offsets[v];
+        for (std::uint32_t v = begin; v < end; ++v) ++n[runValence(valence[v])];
+        std::array<std::uint32_t, kClasses> at;  // a counting sort, stable: mesh order per class
+        for (std::uint32_t c = 0, sum = begin; c < kClasses; ++c) at[c] = sum, sum += n[c];
+        for (std::uint32_t v = begin; v < end; ++v) f.toMesh[at[runValence(valence[v])]++] = v;
+    });
+    f.tileRuns.assign(1, 0);
+    f.runs.clear();
+    for (std::size_t tile = 0; tile < tiles; ++tile) {
+        std::uint32_t begin = std::uint32_t(tile * kGrain);
+        for (std::uint32_t c = 0; c < kClasses; ++c)
+            if (size[tile][c]) {
+                f.runs.push_back(Run{begin, begin + size[tile][c], c});
+                begin += size[tile][c];
+            }
+        f.tileRuns.push_back(std::uint32_t(f.runs.size()));
+    }
+}
+
+/// f.next and f.previous, each fan in the order of mesh.triangles: every part of the triangles
+/// (countCorners) fills from where the parts before it end at each vertex, in parallel;
+/// `count` becomes those starts. fromMesh: mesh vertex -> index in the fans (empty: the same).
+void fillFans(const TriangleMesh& mesh, std::vector<std::vector<std::uint32_t>>& count,
+              const std::vector<std::uint32_t>& fromMesh, Fans& f) {
+    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), parts = count.size();
+    const auto here = [&](std::uint32_t v) { return fromMesh.empty() ? v : fromMesh[v]; };
+    forEach(nv, [&](std::size_t v) {
+        std::uint32_t at = f.offsets[here(std::uint32_t(v))];
+        for (auto& c : count) at += std::exchange(c[v], at);
+    });
     f.next.resize(f.offsets[nv]);
     f.previous.resize(f.offsets[nv]);
-    {
-        std::vector<std::uint32_t> fill(f.offsets.begin(), f.offsets.end() - 1);
-        for (const auto& t : mesh.triangles) {
-            std::uint32_t k = fill[t[0]]++;
-            f.next[k] = t[1], f.previous[k] = t[2];
-            k = fill[t[1]]++;
-            f.next[k] = t[2], f.previous[k] = t[0];
-            k = fill[t[2]]++;
-            f.next[k] = t[0], f.previous[k] = t[1];
-        }
-    }
-    // Interior vertex of an oriented manifold: every edge v-u in exactly two triangles, once as
-    // v -> u (u a next corner) and once as u -> v (u a previous corner), no degenerate triangle.
-    f.fixed.assign(nv, 0);
-    forEach(nv, [&](std::size_t v) {
-        const std::uint32_t begin = f.offsets[v], end = f.offsets[v + 1];
-        const std::uint32_t* next = f.next.data();
-        const std::uint32_t* previous = f.previous.data();
-        bool ok = begin != end;
-        for (std::uint32_t k = begin; k < end && ok; ++k) {
-            const std::uint32_t a = next[k], b = previous[k];
-            int asNext = 0, asPrevious = 0;  // a once among the next corners, once among the previous
-            for (std::uint32_t m = begin; m < end; ++m) {
-                asNext += next[m] == a;
-                asPrevious += previous[m] == a;
+    tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
+        std::uint32_t* at = count[part].data();
+        for (std::size_t t = nt * part / parts, end = nt * (part + 1) / parts; t < end; ++t) {
+            const auto& tri = mesh.triangles[t];
+            for (std::size_t corner = 0; corner < 3; ++corner) {
+                const std::uint32_t k = at[tri[corner]]++;
+                f.next[k] = here(tri[(corner + 1) % 3]);
+                f.previous[k] = here(tri[(corner + 2) % 3]);
             }
-            ok = a != v && b != v && a != b && asNext == 1 && asPrevious == 1;
         }
-        f.fixed[v] = ok ? 0 : 1;  // (as many next as previous corners: each previous is matched)
     });
+}
+
+/// Interior vertex of an oriented manifold: every edge v-u in exactly two triangles, once as
+/// v -> u (u a next corner) and once as u -> v (u a previous corner), no degenerate triangle
+/// (as many next as previous corners: each previous is matched). N: the valence if unrolled.
+template <std::uint32_t N>
+bool interior(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* previous, std::uint32_t valence) {
+    const std::uint32_t n = N ? N : valence;
+    if (n == 0) return false;
+    for (std::uint32_t k = 0; k < n; ++k)
+        if (next[k] == v || previous[k] == v || next[k] == previous[k]) return false;
+    for (std::uint32_t k = 0; k < n; ++k) {
+        const std::uint32_t a = next[k];
+        int asNext = 0, asPrevious = 0;  // a once among the next corners, once among the previous
+        for (std::uint32_t m = 0; m < n; ++m) {
+            asNext += next[m] == a;
+            asPrevious += previous[m] == a;
+        }
+        if (asNext != 1 || asPrevious != 1) return false;
+    }
+    return true;
+}
+
+void markFixed(Fans& f) {
+    f.fixed.resize(f.offsets.size() - 1);
+    tbb::parallel_for(std::size_t(0), f.runs.size(), [&](std::size_t r) {
+        const Run run = f.runs[r];
+        withValence(run.valence, [&](auto n) {
+            for (std::uint32_t v = run.begin; v < run.end; ++v) {
+                const std::uint32_t k = f.offsets[v];
+                f.fixed[v] = interior<n()>(v, &f.next[k], &f.previous[k], f.offsets[v + 1] - k) ? 0 : 1;
+            }
+        });
+    });
+}
+
+/// The fans of the mesh (see Fans), numbered as the mesh or grouped by valence per tile.
+/// Deterministic: independent of the thread count.
+Fans buildFans(const TriangleMesh& mesh, bool byValence) {
+    const std::size_t nv = mesh.vertices.size();
+    std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
+    std::vector<std::uint32_t> valence(nv);
+    forEach(nv, [&](std::size_t v) {
+        std::uint32_t sum = 0;
+        for (const auto& c : count) sum += c[v];
+        valence[v] = sum;
+    });
+    Fans f;
+    numberVertices(valence, byValence, f);
+    std::vector<std::uint32_t> fromMesh;
+    if (byValence) {
+        fromMesh.resize(nv);
+        forEach(nv, [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
+    }
+    f.offsets.resize(nv + 1);
+    f.offsets[0] = 0;
+    for (std::size_t i = 0; i < nv; ++i) f.offsets[i + 1] = f.offsets[i] + valence[byValence ? f.toMesh[i] : i];
+    fillFans(mesh, count, fromMesh, f);
+    markFixed(f);
     return f;
+}
+
+/// body(run) for every run of the fans, tile by tile in parallel.
+template <typename Body>
+void forEachRun(const Fans& f, const Body& body) {
+    tbb::parallel_for(std::size_t(0), f.tileRuns.size() - 1, [&](std::size_t tile) {
+        for (std::uint32_t r = f.tileRuns[tile]; r < f.tileRuns[tile + 1]; ++r) body(f.runs[r]);
+    });
 }
 
 /// Area-weighted unit normals: the sum over the fan of (a - v) x (b - v), twice the area of
@@ -108,53 +254,79 @@ void vertexNormals(const Fans& f, const Edge& edge, std::size_t nv, std::vector<
 /// The umbrella operator L = W - I = -K on the one-ring (the next corners of the fans):
 /// L(y)_v = sum_j w_vj (y_j - y_v), weights summing to at most 1 per vertex (eigenvalues of K
 /// in [0, 2]), all 0 at fixed vertices. Uniform (w_vj = 1 / valence) when `weights` is empty.
+/// Its kernels run over one run of vertices (Fans), N its valence if unrolled (else 0).
 struct Umbrella {
     const Fans* fans;
     std::vector<float> weights;  ///< one per fan entry; empty: uniform
     std::vector<float> scale;    ///< per vertex: 1 / valence if uniform, else 1; 0 at fixed vertices
     std::vector<float> total;    ///< per vertex: sum of its weights, <= 1 (0 at fixed vertices)
 
-    float weight(std::uint32_t k, std::size_t v) const { return weights.empty() ? scale[v] : weights[k]; }
-
-    /// In differences y_j - y_v: exact for positions far from the origin.
-    Vec4f operator()(const Field& y, std::size_t v) const {
-        const Vec4f yv = y[v];
-        Vec4f even = Vec4f::Zero(), odd = Vec4f::Zero();  // two sums: half the add latency chain
-        std::uint32_t k = fans->offsets[v];
-        const std::uint32_t end = fans->offsets[v + 1];
-        for (; k + 1 < end; k += 2) {
-            even += weight(k, v) * (y[fans->next[k]] - yv);
-            odd += weight(k + 1, v) * (y[fans->next[k + 1]] - yv);
-        }
-        if (k < end) even += weight(k, v) * (y[fans->next[k]] - yv);
-        return even + odd;
+    /// f(std::integral_constant<std::uint32_t, N>, std::bool_constant<uniform>) for run r.
+    template <typename F>
+    void dispatch(const Run& r, const F& f) const {
+        withValence(r.valence, [&](auto n) {
+            if (weights.empty())
+                f(n, std::true_type{});
+            else
+                f(n, std::false_type{});
+        });
     }
 
-    /// z_v = a y_v + b (L(y)_v + s_v) - c p_v for v in [begin, end): one pass of the Chebyshev
-    /// recurrence. L(y) as sum_j w_vj y_j - total_v y_v, for displacements (small numbers); the
-    /// valence 6 of a regular triangulation (nearly every vertex of volumeToMesh's quads) unrolled.
-    void step(std::size_t begin, std::size_t end, float a, float b, float c, const Vec4f* y, const Vec4f* s,
-              const Vec4f* p, Vec4f* z) const {
+    /// s_v = sign L(y)_v and d_v = first s_v for the vertices of run r. L(y) in differences
+    /// y_j - y_v: exact for positions far from the origin; two sums, half the add latency chain.
+    template <std::uint32_t N, bool Uniform>
+    void sourceRun(const Run& r, const Vec4f* y, float sign, float first, Vec4f* s, Vec4f* d) const {
         const std::uint32_t* offsets = fans->offsets.data();
         const std::uint32_t* next = fans->next.data();
-        const float* w = weights.empty() ? nullptr : weights.data();
+        const auto weight = [&](std::uint32_t k, std::uint32_t v) { return Uniform ? scale[v] : weights[k]; };
+        std::uint32_t k = offsets[r.begin];
+        for (std::uint32_t v = r.begin; v < r.end; ++v) {
+            const std::uint32_t end = N ? k + N : offsets[v + 1];
+            const Vec4f yv = y[v];
+            Vec4f even = Vec4f::Zero(), odd = Vec4f::Zero();
+            for (; k + 1 < end; k += 2) {
+                even += weight(k, v) * (y[next[k]] - yv);
+                odd += weight(k + 1, v) * (y[next[k + 1]] - yv);
+            }
+            if (k < end) even += weight(k, v) * (y[next[k]] - yv);
+            k = end;
+            s[v] = sign * (even + odd);
+            d[v] = first * s[v];
+        }
+    }
+
+    /// z_v = a y_v + b (L(y)_v + s_v) - c p_v for the vertices of run r: one pass of the
+    /// Chebyshev recurrence (without p: p = 0, the first pass). L(y) as sum_j w_vj y_j -
+    /// total_v y_v, for displacements (small numbers); the sum in a fixed order per valence: a
+    /// tree for 6 (a regular triangulation), else fan order.
+    template <std::uint32_t N, bool Uniform, bool WithP>
+    void stepRun(const Run& r, float a, float b, float c, const Vec4f* y, const Vec4f* s, const Vec4f* p,
+                 Vec4f* z) const {
+        const std::uint32_t* offsets = fans->offsets.data();
+        const std::uint32_t* next = fans->next.data();
+        const float* w = weights.data();
         const float* sc = scale.data();
         const float* tot = total.data();
-        for (std::size_t v = begin; v < end; ++v) {
-            const std::uint32_t k = offsets[v], count = offsets[v + 1] - k;
+        std::uint32_t k = offsets[r.begin];
+        for (std::uint32_t v = r.begin; v < r.end; ++v) {
+            const std::uint32_t count = N ? N : offsets[v + 1] - k;
             const std::uint32_t* n = next + k;
             Vec4f sum;
-            if (count == 6 && !w) {
+            if (N == 6 && Uniform) {
                 sum = sc[v] * (((y[n[0]] + y[n[1]]) + (y[n[2]] + y[n[3]])) + (y[n[4]] + y[n[5]]));
-            } else if (count == 6) {
+            } else if (N == 6) {
                 const float* wk = w + k;
                 sum = ((wk[0] * y[n[0]] + wk[1] * y[n[1]]) + (wk[2] * y[n[2]] + wk[3] * y[n[3]])) +
                       (wk[4] * y[n[4]] + wk[5] * y[n[5]]);
             } else {
                 sum = Vec4f::Zero();
-                for (std::uint32_t m = 0; m < count; ++m) sum += (w ? w[k + m] : sc[v]) * y[n[m]];
+                for (std::uint32_t m = 0; m < count; ++m) sum += (Uniform ? sc[v] : w[k + m]) * y[n[m]];
             }
-            z[v] = a * y[v] + b * (sum - tot[v] * y[v] + s[v]) - c * p[v];
+            if (WithP)
+                z[v] = a * y[v] + b * (sum - tot[v] * y[v] + s[v]) - c * p[v];
+            else  // the same bits as with p = 0: x - c 0 = x for every x (c > 0)
+                z[v] = a * y[v] + b * (sum - tot[v] * y[v] + s[v]);
+            k += count;
         }
     }
 };
@@ -194,30 +366,39 @@ Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, doubl
 }
 
 /// r(K) y - y for the Chebyshev low-pass r of degree n >= 1 with stop band [kc, 2], given
-/// source = L(y): the displacement recurrence delta_j = y_j - y (small numbers, independent of
-/// where the mesh lies) of T_{j+1} = 2 M T_j - T_{j-1}, M = c0 I + g L, c0 = (2 + kc)/(2 - kc),
-/// g = 2/(2 - kc), normalised by T_j(c0) through rho_j = T_{j-1}(c0)/T_j(c0).
-/// `work` holds two more fields of the same size (reused between calls).
-void chebyshevDisplacement(const Umbrella& L, const Field& source, int n, double kc, Field& out, Field work[2]) {
-    const std::size_t nv = source.size();
+/// y and its source sign L(y): the displacement recurrence delta_j = y_j - y (small numbers,
+/// independent of where the mesh lies) of T_{j+1} = 2 M T_j - T_{j-1}, M = c0 I + g L, c0 =
+/// (2 + kc)/(2 - kc), g = 2/(2 - kc), normalised by T_j(c0) through rho_j = T_{j-1}(c0)/T_j(c0).
+/// `work` holds three more fields of the same size (reused between calls); out is not y.
+void chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field& out,
+                           Field work[3]) {
+    const Fans& f = *L.fans;
+    const std::size_t nv = y.size();
     const double c0 = (2 + kc) / (2 - kc), g = 2 / (2 - kc);
+    Field& source = work[2];
     Field* prev = &work[0];
     Field* cur = &out;
     Field* next = &work[1];
-    for (Field* f : {prev, cur, next}) f->resize(nv);
+    for (Field* field : {&source, prev, cur, next}) field->resize(nv);
     const float first = float(g / c0);
-    forEach(nv, [&](std::size_t v) {
-        (*prev)[v] = Vec4f::Zero();
-        (*cur)[v] = first * source[v];  // delta_1 = (g / c0) L y
+    forEachRun(f, [&](const Run& r) {  // delta_1 = (g / c0) L y
+        L.dispatch(r, [&](auto valence, auto uniform) {
+            L.sourceRun<valence(), uniform()>(r, y.data(), sign, first, source.data(), cur->data());
+        });
     });
     double rho = 1 / c0;  // T_0 / T_1
     for (int j = 1; j < n; ++j) {
         const double rhoNext = 1 / (2 * c0 - rho);
         const float a = float(2 * rhoNext * c0), b = float(2 * rhoNext * g), c = float(rho * rhoNext);
-        const Field &p = *prev, &y = *cur;
-        Field& z = *next;
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, kGrain), [&](const tbb::blocked_range<std::size_t>& r) {
-            L.step(r.begin(), r.end(), a, b, c, y.data(), source.data(), p.data(), z.data());
+        const Vec4f *yj = cur->data(), *p = prev->data();
+        Vec4f* z = next->data();
+        forEachRun(f, [&](const Run& r) {
+            L.dispatch(r, [&](auto valence, auto uniform) {
+                if (j == 1)  // delta_0 = 0
+                    L.stepRun<valence(), uniform(), false>(r, a, b, c, yj, source.data(), p, z);
+                else
+                    L.stepRun<valence(), uniform(), true>(r, a, b, c, yj, source.data(), p, z);
+            });
         });
         std::swap(prev, cur);
         std::swap(cur, next);
@@ -242,12 +423,12 @@ void validate(const MeshSmoothingSettings& s) {
 }  // namespace
 
 VertexRings buildVertexRings(const TriangleMesh& mesh) {
-    Fans f = buildFans(mesh);
+    Fans f = buildFans(mesh, /*byValence=*/false);
     return VertexRings{std::move(f.offsets), std::move(f.next), std::move(f.fixed)};
 }
 
 void computeVertexNormals(TriangleMesh& mesh) {
-    const Fans f = buildFans(mesh);
+    const Fans f = buildFans(mesh, /*byValence=*/false);
     const auto& x = mesh.vertices;
     vertexNormals(f, [&](std::size_t v, std::size_t u) { return Vec3f(x[u] - x[v]); }, x.size(), mesh.normals);
 }
@@ -259,43 +440,42 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
         if (mesh.normals.size() != nv) computeVertexNormals(mesh);
         return;
     }
-    const Fans fans = buildFans(mesh);
-    Field x(nv), a, b, work[2];
-    forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[v], 0.0f; });
-    // a = L(y), from differences y_j - y_i (exact in float for nearby vertices): translation invariant.
-    const auto apply = [&](const Umbrella& L, const Field& y, Field& out, float sign) {
-        out.resize(nv);
-        forEach(nv, [&](std::size_t v) { out[v] = sign * L(y, v); });
-    };
+    // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
+    const Fans fans = buildFans(mesh, /*byValence=*/true);
+    const std::vector<std::uint32_t>& toMesh = fans.toMesh;
+    Field x(nv), delta, twice, work[3];
+    forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
 
-    // 1. Feature weights from the normals of a lightly smoothed copy (x + b).
+    // 1. Feature weights from the normals of a lightly smoothed copy (x + delta).
     Umbrella L = uniformUmbrella(fans);
     if (s.featureAngle > 0 && s.featureFloor < 1) {
         const bool pre = s.featurePreSmoothing > 0;
-        if (pre) {
-            apply(L, x, a, 1.0f);
-            chebyshevDisplacement(L, a, s.featurePreSmoothing, s.passBand, b, work);
-        }
+        if (pre) chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, delta, work);
         std::vector<Vec3f> normals;
         vertexNormals(fans,
                       [&](std::size_t v, std::size_t u) {
-                          const Vec4f e = pre ? Vec4f((x[u] - x[v]) + (b[u] - b[v])) : Vec4f(x[u] - x[v]);
+                          const Vec4f e = pre ? Vec4f((x[u] - x[v]) + (delta[u] - delta[v])) : Vec4f(x[u] - x[v]);
                           return Vec3f(e.head<3>());
                       },
                       nv, normals);
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
 
-    // 2. p(K) = 2 r - r^2: b = delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
+    // 2. p(K) = 2 r - r^2: delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
     //    whose source is L(u) = -L(delta).
-    apply(L, x, a, 1.0f);
-    chebyshevDisplacement(L, a, s.iterations, s.passBand, b, work);
-    apply(L, b, a, -1.0f);
-    chebyshevDisplacement(L, a, s.iterations, s.passBand, b, work);
-    forEach(nv, [&](std::size_t v) { mesh.vertices[v] += b[v].head<3>(); });  // 0 at fixed vertices
+    chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, delta, work);
+    chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, twice, work);
+    std::vector<Vec3f> y(nv);  // the smoothed positions
+    forEach(nv, [&](std::size_t v) {
+        Eigen::Vector3f& position = mesh.vertices[toMesh[v]];
+        position += twice[v].head<3>();  // 0 at fixed vertices
+        y[v] = position;
+    });
 
-    const auto& y = mesh.vertices;
-    vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec3f(y[u] - y[v]); }, nv, mesh.normals);
+    std::vector<Vec3f> normals;
+    vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec3f(y[u] - y[v]); }, nv, normals);
+    mesh.normals.resize(nv);
+    forEach(nv, [&](std::size_t v) { mesh.normals[toMesh[v]] = normals[v]; });
 }
 
 void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer) {
