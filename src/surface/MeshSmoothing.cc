@@ -21,12 +21,36 @@ namespace {
 
 using Vec3f = Eigen::Vector3f;
 using Vec4f = Eigen::Vector4f;  // x, y, z, 0: one SIMD register per position
-using Field = std::vector<Vec4f>;
+using Field = std::vector<Vec4f>;  // (Eigen's default constructor leaves the values uninitialised)
 
 constexpr std::size_t kGrain = 2048;             // vertices per task and per tile (Fans)
 constexpr std::size_t kCornerParts = 4;          // the counting sort of the corners: up to that many parallel parts
 constexpr std::size_t kPartTriangles = 1 << 16;  // of at least that many triangles each
 constexpr double kPi = 3.14159265358979323846;
+
+/// std::allocator, except that value-initialisation (vector::resize, the size constructor) leaves
+/// the elements uninitialised: a buffer whose every element is then written in parallel is not
+/// first zeroed, its pages touched, by one thread (about 0.4 ms per MiB).
+template <typename T>
+struct Uninitialised : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+        using other = Uninitialised<U>;
+    };
+    Uninitialised() = default;
+    template <typename U>
+    Uninitialised(const Uninitialised<U>&) noexcept {}
+    template <typename U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+template <typename T>
+using Buffer = std::vector<T, Uninitialised<T>>;
 
 /// body(i) for i in [0, count), in parallel; every i writes only its own outputs.
 template <typename Body>
@@ -70,10 +94,10 @@ std::uint32_t runValence(std::uint32_t valence) { return valence >= 3 && valence
 /// branch that mispredicts), the neighbours staying as near in memory as in the mesh. What a
 /// vertex computes does not depend on where it is stored: the results are those of mesh order.
 struct Fans {
-    std::vector<std::uint32_t> toMesh;   ///< index here -> mesh vertex; empty: the mesh's numbering
-    std::vector<std::uint32_t> offsets;  ///< vertices + 1
-    std::vector<std::uint32_t> next, previous;
-    std::vector<std::uint8_t> fixed;     ///< see VertexRings
+    Buffer<std::uint32_t> toMesh;   ///< index here -> mesh vertex; empty: the mesh's numbering
+    Buffer<std::uint32_t> offsets;  ///< vertices + 1
+    Buffer<std::uint32_t> next, previous;
+    Buffer<std::uint8_t> fixed;     ///< see VertexRings
     std::vector<Run> runs;                ///< tile by tile, every vertex once
     std::vector<std::uint32_t> tileRuns;  ///< tiles + 1: the runs of tile t are tileRuns[t] .. tileRuns[t + 1] - 1
 };
@@ -110,7 +134,7 @@ std::vector<std::vector<std::uint32_t>> countCorners(const TriangleMesh& mesh) {
 
 /// f.toMesh, f.runs and f.tileRuns (see Fans) from the valences of the mesh vertices: grouped
 /// by valence within each tile, or in the mesh's numbering (one run of any valence per tile).
-void numberVertices(const std::vector<std::uint32_t>& valence, bool byValence, Fans& f) {
+void numberVertices(const Buffer<std::uint32_t>& valence, bool byValence, Fans& f) {
     const std::size_t nv = valence.size(), tiles = (nv + kGrain - 1) / kGrain;
     constexpr std::uint32_t kClasses = 9;  // runValence: 0, 3 .. 8
     std::vector<std::array<std::uint32_t, kClasses>> size(tiles);  // vertices per class and tile
@@ -146,7 +170,7 @@ void numberVertices(const std::vector<std::uint32_t>& valence, bool byValence, F
 /// (countCorners) fills from where the parts before it end at each vertex, in parallel;
 /// `count` becomes those starts. fromMesh: mesh vertex -> index in the fans (empty: the same).
 void fillFans(const TriangleMesh& mesh, std::vector<std::vector<std::uint32_t>>& count,
-              const std::vector<std::uint32_t>& fromMesh, Fans& f) {
+              const Buffer<std::uint32_t>& fromMesh, Fans& f) {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), parts = count.size();
     const auto here = [&](std::uint32_t v) { return fromMesh.empty() ? v : fromMesh[v]; };
     forEach(nv, [&](std::size_t v) {
@@ -207,7 +231,7 @@ void markFixed(Fans& f) {
 Fans buildFans(const TriangleMesh& mesh, bool byValence) {
     const std::size_t nv = mesh.vertices.size();
     std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
-    std::vector<std::uint32_t> valence(nv);
+    Buffer<std::uint32_t> valence(nv);
     forEach(nv, [&](std::size_t v) {
         std::uint32_t sum = 0;
         for (const auto& c : count) sum += c[v];
@@ -215,7 +239,7 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence) {
     });
     Fans f;
     numberVertices(valence, byValence, f);
-    std::vector<std::uint32_t> fromMesh;
+    Buffer<std::uint32_t> fromMesh;
     if (byValence) {
         fromMesh.resize(nv);
         forEach(nv, [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
@@ -257,9 +281,9 @@ void vertexNormals(const Fans& f, const Edge& edge, std::size_t nv, std::vector<
 /// Its kernels run over one run of vertices (Fans), N its valence if unrolled (else 0).
 struct Umbrella {
     const Fans* fans;
-    std::vector<float> weights;  ///< one per fan entry; empty: uniform
-    std::vector<float> scale;    ///< per vertex: 1 / valence if uniform, else 1; 0 at fixed vertices
-    std::vector<float> total;    ///< per vertex: sum of its weights, <= 1 (0 at fixed vertices)
+    Buffer<float> weights;  ///< one per fan entry; empty: uniform
+    Buffer<float> scale;    ///< per vertex: 1 / valence if uniform, else 1; 0 at fixed vertices
+    Buffer<float> total;    ///< per vertex: sum of its weights, <= 1 (0 at fixed vertices)
 
     /// f(std::integral_constant<std::uint32_t, N>, std::bool_constant<uniform>) for run r.
     template <typename F>
@@ -333,7 +357,7 @@ struct Umbrella {
 
 Umbrella uniformUmbrella(const Fans& f) {
     const std::size_t nv = f.fixed.size();
-    Umbrella u{&f, {}, std::vector<float>(nv), std::vector<float>(nv)};
+    Umbrella u{&f, {}, Buffer<float>(nv), Buffer<float>(nv)};
     forEach(nv, [&](std::size_t v) {
         const bool moves = !f.fixed[v];
         u.scale[v] = moves ? 1.0f / float(f.offsets[v + 1] - f.offsets[v]) : 0.0f;
@@ -348,7 +372,7 @@ Umbrella uniformUmbrella(const Fans& f) {
 /// vertex moves at the rate f only.
 Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, double angleDegrees, double floor) {
     const std::size_t nv = f.fixed.size();
-    Umbrella u{&f, std::vector<float>(f.next.size()), std::vector<float>(nv, 1.0f), std::vector<float>(nv)};
+    Umbrella u{&f, Buffer<float>(f.next.size()), Buffer<float>(nv, 1.0f), Buffer<float>(nv)};
     const float scale = float(1.0 / (1.0 - std::cos(angleDegrees * kPi / 180.0)));
     const float lo = float(floor), hi = float(1.0 - floor);
     forEach(nv, [&](std::size_t v) {
@@ -423,8 +447,10 @@ void validate(const MeshSmoothingSettings& s) {
 }  // namespace
 
 VertexRings buildVertexRings(const TriangleMesh& mesh) {
-    Fans f = buildFans(mesh, /*byValence=*/false);
-    return VertexRings{std::move(f.offsets), std::move(f.next), std::move(f.fixed)};
+    const Fans f = buildFans(mesh, /*byValence=*/false);
+    return VertexRings{{f.offsets.begin(), f.offsets.end()},
+                       {f.next.begin(), f.next.end()},
+                       {f.fixed.begin(), f.fixed.end()}};
 }
 
 void computeVertexNormals(TriangleMesh& mesh) {
@@ -442,7 +468,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
     }
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
     const Fans fans = buildFans(mesh, /*byValence=*/true);
-    const std::vector<std::uint32_t>& toMesh = fans.toMesh;
+    const Buffer<std::uint32_t>& toMesh = fans.toMesh;
     Field x(nv), delta, twice, work[3];
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
 
