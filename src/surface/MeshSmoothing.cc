@@ -262,16 +262,35 @@ void forEachRun(const Fans& f, const Body& body) {
 
 /// Area-weighted unit normals: the sum over the fan of (a - v) x (b - v), twice the area of
 /// the triangle (v, a, b) times its normal, normalised; (0, 0, 1) without area. edge(v, u) is
-/// the vector from v to u (from differences: exact far from the origin).
-template <typename Edge>
-void vertexNormals(const Fans& f, const Edge& edge, std::size_t nv, std::vector<Vec3f>& out) {
-    out.resize(nv);
-    forEach(nv, [&](std::size_t v) {
-        Vec3f sum = Vec3f::Zero();
+/// the vector from v to u as (x, y, z, 0) (from differences: exact far from the origin);
+/// store(v, n) takes the normal of v. The cross products and sums in the lanes of a SIMD
+/// register: the same float operations as on three scalars, in about a third of the instructions.
+/// a x b in the first three lanes: the same floats as Vec3f::cross (each lane a_i b_j - a_j b_i,
+/// both products rounded, then the difference), in SIMD lanes where SSE is there (Eigen 3.4's
+/// cross3 falls back to scalars, through memory).
+inline Vec4f cross(const Vec4f& a, const Vec4f& b) {
+#if defined(EIGEN_VECTORIZE_SSE)
+    const __m128 x = _mm_load_ps(a.data()), y = _mm_load_ps(b.data());
+    const auto yzx = [](__m128 v) { return _mm_shuffle_ps(v, v, _MM_SHUFFLE(3, 0, 2, 1)); };
+    Vec4f c;  // (a b.yzx - a.yzx b).yzx: lane i of the difference is a_i b_i+1 - a_i+1 b_i
+    _mm_store_ps(c.data(), yzx(_mm_sub_ps(_mm_mul_ps(x, yzx(y)), _mm_mul_ps(yzx(x), y))));
+    return c;
+#else
+    Vec4f c;
+    c << a.head<3>().cross(b.head<3>()), 0.0f;
+    return c;
+#endif
+}
+
+template <typename Edge, typename Store>
+void vertexNormals(const Fans& f, const Edge& edge, const Store& store) {
+    forEach(f.offsets.size() - 1, [&](std::size_t v) {
+        Vec4f sum4 = Vec4f::Zero();
         for (std::uint32_t k = f.offsets[v], end = f.offsets[v + 1]; k < end; ++k)
-            sum += edge(v, f.next[k]).cross(edge(v, f.previous[k]));
+            sum4 += cross(edge(v, f.next[k]), edge(v, f.previous[k]));
+        const Vec3f sum = sum4.head<3>();
         const float len = sum.norm();
-        out[v] = len > 0 ? Vec3f(sum / len) : Vec3f(0, 0, 1);
+        store(v, len > 0 ? Vec3f(sum / len) : Vec3f(0, 0, 1));
     });
 }
 
@@ -375,16 +394,25 @@ Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, doubl
     Umbrella u{&f, Buffer<float>(f.next.size()), Buffer<float>(nv, 1.0f), Buffer<float>(nv)};
     const float scale = float(1.0 / (1.0 - std::cos(angleDegrees * kPi / 180.0)));
     const float lo = float(floor), hi = float(1.0 - floor);
-    forEach(nv, [&](std::size_t v) {
-        const std::uint32_t begin = f.offsets[v], end = f.offsets[v + 1];
-        const float norm = f.fixed[v] ? 0.0f : 1.0f / float(end - begin);
-        float sum = 0;
-        for (std::uint32_t k = begin; k < end; ++k) {
-            const float d = (1.0f - normals[v].dot(normals[f.next[k]])) * scale, x = d * d;
-            u.weights[k] = norm * (lo + hi / (1.0f + x * (1.0f + x * (0.5f + x * (1.0f / 6.0f)))));
-            sum += u.weights[k];
+    float* w = u.weights.data();
+    forEachRun(f, [&](const Run& r) {  // in three loops, so that the divisions vectorise (4 a time)
+        for (std::uint32_t v = r.begin; v < r.end; ++v)  // d = (1 - n_v . n_j) / (1 - cos theta)
+            for (std::uint32_t k = f.offsets[v]; k < f.offsets[v + 1]; ++k)
+                w[k] = (1.0f - normals[v].dot(normals[f.next[k]])) * scale;
+        for (std::uint32_t k = f.offsets[r.begin]; k < f.offsets[r.end]; ++k) {
+            const float x = w[k] * w[k];
+            w[k] = lo + hi / (1.0f + x * (1.0f + x * (0.5f + x * (1.0f / 6.0f))));
         }
-        u.total[v] = sum;
+        for (std::uint32_t v = r.begin; v < r.end; ++v) {
+            const std::uint32_t begin = f.offsets[v], end = f.offsets[v + 1];
+            const float norm = f.fixed[v] ? 0.0f : 1.0f / float(end - begin);
+            float sum = 0;
+            for (std::uint32_t k = begin; k < end; ++k) {
+                w[k] *= norm;
+                sum += w[k];
+            }
+            u.total[v] = sum;
+        }
     });
     return u;
 }
@@ -393,17 +421,24 @@ Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, doubl
 /// y and its source sign L(y): the displacement recurrence delta_j = y_j - y (small numbers,
 /// independent of where the mesh lies) of T_{j+1} = 2 M T_j - T_{j-1}, M = c0 I + g L, c0 =
 /// (2 + kc)/(2 - kc), g = 2/(2 - kc), normalised by T_j(c0) through rho_j = T_{j-1}(c0)/T_j(c0).
-/// `work` holds three more fields of the same size (reused between calls); out is not y.
-void chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field& out,
-                           Field work[3]) {
+/// Returns the one of the four `work` fields (reused between calls) that holds the result. y may
+/// be one of them: only the first pass reads it, and delta_0 = 0 is never read, so its buffer
+/// takes delta_2 (five fields for the whole smoothing instead of six, 7 MB less to page in).
+Field& chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field (&work)[4]) {
+    std::array<Field*, 4> slot;  // source, delta_1, delta_2 and the one before (y's buffer if it is in work)
+    std::size_t m = 0;
+    for (Field& w : work)
+        if (&w != &y) slot[m++] = &w;
+    for (Field& w : work)
+        if (&w == &y) slot[m++] = &w;
     const Fans& f = *L.fans;
     const std::size_t nv = y.size();
     const double c0 = (2 + kc) / (2 - kc), g = 2 / (2 - kc);
-    Field& source = work[2];
-    Field* prev = &work[0];
-    Field* cur = &out;
-    Field* next = &work[1];
-    for (Field* field : {&source, prev, cur, next}) field->resize(nv);
+    Field& source = *slot[0];
+    Field* cur = slot[1];
+    Field* next = slot[2];
+    Field* prev = slot[3];
+    for (Field* field : slot) field->resize(nv);
     const float first = float(g / c0);
     forEachRun(f, [&](const Run& r) {  // delta_1 = (g / c0) L y
         L.dispatch(r, [&](auto valence, auto uniform) {
@@ -428,7 +463,7 @@ void chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n,
         std::swap(cur, next);
         rho = rhoNext;
     }
-    if (cur != &out) std::swap(*cur, out);  // the buffers are interchangeable
+    return *cur;
 }
 
 void validate(const MeshSmoothingSettings& s) {
@@ -455,8 +490,12 @@ VertexRings buildVertexRings(const TriangleMesh& mesh) {
 
 void computeVertexNormals(TriangleMesh& mesh) {
     const Fans f = buildFans(mesh, /*byValence=*/false);
-    const auto& x = mesh.vertices;
-    vertexNormals(f, [&](std::size_t v, std::size_t u) { return Vec3f(x[u] - x[v]); }, x.size(), mesh.normals);
+    const std::size_t nv = mesh.vertices.size();
+    Field x(nv);
+    forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[v], 0.0f; });
+    mesh.normals.resize(nv);
+    vertexNormals(f, [&](std::size_t v, std::size_t u) { return Vec4f(x[u] - x[v]); },
+                  [&](std::size_t v, const Vec3f& n) { mesh.normals[v] = n; });
 }
 
 void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
@@ -469,39 +508,36 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
     const Fans fans = buildFans(mesh, /*byValence=*/true);
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
-    Field x(nv), delta, twice, work[3];
+    Field x(nv), work[4];
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
 
     // 1. Feature weights from the normals of a lightly smoothed copy (x + delta).
     Umbrella L = uniformUmbrella(fans);
     if (s.featureAngle > 0 && s.featureFloor < 1) {
         const bool pre = s.featurePreSmoothing > 0;
-        if (pre) chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, delta, work);
-        std::vector<Vec3f> normals;
-        vertexNormals(fans,
-                      [&](std::size_t v, std::size_t u) {
-                          const Vec4f e = pre ? Vec4f((x[u] - x[v]) + (delta[u] - delta[v])) : Vec4f(x[u] - x[v]);
-                          return Vec3f(e.head<3>());
-                      },
-                      nv, normals);
+        const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, work) : x;
+        std::vector<Vec3f> normals(nv);
+        vertexNormals(
+            fans,
+            [&](std::size_t v, std::size_t u) {
+                return pre ? Vec4f((x[u] - x[v]) + (delta[u] - delta[v])) : Vec4f(x[u] - x[v]);
+            },
+            [&](std::size_t v, const Vec3f& n) { normals[v] = n; });
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
 
     // 2. p(K) = 2 r - r^2: delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
     //    whose source is L(u) = -L(delta).
-    chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, delta, work);
-    chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, twice, work);
-    std::vector<Vec3f> y(nv);  // the smoothed positions
+    const Field& delta = chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, work);
+    const Field& twice = chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, work);
+    Field& y = x;  // the smoothed positions (x + twice: the same floats as mesh.vertices + twice)
     forEach(nv, [&](std::size_t v) {
-        Eigen::Vector3f& position = mesh.vertices[toMesh[v]];
-        position += twice[v].head<3>();  // 0 at fixed vertices
-        y[v] = position;
+        y[v] += twice[v];  // 0 at fixed vertices
+        mesh.vertices[toMesh[v]] = y[v].head<3>();
     });
-
-    std::vector<Vec3f> normals;
-    vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec3f(y[u] - y[v]); }, nv, normals);
     mesh.normals.resize(nv);
-    forEach(nv, [&](std::size_t v) { mesh.normals[toMesh[v]] = normals[v]; });
+    vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec4f(y[u] - y[v]); },
+                  [&](std::size_t v, const Vec3f& n) { mesh.normals[toMesh[v]] = n; });
 }
 
 void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer) {
