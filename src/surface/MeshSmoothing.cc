@@ -2,6 +2,10 @@
 
 #include <Eigen/Geometry>
 
+#if defined(EIGEN_VECTORIZE_SSE)
+#include <xmmintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -94,10 +98,10 @@ std::uint32_t runValence(std::uint32_t valence) { return valence >= 3 && valence
 /// branch that mispredicts), the neighbours staying as near in memory as in the mesh. What a
 /// vertex computes does not depend on where it is stored: the results are those of mesh order.
 struct Fans {
-    Buffer<std::uint32_t> toMesh;   ///< index here -> mesh vertex; empty: the mesh's numbering
-    Buffer<std::uint32_t> offsets;  ///< vertices + 1
+    Buffer<std::uint32_t> toMesh;         ///< index here -> mesh vertex; empty: the mesh's numbering
+    Buffer<std::uint32_t> offsets;        ///< vertices + 1
     Buffer<std::uint32_t> next, previous;
-    Buffer<std::uint8_t> fixed;     ///< see VertexRings
+    Buffer<std::uint8_t> fixed;           ///< see VertexRings
     std::vector<Run> runs;                ///< tile by tile, every vertex once
     std::vector<std::uint32_t> tileRuns;  ///< tiles + 1: the runs of tile t are tileRuns[t] .. tileRuns[t + 1] - 1
 };
@@ -213,6 +217,7 @@ bool interior(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* p
     return true;
 }
 
+/// f.fixed (see VertexRings), run by run with the valence unrolled.
 void markFixed(Fans& f) {
     f.fixed.resize(f.offsets.size() - 1);
     tbb::parallel_for(std::size_t(0), f.runs.size(), [&](std::size_t r) {
@@ -260,11 +265,6 @@ void forEachRun(const Fans& f, const Body& body) {
     });
 }
 
-/// Area-weighted unit normals: the sum over the fan of (a - v) x (b - v), twice the area of
-/// the triangle (v, a, b) times its normal, normalised; (0, 0, 1) without area. edge(v, u) is
-/// the vector from v to u as (x, y, z, 0) (from differences: exact far from the origin);
-/// store(v, n) takes the normal of v. The cross products and sums in the lanes of a SIMD
-/// register: the same float operations as on three scalars, in about a third of the instructions.
 /// a x b in the first three lanes: the same floats as Vec3f::cross (each lane a_i b_j - a_j b_i,
 /// both products rounded, then the difference), in SIMD lanes where SSE is there (Eigen 3.4's
 /// cross3 falls back to scalars, through memory).
@@ -282,6 +282,11 @@ inline Vec4f cross(const Vec4f& a, const Vec4f& b) {
 #endif
 }
 
+/// Area-weighted unit normals: the sum over the fan of (a - v) x (b - v), twice the area of
+/// the triangle (v, a, b) times its normal, normalised; (0, 0, 1) without area. edge(v, u) is
+/// the vector from v to u as (x, y, z, 0) (from differences: exact far from the origin);
+/// store(v, n) takes the normal of v. The cross products and sums in the lanes of a SIMD
+/// register: the same float operations as on three scalars, in about a third of the instructions.
 template <typename Edge, typename Store>
 void vertexNormals(const Fans& f, const Edge& edge, const Store& store) {
     forEach(f.offsets.size() - 1, [&](std::size_t v) {

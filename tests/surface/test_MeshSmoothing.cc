@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -163,6 +164,36 @@ TEST(MeshSmoothing, RingsOfClosedAndOpenMeshes) {
     TriangleMesh bad = ico;
     bad.triangles[0][1] = 12;
     EXPECT_THROW(buildVertexRings(bad), std::out_of_range);
+}
+
+TEST(MeshSmoothing, LargeMeshesKeepTriangleOrderAndThreadCountInvariance) {
+    // 320,000 triangles: the counting sort of the corners runs in parallel parts of the
+    // triangles, fans split between parts at their boundaries; each fan still in the order of
+    // mesh.triangles, and the smoothing bit for bit the same on one thread and on two.
+    TriangleMesh plane = noisyPlane(400, 0.2f);
+    std::reverse(plane.triangles.begin() + 1000, plane.triangles.end());  // not only row by row
+    const VertexRings r = buildVertexRings(plane);
+    std::vector<std::vector<std::uint32_t>> expected(plane.vertices.size());
+    for (const auto& t : plane.triangles)
+        for (std::size_t c = 0; c < 3; ++c) expected[t[c]].push_back(t[(c + 1) % 3]);
+    ASSERT_EQ(r.offsets.size(), plane.vertices.size() + 1);
+    for (std::size_t v = 0; v < plane.vertices.size(); ++v) {
+        const auto begin = r.neighbours.begin();
+        ASSERT_EQ(std::vector<std::uint32_t>(begin + r.offsets[v], begin + r.offsets[v + 1]), expected[v]) << v;
+    }
+
+    TriangleMesh one = plane, two = plane;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        smoothMesh(one, MeshSmoothingSettings{});
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        smoothMesh(two, MeshSmoothingSettings{});
+    }
+    EXPECT_EQ(one.vertices, two.vertices);
+    EXPECT_EQ(one.normals, two.normals);
+    EXPECT_NE(one.vertices, plane.vertices);
 }
 
 TEST(MeshSmoothing, NoisySphereGetsRounderWithoutShrinking) {
