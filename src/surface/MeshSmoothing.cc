@@ -108,10 +108,12 @@ struct Fans {
 
 /// The corners of every vertex per part of mesh.triangles (consecutive triangles, counted in
 /// parallel): count[part][vertex]. Throws std::out_of_range for the first index (in triangle
-/// order) >= mesh.vertices.size(), and for more triangles than 32-bit offsets hold.
+/// order) >= mesh.vertices.size(), and for more triangles or vertices than 32-bit offsets and
+/// indices hold.
 std::vector<std::vector<std::uint32_t>> countCorners(const TriangleMesh& mesh) {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
     if (nt > std::size_t(UINT32_MAX / 3)) throw std::out_of_range("mesh smoothing: more than 1431655765 triangles");
+    if (nv > std::size_t(UINT32_MAX)) throw std::out_of_range("mesh smoothing: more than 4294967295 vertices");
     const std::size_t parts = std::clamp<std::size_t>(nt / kPartTriangles, 1, kCornerParts);
     std::vector<std::vector<std::uint32_t>> count(parts);
     std::vector<std::size_t> firstBad(parts, SIZE_MAX);  // 3 triangle + corner
