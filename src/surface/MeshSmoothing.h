@@ -94,7 +94,8 @@ struct VertexRings {
 };
 
 /// Builds the rings from the triangles. Deterministic: independent of the thread count.
-/// Throws std::out_of_range for a triangle index >= mesh.vertices.size().
+/// Throws std::out_of_range for a triangle index >= mesh.vertices.size() (and for more than 2^32 - 1
+/// vertices or 1431655765 triangles: 32-bit indices and offsets).
 VertexRings buildVertexRings(const TriangleMesh& mesh);
 
 /// Area-weighted vertex normals (sum of the face normals (b - a) x (c - a) of the triangles
