@@ -233,9 +233,10 @@ void markFixed(Fans& f) {
     });
 }
 
-/// The fans of the mesh (see Fans), numbered as the mesh or grouped by valence per tile.
-/// Deterministic: independent of the thread count.
-Fans buildFans(const TriangleMesh& mesh, bool byValence) {
+/// The fans of the mesh (see Fans), numbered as the mesh or grouped by valence per tile, with
+/// `fixed` if withFixed (the normals alone do not need it). Deterministic: independent of the
+/// thread count.
+Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     const std::size_t nv = mesh.vertices.size();
     std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
     Buffer<std::uint32_t> valence(nv);
@@ -255,7 +256,7 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence) {
     f.offsets[0] = 0;
     for (std::size_t i = 0; i < nv; ++i) f.offsets[i + 1] = f.offsets[i] + valence[byValence ? f.toMesh[i] : i];
     fillFans(mesh, count, fromMesh, f);
-    markFixed(f);
+    if (withFixed) markFixed(f);
     return f;
 }
 
@@ -489,14 +490,14 @@ void validate(const MeshSmoothingSettings& s) {
 }  // namespace
 
 VertexRings buildVertexRings(const TriangleMesh& mesh) {
-    const Fans f = buildFans(mesh, /*byValence=*/false);
+    const Fans f = buildFans(mesh, /*byValence=*/false, /*withFixed=*/true);
     return VertexRings{{f.offsets.begin(), f.offsets.end()},
                        {f.next.begin(), f.next.end()},
                        {f.fixed.begin(), f.fixed.end()}};
 }
 
 void computeVertexNormals(TriangleMesh& mesh) {
-    const Fans f = buildFans(mesh, /*byValence=*/false);
+    const Fans f = buildFans(mesh, /*byValence=*/false, /*withFixed=*/false);
     const std::size_t nv = mesh.vertices.size();
     Field x(nv);
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[v], 0.0f; });
@@ -513,7 +514,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
         return;
     }
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
-    const Fans fans = buildFans(mesh, /*byValence=*/true);
+    const Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
     Field x(nv), work[4];
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
