@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <random>
 
@@ -16,6 +17,31 @@ ResolvedSettings defaults(SurfaceMethod m, double r) {
     SurfaceSettings s;
     s.method = m;
     return resolveSettings(s, r);
+}
+
+/// A lattice ball of `radiusInSpacings` spacings (2 r) on `cells` cells a side, every particle
+/// moved by up to `jitter` r along each axis.
+ParticleFrame jitteredBall(double r, int cells, double radiusInSpacings, double jitter, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-jitter * r, jitter * r);
+    ParticleFrame f =
+        shapes::latticeFrame(r, cells, [&](const Vec3d& p) { return p.norm() < radiusInSpacings * 2 * r; });
+    for (auto& p : f.position) p += Vec3d(u(rng), u(rng), u(rng));
+    return f;
+}
+
+/// The meshes of two fields at `iso`: the same triangles, the same vertex bits. Returns the mesh of b.
+TriangleMesh expectSameMesh(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b, double iso) {
+    const TriangleMesh ma = meshIsoSurface(a, iso, 0.0), mb = meshIsoSurface(b, iso, 0.0);
+    EXPECT_GT(ma.triangles.size(), 1000u);
+    EXPECT_EQ(ma.vertices.size(), mb.vertices.size());
+    EXPECT_EQ(ma.triangles, mb.triangles);
+    for (std::size_t i = 0; i < std::min(ma.vertices.size(), mb.vertices.size()); ++i)
+        if (ma.vertices[i] != mb.vertices[i]) {
+            ADD_FAILURE() << "vertex " << i << " differs";
+            break;
+        }
+    return mb;
 }
 }  // namespace
 
@@ -77,10 +103,7 @@ TEST(Rasterise, RefusesTooManyVoxels) {
 TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
     openvdb::initialize();
     const double r = 0.025;
-    std::mt19937 rng(9);
-    std::uniform_real_distribution<double> jitter(-0.1 * r, 0.1 * r);
-    ParticleFrame f = shapes::latticeFrame(r, 14, [&](const Vec3d& p) { return p.norm() < 13.5 * 2 * r; });
-    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ParticleFrame f = jitteredBall(r, 14, 13.5, 0.1, 9);
     const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
     StageTimer t;
     const FieldSplats splats = buildFieldSplats(f, s, t);
@@ -90,10 +113,7 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
     const auto a = rasteriseField(splats, plain), b = rasteriseField(splats, tiled);
     EXPECT_GT(b->tree().activeTileCount(), 10u);
     EXPECT_LT(b->tree().leafCount(), a->tree().leafCount());
-    const TriangleMesh ma = meshIsoSurface(*a, s.isoValue, 0.0), mb = meshIsoSurface(*b, s.isoValue, 0.0);
-    ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
-    EXPECT_EQ(ma.triangles, mb.triangles);
-    for (std::size_t i = 0; i < ma.vertices.size(); ++i) ASSERT_EQ(ma.vertices[i], mb.vertices[i]) << i;
+    const TriangleMesh mb = expectSameMesh(*a, *b, s.isoValue);
     std::printf("[ tiles ] %zu particles: %zu leaves -> %zu leaves + %zu tiles, same %zu triangles\n", f.size(),
                 std::size_t(a->tree().leafCount()), std::size_t(b->tree().leafCount()),
                 std::size_t(b->tree().activeTileCount()), mb.triangles.size());
@@ -104,10 +124,7 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
 TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     openvdb::initialize();
     const double r = 0.025;
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> jitter(-0.4 * r, 0.4 * r);
-    ParticleFrame f = shapes::latticeFrame(r, 9, [&](const Vec3d& p) { return p.norm() < 8.5 * 2 * r; });
-    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ParticleFrame f = jitteredBall(r, 9, 8.5, 0.4, 5);
     const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
     StageTimer t;
     const FieldSplats splats = buildFieldSplats(f, s, t);
@@ -135,10 +152,7 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
 TEST(Rasterise, SettledRowsLeaveTheSurfaceUnchanged) {
     openvdb::initialize();
     const double r = 0.025;
-    std::mt19937 rng(11);
-    std::uniform_real_distribution<double> jitter(-0.2 * r, 0.2 * r);
-    ParticleFrame f = shapes::latticeFrame(r, 14, [&](const Vec3d& p) { return p.norm() < 13.5 * 2 * r; });
-    for (auto& p : f.position) p += Vec3d(jitter(rng), jitter(rng), jitter(rng));
+    const ParticleFrame f = jitteredBall(r, 14, 13.5, 0.2, 11);
     const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
     StageTimer t;
     const FieldSplats splats = buildFieldSplats(f, s, t);
@@ -165,11 +179,7 @@ TEST(Rasterise, SettledRowsLeaveTheSurfaceUnchanged) {
         }
     }
     EXPECT_GT(lower, voxels / 20) << "rows were skipped";
-    const TriangleMesh ma = meshIsoSurface(*a, s.isoValue, 0.0), mb = meshIsoSurface(*b, s.isoValue, 0.0);
-    ASSERT_GT(ma.triangles.size(), 1000u);
-    ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
-    EXPECT_EQ(ma.triangles, mb.triangles);
-    for (std::size_t i = 0; i < ma.vertices.size(); ++i) ASSERT_EQ(ma.vertices[i], mb.vertices[i]) << i;
+    const TriangleMesh mb = expectSameMesh(*a, *b, s.isoValue);
     const auto la = fogToSurfaceLevelSet(*a, s.isoValue, s.halfWidthVoxels),
                lb = fogToSurfaceLevelSet(*b, s.isoValue, s.halfWidthVoxels);
     ASSERT_EQ(la->activeVoxelCount(), lb->activeVoxelCount());
