@@ -285,11 +285,6 @@ struct LeafBins {
     std::vector<std::uint32_t> splat;
 };
 
-/// The rows (bit 8 x + y) of leaf L whose 8 voxels are settled: the voxel and its 26 neighbours
-/// all hold a constant fill above `iso` (the values after pass 1: a deep-interior tile counts as
-/// above, a voxel of no leaf as below). Kernels only add to the field (rounding is monotonic), so
-/// a settled voxel stays inside, and every cell of the mesher that has it as a corner has all its
-/// corners inside: its value cannot move the surface, and its kernel rows can be skipped.
 /// The rows (bit 8 x + y) of a leaf whose 8 voxels are above iso with their 26 neighbours, from
 /// m[x + 1][y + 1] bit z + 1: voxel (x, y, z) of the 10^3 block around the leaf is above iso
 /// (an erosion by the 3^3 box, one axis after the other).
@@ -308,6 +303,11 @@ std::uint64_t erodedRows(const std::uint16_t (&m)[10][10]) {
     return rows;
 }
 
+/// The rows (bit 8 x + y) of leaf L whose 8 voxels are settled: the voxel and its 26 neighbours
+/// all hold a constant fill above `iso` (the values after pass 1: a deep-interior tile counts as
+/// above, a voxel of no leaf as below). Kernels only add to the field (rounding is monotonic), so
+/// a settled voxel stays inside, and every cell of the mesher that has it as a corner has all its
+/// corners inside: its value cannot move the surface, and its kernel rows can be skipped.
 std::uint64_t settledRows(const LeafBins& bins, std::size_t L, const std::vector<LeafT*>& leaves,
                           const std::vector<float>& tiles, float iso) {
     // 1. The leaf's own voxels, the block's rim taken as above: no rows here, none at all
