@@ -86,7 +86,7 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
     std::vector<NeighbourhoodStats> stats;
     {
         auto t = timer.scope("statistics");
-        stats = computeNeighbourhoodStats(frame.position, volumes, grid, o);
+        stats = computeNeighbourhoodStats(volumes, grid, o);
     }
     // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).
     std::vector<std::uint8_t> near(n, 1);

@@ -47,11 +47,10 @@ struct WorkItem {
 
 }  // namespace
 
-std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<Vec3d>& positions,
-                                                          const std::vector<double>& volumes,
+std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<double>& volumes,
                                                           const NeighbourGrid& grid,
                                                           const StatsOptions& o) {
-    const std::size_t n = positions.size();
+    const std::size_t n = grid.size();
     std::vector<NeighbourhoodStats> out(n);
     if (n == 0) return out;
     const SumRadii radii(o.neighbourRadius, o.kernelRadius);

@@ -50,11 +50,10 @@ void symmetricEigen(const Eigen::Matrix3d& c, EigenSolver solver, Eigen::Vector3
 /// under half the radius, so a cell's stencil is its 5 x 5 x 5 block (core/CellStencil.h).
 double statsCellSize(const StatsOptions& options);
 
-/// Computes stage 1 for every particle (parallel). `grid` must have been built on `positions`,
+/// Computes stage 1 for every particle of `grid` (parallel), in the particles' order: a grid built
 /// with any cell size of at least max(l, h) / 64 (statsCellSize() is fastest). `volumes` are V_j
 /// in world units^3 (one per particle).
-std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<Vec3d>& positions,
-                                                          const std::vector<double>& volumes,
+std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<double>& volumes,
                                                           const NeighbourGrid& grid,
                                                           const StatsOptions& options);
 

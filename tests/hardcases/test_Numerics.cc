@@ -40,7 +40,7 @@ std::vector<NeighbourhoodStats> statsOf(const ParticleFrame& f, const ResolvedSe
     o.kernelRadius = s.kernelRadius;
     o.lambda = s.lambda;
     o.eigenSolver = s.eigenSolver;
-    return computeNeighbourhoodStats(f.position, particleVolumes(f, s), grid, o);
+    return computeNeighbourhoodStats(particleVolumes(f, s), grid, o);
 }
 
 FieldSplats splatsOf(const ParticleFrame& f, const ResolvedSettings& s) {

@@ -128,7 +128,7 @@ TEST(BlockedStatistics, MatchesNaiveReference) {
         const NeighbourGrid grid(x, cell);
         const std::string what = "l " + std::to_string(c.l) + " h " + std::to_string(c.h) + " cell/R " +
                                  std::to_string(c.cellOverR) + " offset " + std::to_string(c.offset.norm());
-        expectNear(computeNeighbourhoodStats(x, v, grid, o), naiveStats(x, v, o), c.l, what);
+        expectNear(computeNeighbourhoodStats(v, grid, o), naiveStats(x, v, o), c.l, what);
     }
 }
 
@@ -143,11 +143,11 @@ TEST(BlockedStatistics, ThreadCountAndInstructionSetInvariant) {
     std::vector<NeighbourhoodStats> one, two;
     {
         tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
-        one = computeNeighbourhoodStats(x, v, grid, o);
+        one = computeNeighbourhoodStats(v, grid, o);
     }
     {
         tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
-        two = computeNeighbourhoodStats(x, v, grid, o);
+        two = computeNeighbourhoodStats(v, grid, o);
     }
     expectIdentical(one, two, "threads");
     std::vector<SumsCode> codes = {SumsCode::Sse2, SumsCode::Scalar};
@@ -156,7 +156,7 @@ TEST(BlockedStatistics, ThreadCountAndInstructionSetInvariant) {
                 fastestSumsCode() == SumsCode::Avx2 ? "AVX2" : fastestSumsCode() == SumsCode::Sse2 ? "SSE2" : "scalar");
     for (SumsCode code : codes) {
         o.sumsCode = code;
-        expectIdentical(computeNeighbourhoodStats(x, v, grid, o), two, "instruction set " + std::to_string(int(code)));
+        expectIdentical(computeNeighbourhoodStats(v, grid, o), two, "instruction set " + std::to_string(int(code)));
     }
 }
 
@@ -173,7 +173,7 @@ TEST(BlockedStatistics, CrowdedCellsAndDuplicates) {
     for (int i = 0; i < 50; ++i) x.emplace_back(0.5, 0.5, 0.5);
     const std::vector<double> v(x.size(), 1e-6);
     const NeighbourGrid grid(x, statsCellSize(o));
-    expectNear(computeNeighbourhoodStats(x, v, grid, o), naiveStats(x, v, o), o.neighbourRadius, "crowded");
+    expectNear(computeNeighbourhoodStats(v, grid, o), naiveStats(x, v, o), o.neighbourRadius, "crowded");
 }
 
 // sqrt(d2) < r <=> d2 < sqrtLimit(r), on both sides of the limit.

@@ -19,7 +19,7 @@ Counts classify(const ParticleFrame& f, double r, double l) {
     o.kernelRadius = 4 * r;
     o.neighbourRadius = l;
     NeighbourGrid grid(f.position, std::max(o.neighbourRadius, o.kernelRadius));
-    const auto st = computeNeighbourhoodStats(f.position, std::vector<double>(f.size(), 8 * r * r * r), grid, o);
+    const auto st = computeNeighbourhoodStats(std::vector<double>(f.size(), 8 * r * r * r), grid, o);
     const auto near = classifyParticles(st, 1.1, 25);
     const auto boundary = shapes::latticeBoundary(f, 2 * r);
     Counts c;

@@ -13,7 +13,7 @@ std::vector<NeighbourhoodStats> statsOf(const ParticleFrame& f, double r) {
     o.kernelRadius = 4 * r;
     o.neighbourRadius = 8 * r;
     NeighbourGrid grid(f.position, o.neighbourRadius);
-    return computeNeighbourhoodStats(f.position, std::vector<double>(f.size(), 8 * r * r * r), grid, o);
+    return computeNeighbourhoodStats(std::vector<double>(f.size(), 8 * r * r * r), grid, o);
 }
 }  // namespace
 
