@@ -77,15 +77,27 @@ openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, doub
         }
         openvdb::tools::dilateActiveValues(mask.tree(), int(std::ceil(halfWidthVoxels)),
                                            openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
-        // 2. The fog's values on the band (background 0 where the fog has no voxel).
+        // 2. The fog's values on the band and on a one-voxel halo around it, inactive there.
+        //    Fast sweeping takes a voxel as a crossing when any face neighbour is across iso,
+        //    active or not: with the background 0 beyond the band, its inner edge (3 voxels
+        //    deep) became a false surface, and the distances there fell from -3 to -0.5 voxels.
+        //    The halo's voxels are inactive, so fast sweeping does not test them.
+        openvdb::MaskGrid halo(false);
+        halo.tree().topologyUnion(mask.tree());
+        openvdb::tools::dilateActiveValues(halo.tree(), 1, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
         openvdb::FloatGrid band(0.0f);
         band.setTransform(fog.transform().copy());
         band.setGridClass(openvdb::GRID_FOG_VOLUME);
-        band.tree().topologyUnion(mask.tree());
+        band.tree().topologyUnion(halo.tree());
         openvdb::tree::LeafManager<openvdb::FloatTree> leaves(band.tree());
         leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
             auto acc = fog.getConstAccessor();
-            for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(acc.getValue(it.getCoord()));
+            auto inBand = mask.getConstAccessor();
+            for (auto it = leaf.beginValueAll(); it; ++it) {
+                const openvdb::Coord c = it.getCoord();
+                it.setValue(acc.getValue(c));
+                if (!inBand.isValueOn(c)) it.setValueOff();
+            }
         });
         // 3. Fast sweeping from the iso crossing: negative where fog > iso.
         sdf = openvdb::tools::fogToSdf(band, float(isoValue));

@@ -49,4 +49,10 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
 /// Throws OutputError.
 void writeVdb(const SurfaceResult& result, const std::string& path, bool withDensity);
 
+/// Whether the file is byte for byte a .vdb as writeVdb left it: writeVdb replaces OpenVDB's
+/// random UUID in the header by a hash of every byte after it, so any truncation or damage
+/// (or a file some other program wrote) is found without parsing, before OpenVDB reads it
+/// (OpenVDB 10 aborts on some damaged Blosc blocks).
+bool vdbMatchesItsUuid(const std::string& path);
+
 }  // namespace aniso

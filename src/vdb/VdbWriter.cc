@@ -23,12 +23,9 @@ namespace _internal {
 // same grids give the same bytes (farm re-runs and thread counts compare byte for byte).
 constexpr std::size_t kUuidOffset = 21, kUuidLength = 36;
 
-void makeUuidDeterministic(const std::string& path) {
-    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-    if (!f) throw OutputError(path + ": cannot reopen the written .vdb file");
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    if (bytes.size() < kUuidOffset + kUuidLength || bytes[kUuidOffset + 8] != '-') return;  // unknown layout: leave it
-    std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 31u;  // FNV-1a, two seeds
+/// The UUID hashed from the bytes after it (FNV-1a with two seeds, printed as a UUID).
+std::string contentUuid(const std::vector<char>& bytes) {
+    std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 31u;
     for (std::size_t i = kUuidOffset + kUuidLength; i < bytes.size(); ++i) {
         h1 = (h1 ^ std::uint8_t(bytes[i])) * 1099511628211ull;
         h2 = (h2 ^ std::uint8_t(bytes[i])) * 1099511628211ull + 0x9e3779b97f4a7c15ull;
@@ -36,13 +33,34 @@ void makeUuidDeterministic(const std::string& path) {
     char uuid[kUuidLength + 1];
     std::snprintf(uuid, sizeof uuid, "%08x-%04x-%04x-%04x-%012llx", unsigned(h1 >> 32), unsigned((h1 >> 16) & 0xffff),
                   unsigned(h1 & 0xffff), unsigned(h2 >> 48), (unsigned long long)(h2 & 0xffffffffffffull));
+    return std::string(uuid, kUuidLength);
+}
+
+bool hasUuidLayout(const std::vector<char>& bytes) {
+    return bytes.size() >= kUuidOffset + kUuidLength && bytes[kUuidOffset + 8] == '-';
+}
+
+void makeUuidDeterministic(const std::string& path) {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    if (!f) throw OutputError(path + ": cannot reopen the written .vdb file");
+    const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (!hasUuidLayout(bytes)) return;  // unknown layout: leave it
+    const std::string uuid = contentUuid(bytes);
     f.clear();
     f.seekp(std::streamoff(kUuidOffset));
-    f.write(uuid, std::streamsize(kUuidLength));
+    f.write(uuid.data(), std::streamsize(kUuidLength));
     if (!f) throw OutputError(path + ": cannot finish the .vdb header");
 }
 
 }  // namespace _internal
+
+bool vdbMatchesItsUuid(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) return false;
+    const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    return _internal::hasUuidLayout(bytes) &&
+           _internal::contentUuid(bytes) == std::string(bytes.data() + _internal::kUuidOffset, _internal::kUuidLength);
+}
 
 void writeVdb(const SurfaceResult& result, const std::string& path, bool withDensity) {
     if (result.grids && result.grids->density && !result.grids->surface)

@@ -15,6 +15,7 @@ Caches other than lattices are written with h5py; without it those cases are ski
 import argparse
 import hashlib
 import os
+import random
 import resource
 import shutil
 import signal
@@ -242,18 +243,23 @@ def test_skip_incomplete(c):
 
     proc = rerun()
     check("skipped" in proc.stderr, "complete outputs were not skipped")
-    for kind, damage in (("obj", "truncate"), ("vdb", "truncate"), ("vdb", "garbage"), ("obj", "garbage")):
+    # Seeded garbage at several places, in the voxel values too (still a readable .vdb: the
+    # header's content hash finds it) and in Blosc blocks (OpenVDB aborts reading some).
+    damages = [("obj", "truncate", 0), ("vdb", "truncate", 0), ("obj", "garbage", 1)]
+    damages += [("vdb", "garbage", seed) for seed in range(1, 9)]
+    for kind, damage, seed in damages:
         p = c.path(f"s.{kind}")
         size = os.path.getsize(p)
         if damage == "truncate":
             os.truncate(p, size * 2 // 3)
         else:
+            rng = random.Random(seed)
             with open(p, "r+b") as f:
-                f.seek(size // 2)
-                f.write(os.urandom(64))
+                f.seek(size * rng.randint(2, 8) // 10)
+                f.write(rng.randbytes(64))
         proc = rerun()
-        check("1 done" in proc.stderr, f"{damage} {kind}: not redone")
-        check(sha(p) == full[kind], f"{damage} {kind}: the redone file differs from a fresh one")
+        check("1 done" in proc.stderr, f"{damage} {kind} (seed {seed}): not redone")
+        check(sha(p) == full[kind], f"{damage} {kind} (seed {seed}): the redone file differs from a fresh one")
 
 
 def test_input_untouched(c):

@@ -188,3 +188,44 @@ TEST(Rasterise, SettledRowsLeaveTheSurfaceUnchanged) {
     std::printf("[ settled ] %zu particles: %zu of %zu voxels left at the fill (above iso), same %zu triangles\n",
                 f.size(), lower, voxels, mb.triangles.size());
 }
+
+// The level set of a radial fog phi = 2 (1 - |x| / 3) (iso 0.5 at |x| = 2.25) is the distance
+// to that sphere through its whole band: within 0.35 voxel (first-order fast sweeping) wherever it is active, active wherever
+// the distance is under half-width - 1 voxel, and -w / +w beyond. (The band's inner edge once
+// read the background 0 beyond it as a crossing: a false surface 3 voxels deep, 2.5 voxels off.)
+TEST(Rasterise, LevelSetIsTheDistanceThroughItsBand) {
+    openvdb::initialize();
+    const double voxel = 0.1, R = 3.0, iso = 0.5, Riso = R * (1.0 - iso / 2.0), halfWidth = 3.0;
+    openvdb::FloatGrid fog(0.0f);
+    fog.setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+    auto acc = fog.getAccessor();
+    const int n = int(R / voxel) + 2;
+    for (int i = -n; i <= n; ++i)
+        for (int j = -n; j <= n; ++j)
+            for (int k = -n; k <= n; ++k) {
+                const double phi = 2.0 * (1.0 - voxel * std::sqrt(double(i * i + j * j + k * k)) / R);
+                if (phi > 0) acc.setValue(openvdb::Coord(i, j, k), float(phi));
+            }
+    const auto sdf = fogToSurfaceLevelSet(fog, iso, halfWidth);
+    const double w = halfWidth * voxel;
+    auto sacc = sdf->getConstAccessor();
+    double worst = 0;
+    std::size_t active = 0;
+    for (int i = -n; i <= n; ++i)
+        for (int j = -n; j <= n; ++j)
+            for (int k = -n; k <= n; ++k) {
+                const openvdb::Coord c(i, j, k);
+                const double d = voxel * std::sqrt(double(i * i + j * j + k * k)) - Riso;
+                const float v = sacc.getValue(c);
+                if (sacc.isValueOn(c)) {
+                    ++active;
+                    worst = std::max(worst, std::fabs(v - d) / voxel);
+                    ASSERT_LT(std::fabs(v), w) << c;
+                } else {
+                    ASSERT_GT(std::fabs(d), w - voxel) << c << " is inactive at distance " << d;
+                    ASSERT_EQ(v, d > 0 ? float(w) : -float(w)) << c;
+                }
+            }
+    std::printf("[ level set ] %zu active voxels, largest error %.3f voxel\n", active, worst);
+    EXPECT_LT(worst, 0.35);
+}

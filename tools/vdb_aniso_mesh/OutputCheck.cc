@@ -1,5 +1,7 @@
 #include "OutputCheck.h"
 
+#include "vdb/SurfacePipeline.h"
+
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
 
@@ -87,6 +89,7 @@ bool completeObj(const std::string& path) {
 }
 
 bool completeVdb(const std::string& path) {
+    if (!vdbMatchesItsUuid(path)) return false;  // damaged: never given to OpenVDB
     try {
         openvdb::initialize();
         openvdb::io::File file(path);

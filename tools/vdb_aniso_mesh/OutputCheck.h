@@ -10,7 +10,9 @@ namespace aniso::tool {
 /// lines, and the last line is complete.
 bool completeObj(const std::string& path);
 
-/// A .vdb that OpenVDB opens and whose every grid reads, with a `surface` grid.
+/// A .vdb whose header UUID is the hash of its bytes (as writeVdb leaves it: any damage is
+/// found before OpenVDB parses it), that OpenVDB opens, whose every grid reads, with a
+/// `surface` grid.
 bool completeVdb(const std::string& path);
 
 }  // namespace aniso::tool
