@@ -261,16 +261,29 @@ float deepInteriorValue(const FieldSplats& fs, const std::uint32_t* first, const
                                            {1, 1, 0},          {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
     const double v = o.voxelSize;
     const float span = float((kLeafDim - 1) * v);
+    // 9 probes per splat until all 9 sums are above the threshold (checked every 16 splats),
+    // then the centre's alone (the tile value): the same sums in the same order.
     double sum[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (const std::uint32_t* p = first; p != last; ++p) {
-        const Splat& s = fs.splats[*p];
-        const Eigen::Vector3d d0 = Vec3d(origin.x() * v, origin.y() * v, origin.z() * v) - s.centre;
-        const Eigen::Vector3f r0 = s.g * d0.cast<float>();
-        const Eigen::Vector3f ax = s.g.col(0) * span, ay = s.g.col(1) * span, az = s.g.col(2) * span;
-        for (int k = 0; k < 9; ++k) {
-            const Eigen::Vector3f r = r0 + kProbe[k][0] * ax + kProbe[k][1] * ay + kProbe[k][2] * az;
-            if (r.squaredNorm() < 1.0f) sum[k] += s.amplitude;
+    const Eigen::Vector3d corner(origin.x() * v, origin.y() * v, origin.z() * v);
+    const std::uint32_t* p = first;
+    while (p != last) {
+        const std::uint32_t* end = last - p > 16 ? p + 16 : last;
+        for (; p != end; ++p) {
+            const Splat& s = fs.splats[*p];
+            const Eigen::Vector3f r0 = s.g * (corner - s.centre).cast<float>();
+            const Eigen::Vector3f ax = s.g.col(0) * span, ay = s.g.col(1) * span, az = s.g.col(2) * span;
+            for (int k = 0; k < 9; ++k) {
+                const Eigen::Vector3f r = r0 + kProbe[k][0] * ax + kProbe[k][1] * ay + kProbe[k][2] * az;
+                if (r.squaredNorm() < 1.0f) sum[k] += s.amplitude;
+            }
         }
+        if (std::all_of(sum, sum + 9, [&](double value) { return value > o.interiorTileAbove; })) break;
+    }
+    for (; p != last; ++p) {
+        const Splat& s = fs.splats[*p];
+        const Eigen::Vector3f r0 = s.g * (corner - s.centre).cast<float>();
+        const Eigen::Vector3f r = r0 + 0.5f * (s.g.col(0) * span) + 0.5f * (s.g.col(1) * span) + 0.5f * (s.g.col(2) * span);
+        if (r.squaredNorm() < 1.0f) sum[0] += s.amplitude;
     }
     for (double value : sum)
         if (!(value > o.interiorTileAbove)) return 0.0f;
