@@ -9,6 +9,7 @@
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <algorithm>
 #include <cmath>
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -93,11 +94,15 @@ openvdb::FloatGrid::Ptr fogToSurfaceLevelSet(const openvdb::FloatGrid& fog, doub
         leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
             auto acc = fog.getConstAccessor();
             auto inBand = mask.getConstAccessor();
-            for (auto it = leaf.beginValueAll(); it; ++it) {
-                const openvdb::Coord c = it.getCoord();
-                it.setValue(acc.getValue(c));
-                if (!inBand.isValueOn(c)) it.setValueOff();
+            float* values = leaf.buffer().data();
+            if (const auto* fogLeaf = acc.probeConstLeaf(leaf.origin())) {
+                const float* from = fogLeaf->buffer().data();
+                std::copy(from, from + leaf.SIZE, values);
+            } else {
+                std::fill(values, values + leaf.SIZE, acc.getValue(leaf.origin()));  // a tile or the background
             }
+            const auto* bandLeaf = inBand.probeConstLeaf(leaf.origin());
+            leaf.setValueMask(bandLeaf ? bandLeaf->getValueMask() : openvdb::FloatTree::LeafNodeType::NodeMaskType());
         });
         // 3. Fast sweeping from the iso crossing: negative where fog > iso.
         sdf = openvdb::tools::fogToSdf(band, float(isoValue));
