@@ -72,42 +72,52 @@ inline int floorSmall(float t) { return int(t + 65.0f) - 65; }
 inline int ceilSmall(float t) { return 65 - int(65.0f - t); }
 
 /// row[z] += value(z) for z = 0..7, where q^2(z) = c + z (b2 + z gzz) and value = amp P(sqrt(q^2))
-/// (or amp for a constant splat) inside q^2 < 1, else 0: branch-free, several voxels per
+/// inside q^2 < 1, else 0 (a kernel's row; addSphere: a constant's): branch-free, several voxels per
 /// instruction. Two versions of the same arithmetic (no fused multiply-add: the same bits): scalar
 /// (any target) and SSE2 (every x86-64: 4 voxels at once). An AVX version (8 at once) was slower
 /// on the benchmark machine (Xeon, AVX-512): 0.86 s against 0.73 s of CPU time on hilbert.
 struct RowScalar {
-    static void add(float* row, float c, float b2, float gzz, float amp, bool constant) {
+    static void add(float* row, float c, float b2, float gzz, float amp) {
         for (int z = 0; z < kLeafDim; ++z) {
             const float fz = float(z), q2 = c + fz * (b2 + fz * gzz);
             if (!(q2 < 1.0f)) continue;
             const float q = std::sqrt(std::max(q2, 0.0f)), t = 1.0f - q;
-            row[z] += constant ? amp : amp * (q < 0.5f ? 1.0f - 6.0f * (q2 * t) : 2.0f * (t * (t * t)));
+            row[z] += amp * (q < 0.5f ? 1.0f - 6.0f * (q2 * t) : 2.0f * (t * (t * t)));
+        }
+    }
+    /// row[z] += amp where (z - cz)^2 < dz2 (a row of a constant sphere, see addSphereWith).
+    static void addSphere(float* row, float cz, float dz2, float amp) {
+        for (int z = 0; z < kLeafDim; ++z) {
+            const float t = float(z) - cz;
+            if (t * t < dz2) row[z] += amp;
         }
     }
 };
 
 #if defined(__SSE2__)
 struct RowSse2 {
-    static void add(float* row, float c, float b2, float gzz, float amp, bool constant) {
+    static void add(float* row, float c, float b2, float gzz, float amp) {
         const __m128 vc = _mm_set1_ps(c), vb = _mm_set1_ps(b2), vg = _mm_set1_ps(gzz), va = _mm_set1_ps(amp);
         const __m128 one = _mm_set1_ps(1.0f);
         for (int h = 0; h < kLeafDim; h += 4) {
             const __m128 z = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
             const __m128 q2 = _mm_add_ps(vc, _mm_mul_ps(z, _mm_add_ps(vb, _mm_mul_ps(z, vg))));
             const __m128 inside = _mm_cmplt_ps(q2, one);
-            __m128 add;
-            if (constant) {
-                add = _mm_and_ps(inside, va);
-            } else {
-                const __m128 q = _mm_sqrt_ps(_mm_max_ps(q2, _mm_setzero_ps()));
-                const __m128 t = _mm_sub_ps(one, q);
-                const __m128 inner = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(6.0f), _mm_mul_ps(q2, t)));
-                const __m128 outer = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_mul_ps(t, _mm_mul_ps(t, t)));
-                const __m128 near = _mm_cmplt_ps(q, _mm_set1_ps(0.5f));
-                const __m128 p = _mm_or_ps(_mm_and_ps(near, inner), _mm_andnot_ps(near, outer));
-                add = _mm_and_ps(inside, _mm_mul_ps(va, p));
-            }
+            const __m128 q = _mm_sqrt_ps(_mm_max_ps(q2, _mm_setzero_ps()));
+            const __m128 t = _mm_sub_ps(one, q);
+            const __m128 inner = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(6.0f), _mm_mul_ps(q2, t)));
+            const __m128 outer = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_mul_ps(t, _mm_mul_ps(t, t)));
+            const __m128 near = _mm_cmplt_ps(q, _mm_set1_ps(0.5f));
+            const __m128 p = _mm_or_ps(_mm_and_ps(near, inner), _mm_andnot_ps(near, outer));
+            const __m128 add = _mm_and_ps(inside, _mm_mul_ps(va, p));
+            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
+        }
+    }
+    static void addSphere(float* row, float cz, float dz2, float amp) {
+        const __m128 vc = _mm_set1_ps(cz), vd = _mm_set1_ps(dz2), va = _mm_set1_ps(amp);
+        for (int h = 0; h < kLeafDim; h += 4) {
+            const __m128 t = _mm_sub_ps(_mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3)), vc);
+            const __m128 add = _mm_and_ps(_mm_cmplt_ps(_mm_mul_ps(t, t), vd), va);
             _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
         }
     }
@@ -178,12 +188,12 @@ inline void sliceRowRanges(const Eigen::Vector3f& r0, const Eigen::Vector3f& gx,
 #endif
 }
 
-/// Adds one splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
+/// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
 /// once by Row::add (RowSse2: branch-free SSE2; RowScalar: the same arithmetic, one at a time):
 ///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
-///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1 (kernel) or amplitude (constant).
+///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1.
 /// Only the rows' range per x slice is found analytically (the ellipse of the slice).
 /// Rows whose bit (8 x + y) is set in `skipRows` are left alone (settled voxels, see settledRows).
 template <class Row>
@@ -220,7 +230,36 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
         for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
             if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
             if ((skipRows >> ((x << 3) + y)) & 1u) continue;
-            Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp, s.constant);
+            Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp);
+        }
+    }
+}
+
+/// Adds one constant splat (Wang's interior fill: amplitude inside the sphere of radius
+/// halfExtent about the centre; its G is I / radius) to a leaf buffer, in voxel units relative to
+/// the leaf origin: voxel (x, y, z) is inside where (z - cz)^2 < R^2 - ((x - cx)^2 + (y - cy)^2).
+/// Cheaper than the general ellipsoid (no matrix, no slice ranges: 6 % fewer instructions in a
+/// whole fluid_cube frame): constants are most of the splats of a frame with an interior. They
+/// are summed in pass 1, before any row is settled, so there is no skip mask.
+template <class Row>
+inline void addSphereWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
+    int lo[2], hi[2];
+    for (int a = 0; a < 3; ++a) {
+        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
+        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
+        if (l > u) return;
+        if (a < 2) lo[a] = l, hi[a] = u;
+    }
+    const float cx = float(s.centre[0] / voxel - double(origin[0])), cy = float(s.centre[1] / voxel - double(origin[1])),
+                cz = float(s.centre[2] / voxel - double(origin[2]));
+    const float radius = float(double(s.halfExtent[0]) / voxel), r2 = radius * radius;
+    for (int x = lo[0]; x <= hi[0]; ++x) {
+        const float dx = float(x) - cx, dx2 = dx * dx;
+        if (!(dx2 < r2)) continue;
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+            const float dy = float(y) - cy, dxy2 = dx2 + dy * dy;
+            if (!(dxy2 < r2)) continue;
+            Row::addSphere(buf + (x << 6) + (y << 3), cz, r2 - dxy2, s.amplitude);
         }
     }
 }
@@ -229,11 +268,13 @@ using AddSplatFn = void (*)(const Splat&, const IndexBox&, const openvdb::Coord&
 
 void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
                     float* buf) {
+    if (s.constant) return addSphereWith<RowScalar>(s, b, o, v, buf);
     addSplatWith<RowScalar>(s, b, o, v, skip, buf);
 }
 #if defined(__SSE2__)
 void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
                   float* buf) {
+    if (s.constant) return addSphereWith<RowSse2>(s, b, o, v, buf);
     addSplatWith<RowSse2>(s, b, o, v, skip, buf);
 }
 #endif
