@@ -1,16 +1,20 @@
 #!/usr/bin/env python3
 """The paper's Table 1 and figures 9-10 at a scale that runs here: per-frame time of yu-turk
 against wang over a simulated sequence, with the share of near-surface particles per frame.
-Runs vdb_aniso_mesh (.obj output, so no level set) with --stats for each method, in the same
-invocation, and writes NAME.md, NAME.csv and NAME.png into --out.
+Runs vdb_aniso_mesh (.obj output, so no level set) with --stats over the whole sequence for each
+method, the two methods alternated --runs times; per frame the median of the runs. Writes NAME.md,
+NAME.csv and NAME.png into --out; --about adds a paragraph on how the sequence was made.
 
   tools/mesh_bench/sequence.py 'cache/double_dam_break.$F4.h5part' --frames 1-41x2 \
-      --name table1_double_dam_break [--out bench/paper] [--mesher build/tools/vdb_aniso_mesh/vdb_aniso_mesh]
+      --name table1_double_dam_break [--runs 3] [--about TEXT] [--out bench/paper]
+      [--mesher build/tools/vdb_aniso_mesh/vdb_aniso_mesh]
 """
 import argparse
 import csv
 import json
 import os
+import shlex
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -37,16 +41,29 @@ def main():
     p.add_argument("--name", required=True)
     p.add_argument("--out", default="bench/paper")
     p.add_argument("--mesher", default="build/tools/vdb_aniso_mesh/vdb_aniso_mesh")
+    p.add_argument("--runs", type=int, default=3, help="runs of each method, alternated (default 3)")
+    p.add_argument("--about", default="", help="a paragraph on how the sequence was made (markdown)")
     a = p.parse_args()
+    if a.runs < 1:
+        p.error("--runs must be at least 1")
+    seconds = {"yu-turk": [], "wang": []}  # per run: per-frame total seconds
+    walls = {"yu-turk": [], "wang": []}
     with tempfile.TemporaryDirectory() as tmp:
-        yt, yt_wall, _ = run(a.mesher, a.pattern, a.frames, "yu-turk", tmp)
-        wg, wg_wall, cmd = run(a.mesher, a.pattern, a.frames, "wang", tmp)
+        for _ in range(a.runs):
+            for method in ("yu-turk", "wang"):
+                frames, wall, _ = run(a.mesher, a.pattern, a.frames, method, tmp)
+                seconds[method].append([f["total_seconds"] for f in frames])
+                walls[method].append(wall)
+                if method == "wang":
+                    wg = frames
+    yt_wall, wg_wall = statistics.median(walls["yu-turk"]), statistics.median(walls["wang"])
     rows = []
-    for y, w in zip(yt, wg):
+    for i, w in enumerate(wg):
+        y_s = statistics.median(run_s[i] for run_s in seconds["yu-turk"])
+        w_s = statistics.median(run_s[i] for run_s in seconds["wang"])
         rows.append(dict(frame=w["frame"], particles=w["particles"], near_surface=w["near_surface_particles"],
                          near_share=round(w["near_surface_particles"] / max(1, w["particles"]), 4),
-                         yu_turk_s=round(y["total_seconds"], 4), wang_s=round(w["total_seconds"], 4),
-                         speedup=round(y["total_seconds"] / max(1e-9, w["total_seconds"]), 3)))
+                         yu_turk_s=round(y_s, 4), wang_s=round(w_s, 4), speedup=round(y_s / max(1e-9, w_s), 3)))
     os.makedirs(a.out, exist_ok=True)
     base = os.path.join(a.out, a.name)
     with open(base + ".csv", "w", newline="") as f:
@@ -55,11 +72,15 @@ def main():
         wr.writerows(rows)
     ty, tw = sum(r["yu_turk_s"] for r in rows), sum(r["wang_s"] for r in rows)
     with open(base + ".md", "w") as f:
-        f.write(f"# {a.name}: yu-turk against wang per frame\n\n`{' '.join(sys.argv)}` on "
-                f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {machine_line()}. Per-frame seconds from `--stats` (whole frame: read to .obj written); "
+        argv = [("'(the paragraph below)'" if prev == "--about" else shlex.quote(arg)) for prev, arg in zip([""] + sys.argv, sys.argv)]
+        f.write(f"# {a.name}: yu-turk against wang per frame\n\n`{' '.join(argv)}` on "
+                f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {machine_line()}. Per-frame seconds from `--stats` (whole frame: read to .obj written), "
+                f"median of {a.runs} runs of each method over the whole sequence, the methods alternated; "
                 "the paper (Table 1) reports whole-run totals.\n\n")
+        if a.about:
+            f.write(a.about.strip() + "\n\n")
         f.write(f"**Whole sequence: yu-turk {ty:.2f} s, wang {tw:.2f} s, speed-up {ty / tw:.2f}x** "
-                f"(wall of the two runs: {yt_wall:.1f} s and {wg_wall:.1f} s). The paper: 1.42x (double dam break), "
+                f"(median wall of a run: {yt_wall:.1f} s and {wg_wall:.1f} s). The paper: 1.42x (double dam break), "
                 "1.65x (16 blocks).\n\n")
         f.write("| frame | particles | near-surface | share | yu-turk s | wang s | speed-up |\n|---|---|---|---|---|---|---|\n")
         for r in rows:
