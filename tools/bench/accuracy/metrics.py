@@ -172,7 +172,7 @@ def evaluate(obj_path, scene):
     out["normal_rms_deg"] = float(math.sqrt((wa * ang * ang).sum() / wa.sum()))
     out["normal_p99_deg"] = _weighted_quantile(ang, wa, 0.99)
     out["uncovered"] = uncovered_fraction(shape, P)
-    if shape.name in ("box", "sheet"):
+    if shape.name in ("box", "settled_box", "sheet"):
         out.update(box_metrics(shape, P, W, d))
     if shape.name == "sheet":
         out.update(sheet_metrics(shape, P, W))
@@ -183,7 +183,7 @@ def _true_area(shape):
     n = shape.name
     if n == "sphere":
         return 4 * math.pi * shape.R**2
-    if n in ("box", "sheet"):
+    if n in ("box", "settled_box", "sheet"):
         x, y, z = 2 * shape.b
         return 2 * (x * y + y * z + x * z)
     if n == "torus":
@@ -265,7 +265,7 @@ def box_metrics(shape, P, W, d, margin=4.0):
     if face_stats:
         fs = np.array(face_stats)
         out["flatness"] = float((fs[:, 0] * fs[:, 1]).sum() / fs[:, 1].sum())
-    if shape.name != "box":
+    if shape.name not in ("box", "settled_box"):
         return out
     insets = []
     for i in range(3):  # edge along axis i, between faces of axes j and k

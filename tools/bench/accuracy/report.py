@@ -17,7 +17,13 @@ from collections import defaultdict
 
 import numpy as np
 
-EXPECTED = {"sphere": (1, 0), "box": (1, 0), "torus": (1, 1), "sheet": (1, 0), "droplets": (2, 0)}
+EXPECTED = {"sphere": (1, 0), "box": (1, 0), "torus": (1, 1), "sheet": (1, 0), "droplets": (2, 0),
+            "settled_box": (1, 0)}
+SETTLED = "settled_box"  # simulated particles: reported on their own, not in the lattice aggregates
+
+
+def lattice_rows(rows):
+    return [r for r in rows if r["shape"] != SETTLED]
 
 
 def _f(x, nd=3):
@@ -75,9 +81,9 @@ def _mean(rows, key):
 
 
 def write_report(out_dir, rows, info, failures):
-    agg = aggregate(rows)
-    configs = list(dict.fromkeys(k[0] for k in agg))
-    voxels = sorted({k[1] for k in agg}, reverse=True)
+    agg = aggregate(lattice_rows(rows))
+    configs = list(dict.fromkeys(r["config"] for r in rows))
+    voxels = sorted({r["voxel_r"] for r in rows}, reverse=True)
     shapes_ = list(dict.fromkeys(r["shape"] for r in rows))
     vref = 0.5 if 0.5 in voxels else voxels[len(voxels) // 2]
     L = []
@@ -104,7 +110,7 @@ def write_report(out_dir, rows, info, failures):
     particles = {s: int(statistics.median([r["particles"] for r in rows if r["shape"] == s])) for s in shapes_}
     L.append("Particles per shape: " + ", ".join(f"{s} {n}" for s, n in particles.items()) + ".\n")
 
-    L.append(f"## All shapes at voxel {vref} r\n")
+    L.append(f"## All lattice shapes at voxel {vref} r\n")
     L.append("Errors: mean over shapes and seeds of the area-weighted values of each mesh (distance to the true "
              "surface, in r; normal error in degrees). closed: closed and edge-manifold; topology: also the "
              "right number of components and genus.\n")
@@ -158,6 +164,27 @@ def write_report(out_dir, rows, info, failures):
                  f"{_f(_mean(s, 'genus'), 1)} | {_f(_mean(d, 'components'), 1)} | {merged} |")
     L.append("")
 
+    settled = [r for r in at if r["shape"] == SETTLED]
+    if settled:
+        L.append(f"## Settled particles at voxel {vref} r: a pool simulated by aniso_sph\n")
+        L.append("The box again (32 x 24 x 16 r), its particles from a short aniso_sph run instead of a lattice: "
+                 "a block of water filling the bottom of a closed tank settles under gravity for 0.2, 0.3 and "
+                 "0.4 s (the 3 seeds; each also gets its own random rigid motion), so the particles carry "
+                 "the disorder and the compression of real SPH particles. True surface: the tank's walls and "
+                 "floor, and the free surface at the height that holds the particles' volume (sum m / rho_j). "
+                 "Not in the lattice aggregates above.\n")
+        L.append("| configuration | bias | roughness | RMS | normal RMS deg | flatness | edge radius | closed |")
+        L.append("|---|---|---|---|---|---|---|---|")
+        for c in configs:
+            rs = [r for r in settled if r["config"] == c]
+            if not rs:
+                continue
+            closed = f"{100 * np.mean([bool(r.get('closed')) for r in rs]):.0f} %"
+            L.append(f"| {c} | {_f(_mean(rs, 'bias'))} | {_f(_mean(rs, 'roughness'))} | {_f(_mean(rs, 'rms'))} | "
+                     f"{_f(_mean(rs, 'normal_rms_deg'), 2)} | {_f(_mean(rs, 'flatness'))} | "
+                     f"{_f(_mean(rs, 'edge_radius'))} | {closed} |")
+        L.append("")
+
     if len(voxels) > 1:
         L.append("## Every voxel size: time s / RMS (r) / normal RMS (deg), all shapes\n")
         L.append("| configuration | " + " | ".join(f"{v} r" for v in voxels) + " |")
@@ -208,7 +235,7 @@ def plots(out_dir, rows):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    agg = aggregate(rows)
+    agg = aggregate(lattice_rows(rows))
     configs = list(dict.fromkeys(k[0] for k in agg))
     cmap = plt.get_cmap("tab20")
     for metric, fname, ylabel in (("rms", "pareto_rms.png", "RMS distance to the true surface (r)"),

@@ -87,6 +87,31 @@ def find_splashsurf():
     return None
 
 
+def find_simulator(build):
+    cand = os.path.join(build, "tools", "aniso_sph", "aniso_sph")
+    return cand if os.path.isfile(cand) and os.access(cand, os.X_OK) else shutil.which("aniso_sph")
+
+
+def settled_scene(simulator, work, seed, timeout):
+    """shapes.SettledScene from aniso_sph: the block settles for 0.2 + 0.1 seed seconds."""
+    import h5py
+    settle = 0.2 + 0.1 * seed
+    scene_file = os.path.join(work, f"settled_s{seed}.json")
+    with open(scene_file, "w") as f:
+        json.dump(shapes.settled_scene_json(settle), f, indent=1)
+    cache = os.path.join(work, f"settled_s{seed}.$F4.h5part")
+    subprocess.run([simulator, scene_file, "--out", cache, "--frames", "2", "-q"], check=True, timeout=timeout)
+    path = cache.replace("$F4", "0002")
+    with h5py.File(path, "r") as f:
+        step = f[[k for k in f if k.startswith("Step#")][-1]]
+        pos = np.stack([step[a][()] for a in "xyz"], axis=1)
+        density = step["density"][()]
+        rest = float(f.attrs["rest_density"])
+    for p in (scene_file, path):
+        os.remove(p)
+    return shapes.SettledScene(pos, density, rest, seed)
+
+
 def find_exe(build):
     for cand in [os.path.join(build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")]:
         if os.path.isfile(cand) and os.access(cand, os.X_OK):
@@ -197,7 +222,11 @@ def main(argv=None):
     a = ap.parse_args(argv)
 
     full = a.full
-    shape_names = a.shapes.split(",") if a.shapes else (["sphere", "box"] if a.quick else shapes.SHAPES)
+    simulator = find_simulator(a.build)
+    shape_names = a.shapes.split(",") if a.shapes else (["sphere", "box"] if a.quick else shapes.SHAPES + ["settled_box"])
+    if "settled_box" in shape_names and not simulator:
+        print("run_accuracy: aniso_sph not found: no settled_box", file=sys.stderr)
+        shape_names.remove("settled_box")
     seeds = a.seeds if a.seeds is not None else (1 if a.quick else 3)
     voxels = [float(v) for v in a.voxels.split(",")] if a.voxels else ([0.5] if a.quick else [1.0, 0.75, 0.5, 0.35])
     repeat = a.repeat if a.repeat is not None else (1 if a.quick else 3)
@@ -237,9 +266,9 @@ def main(argv=None):
     total = len(shape_names) * seeds * len(configs) * len(voxels)
     done = 0
     for sname in shape_names:
-        shape = shapes.make_shape(sname, a.scale)
+        shape = None if sname == "settled_box" else shapes.make_shape(sname, a.scale)
         for seed in range(seeds):
-            scene = shapes.Scene(shape, seed)
+            scene = settled_scene(simulator, work, seed, a.timeout) if shape is None else shapes.Scene(shape, seed)
             stem = f"{sname}_s{seed}"
             files = write_files(scene, work, stem)
             chk = subprocess.run([sys.executable, checker, files["h5part"]], stdout=subprocess.PIPE,

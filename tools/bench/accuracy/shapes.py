@@ -204,3 +204,61 @@ def lattice_cube(spacing=2.0, n=10):
     i = np.arange(n, dtype=float)
     g = np.stack(np.meshgrid(i, i, i, indexing="ij"), axis=-1).reshape(-1, 3)
     return g * spacing, g.astype(int)
+
+
+# --------------------------------------------------------------------------- settled particles
+
+class SettledBox(Box):
+    """A pool of water at rest, simulated: the box's particles come from a short aniso_sph run
+    (a fluid block filling the bottom of a closed tank, under gravity) instead of a lattice, so
+    they carry the disorder and the compression of real SPH particles. The true surface is the
+    tank's walls and floor (the fluid touches them) and the free surface at the height that holds
+    the particles' volume, sum m / rho_j over the floor's area (a little below the initial height:
+    the fluid compresses under its weight)."""
+
+    name = "settled_box"
+
+    def __init__(self, half):
+        super().__init__(half)
+
+
+# The tank and the block in particle radii (the lattice box's size: 32 x 24 x 16 r, y up).
+SETTLED_SIZE = (32.0, 24.0, 16.0)
+SETTLED_RADIUS_M = 0.01  # the simulation's particle radius, metres
+
+
+def settled_scene_json(settle_seconds):
+    """The aniso_sph scene of the settled box (SI units): the block fills the tank's bottom."""
+    r = SETTLED_RADIUS_M
+    w, h, d = (s * r for s in SETTLED_SIZE)
+    return {
+        "name": "settled_box",
+        "description": "accuracy benchmark: a block of water settling in a closed tank (tools/bench/accuracy/shapes.py)",
+        "particle_radius": r,
+        "speed_of_sound": round(10.0 * math.sqrt(2.0 * 9.81 * h), 3),
+        "viscosity": 0.05,
+        "gravity": [0.0, -9.81, 0.0],
+        "fps": 1.0 / settle_seconds,
+        "end_time": settle_seconds,
+        "container": {"min": [0.0, 0.0, 0.0], "max": [w, 1.6 * h, d]},
+        "fluid": [{"min": [0.0, 0.0, 0.0], "max": [w, h, d]}],
+    }
+
+
+class SettledScene(Scene):
+    """Particles of a settled box (`SettledBox`), in radii, with the same random rigid motion as
+    Scene: `positions_m` and `density` from the simulator's last frame (metres, kg/m^3)."""
+
+    def __init__(self, positions_m, density, rest_density, seed):
+        rng = np.random.default_rng(seed)
+        r = SETTLED_RADIUS_M
+        w, _, d = SETTLED_SIZE
+        pts = np.asarray(positions_m, float) / r
+        volume = float(np.sum(8.0 * rest_density / np.asarray(density, float)))  # m / rho, m = rho0 (2r)^3
+        height = volume / (w * d)
+        self.shape = SettledBox((w / 2, height / 2, d / 2))
+        self.seed, self.spacing, self.jitter = seed, 2.0, 0.0
+        self.points_shape = pts - np.array([w / 2, height / 2, d / 2])
+        self.Q = random_rotation(rng)
+        self.t = rng.uniform(-50.0, 50.0, 3)
+        self.points = self.points_shape @ self.Q.T + self.t
