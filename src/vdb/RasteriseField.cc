@@ -188,6 +188,18 @@ inline void sliceRowRanges(const Eigen::Vector3f& r0, const Eigen::Vector3f& gx,
 #endif
 }
 
+/// The x and y voxel ranges [lo, hi] of `box` inside the leaf at `origin` (leaf-relative);
+/// false when the box misses the leaf on any axis.
+inline bool clipToLeaf(const IndexBox& box, const openvdb::Coord& origin, int (&lo)[2], int (&hi)[2]) {
+    for (int a = 0; a < 3; ++a) {
+        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
+        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
+        if (l > u) return false;
+        if (a < 2) lo[a] = l, hi[a] = u;
+    }
+    return true;
+}
+
 /// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
@@ -200,12 +212,7 @@ template <class Row>
 inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
                          std::uint64_t skipRows, float* buf) {
     int lo[2], hi[2];
-    for (int a = 0; a < 3; ++a) {
-        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
-        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
-        if (l > u) return;
-        if (a < 2) lo[a] = l, hi[a] = u;
-    }
+    if (!clipToLeaf(box, origin, lo, hi)) return;
     // r(x, y, z) = G (p(x, y, z) - centre) = r0 + x gx + y gy + z gz, in float relative to the
     // centre (computed in double first: exact for scenes far from the origin).
     Eigen::Vector3d d0;
@@ -244,12 +251,7 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
 template <class Row>
 inline void addSphereWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
     int lo[2], hi[2];
-    for (int a = 0; a < 3; ++a) {
-        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
-        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
-        if (l > u) return;
-        if (a < 2) lo[a] = l, hi[a] = u;
-    }
+    if (!clipToLeaf(box, origin, lo, hi)) return;
     const float cx = float(s.centre[0] / voxel - double(origin[0])), cy = float(s.centre[1] / voxel - double(origin[1])),
                 cz = float(s.centre[2] / voxel - double(origin[2]));
     const float radius = float(double(s.halfExtent[0]) / voxel), r2 = radius * radius;
