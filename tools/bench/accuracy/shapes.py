@@ -218,9 +218,6 @@ class SettledBox(Box):
 
     name = "settled_box"
 
-    def __init__(self, half):
-        super().__init__(half)
-
 
 # The tank and the block in particle radii (the lattice box's size: 32 x 24 x 16 r, y up).
 SETTLED_SIZE = (32.0, 24.0, 16.0)
