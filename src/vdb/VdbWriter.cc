@@ -23,6 +23,10 @@ namespace _internal {
 // same grids give the same bytes (farm re-runs and thread counts compare byte for byte).
 constexpr std::size_t kUuidOffset = 21, kUuidLength = 36;
 
+std::vector<char> readAll(std::istream& in) {
+    return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
 /// The UUID hashed from the bytes after it (FNV-1a with two seeds, printed as a UUID).
 std::string contentUuid(const std::vector<char>& bytes) {
     std::uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull * 31u;
@@ -43,7 +47,7 @@ bool hasUuidLayout(const std::vector<char>& bytes) {
 void makeUuidDeterministic(const std::string& path) {
     std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
     if (!f) throw OutputError(path + ": cannot reopen the written .vdb file");
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    const std::vector<char> bytes = readAll(f);
     if (!hasUuidLayout(bytes)) return;  // unknown layout: leave it
     const std::string uuid = contentUuid(bytes);
     f.clear();
@@ -57,7 +61,7 @@ void makeUuidDeterministic(const std::string& path) {
 bool vdbMatchesItsUuid(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
     if (!f) return false;
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    const std::vector<char> bytes = _internal::readAll(f);
     return _internal::hasUuidLayout(bytes) &&
            _internal::contentUuid(bytes) == std::string(bytes.data() + _internal::kUuidOffset, _internal::kUuidLength);
 }
