@@ -7,7 +7,7 @@ Everything after -- is the vdb_aniso_mesh command line without --frame/--frames;
 as its own process (`... --frame N -q --threads T`), with its log in --logs DIR/mesh.<frame>.log.
 A failed frame is retried once (--retries) unless it failed with exit code 2 (bad command line:
 every frame would fail the same way) or 5 / a signal (interrupted). Ctrl-C stops starting frames, lets the running ones stop
-(the mesher keeps finished frames) and exits 5.
+(the mesher keeps finished frames) and exits 5; so does a frame that exits 5 (interrupted).
 
 Exit codes: 0 every frame done; otherwise the failed frames' common vdb_aniso_mesh exit code
 (3 input missing/invalid, 4 output failure, ...), 1 when they differ, 2 for a bad command line
@@ -87,12 +87,17 @@ def main(argv=None):
     results, retried = {}, []
 
     def do_frame(frame):
+        global stopping
         log = os.path.join(args.logs, framespec.expand("mesh.$F4.log", frame))
         rc = None
         for attempt in range(1, args.retries + 2):
             if stopping:
                 return frame, rc                  # None: never started
             rc = run_frame(exe, mesh_args, frame, threads, log, attempt)
+            if rc in (5, -signal.SIGINT):
+                # The frame was interrupted: stop here, in this worker thread, before it starts
+                # another frame (the SIGINT handler runs in the main thread, which may be late).
+                stopping = True
             if rc in (0, 2, 5) or rc < 0 or attempt > args.retries:
                 break
             retried.append(frame)
