@@ -1,5 +1,8 @@
 #include "core/StageTimer.h"
 
+#include "core/ResourceUsage.h"
+
+#include <algorithm>
 #include <cstdio>
 
 namespace aniso {
@@ -9,18 +12,29 @@ StageTimer::Scope::Scope(StageTimer& timer, std::string name)
 
 StageTimer::Scope::~Scope() {
     const auto end = std::chrono::steady_clock::now();
-    mTimer.add(mName, std::chrono::duration<double>(end - mStart).count());
+    mTimer.add(mName, std::chrono::duration<double>(end - mStart).count(), peakMemoryMiB());
 }
 
-void StageTimer::add(const std::string& name, double seconds) {
-    for (auto& s : mStages) {
-        if (s.first == name) { s.second += seconds; return; }
+void StageTimer::add(const std::string& name, double seconds, double peakMiB) {
+    for (std::size_t k = 0; k < mStages.size(); ++k) {
+        if (mStages[k].first == name) {
+            mStages[k].second += seconds;
+            mPeakMiB[k] = std::max(mPeakMiB[k], peakMiB);
+            return;
+        }
     }
     mStages.emplace_back(name, seconds);
+    mPeakMiB.push_back(peakMiB);
 }
 
 void StageTimer::merge(const StageTimer& other) {
-    for (const auto& s : other.mStages) add(s.first, s.second);
+    for (std::size_t k = 0; k < other.mStages.size(); ++k)
+        add(other.mStages[k].first, other.mStages[k].second, other.mPeakMiB[k]);
+}
+
+double StageTimer::peakMiB(const std::string& name) const {
+    for (std::size_t k = 0; k < mStages.size(); ++k) if (mStages[k].first == name) return mPeakMiB[k];
+    return 0.0;
 }
 
 double StageTimer::seconds(const std::string& name) const {
@@ -38,9 +52,10 @@ std::string StageTimer::table() const {
     std::string out;
     char line[160];
     const double sum = total();
-    for (const auto& s : mStages) {
-        std::snprintf(line, sizeof line, "  %-24s %9.3f s  %5.1f %%\n", s.first.c_str(), s.second,
-                      sum > 0 ? 100.0 * s.second / sum : 0.0);
+    for (std::size_t k = 0; k < mStages.size(); ++k) {
+        const auto& s = mStages[k];
+        std::snprintf(line, sizeof line, "  %-24s %9.3f s  %5.1f %%  %7.0f MiB peak\n", s.first.c_str(), s.second,
+                      sum > 0 ? 100.0 * s.second / sum : 0.0, mPeakMiB[k]);
         out += line;
     }
     std::snprintf(line, sizeof line, "  %-24s %9.3f s\n", "total", sum);

@@ -1,4 +1,6 @@
-// Wall-clock timing of named pipeline stages, printed as a table at the end of a run.
+// Wall-clock timing of named pipeline stages, printed as a table at the end of a run, with the
+// process's peak resident memory (its high-water mark, MiB) at the end of each stage: the stage
+// whose figure first reaches the run's peak is the one that set it.
 #pragma once
 
 #include <chrono>
@@ -24,18 +26,22 @@ public:
     };
 
     Scope scope(std::string name) { return Scope(*this, std::move(name)); }
-    /// Adds seconds to a stage (stages with the same name add up, in first-seen order).
-    void add(const std::string& name, double seconds);
+    /// Adds seconds to a stage (stages with the same name add up, in first-seen order) and
+    /// records peakMiB (the process's high-water mark at the stage's end; the largest is kept).
+    void add(const std::string& name, double seconds, double peakMiB = 0.0);
     /// Adds every stage of another timer.
     void merge(const StageTimer& other);
     double seconds(const std::string& name) const;  ///< 0 for an unknown stage
+    /// The process's peak resident memory at the end of the stage, MiB (0 when unknown).
+    double peakMiB(const std::string& name) const;
     double total() const;
     const std::vector<std::pair<std::string, double>>& stages() const { return mStages; }
-    /// A fixed-width table: stage, seconds, share of the total.
+    /// A fixed-width table: stage, seconds, share of the total, peak MiB at the stage's end.
     std::string table() const;
 
 private:
     std::vector<std::pair<std::string, double>> mStages;
+    std::vector<double> mPeakMiB;  ///< parallel to mStages
 };
 
 }  // namespace aniso

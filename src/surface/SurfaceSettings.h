@@ -120,6 +120,10 @@ struct ResolvedSettings {
     /// Interpolate particle velocities onto the band and the mesh vertices (motion blur): only a
     /// .vdb (`v`) or a .ply (vx vy vz) holds them, OBJ has no place for them. Set by the program.
     bool buildVelocities = true;
+    /// Keep the colour field (SurfaceResult::grids->density) after the frame is meshed: the level
+    /// set needs it for its far signs, a .vdb's `density` grid is it; a mesh-only run frees it
+    /// before the smoothing, the frame's memory peak. Set by the program.
+    bool keepColourField = true;
 
     /// Switches of Wang's method for the ablation benchmark (tools/mesh_bench --ablation); the
     /// defaults are the method. Not user parameters: every combination gives a valid surface.

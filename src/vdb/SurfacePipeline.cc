@@ -25,20 +25,24 @@ void initialiseOpenVdb() {
 /// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
 /// Meshes `field` in its index space, smooths the mesh, builds the level set of the smoothed mesh
 /// (with s.buildLevelSet; signs far from it from `field`), and moves the mesh to world units.
-void meshSmoothAndLevelSet(const openvdb::FloatGrid& field, double isoValue, const ResolvedSettings& s,
+/// `field` is released after the meshing unless the level set needs it (the caller holds another
+/// reference when it keeps the field).
+void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, double isoValue, const ResolvedSettings& s,
                            SurfaceResult& result, StageTimer& timer) {
-    const openvdb::Coord origin = indexMeshOrigin(field);
+    const openvdb::Coord origin = indexMeshOrigin(*field);
+    const openvdb::math::Transform::Ptr transform = field->transformPtr();
     {
         auto t = timer.scope("mesh");
-        result.mesh = meshIsoSurfaceInIndexSpace(field, isoValue, s.adaptivity, origin);
+        result.mesh = meshIsoSurfaceInIndexSpace(*field, isoValue, s.adaptivity, origin);
     }
+    if (!s.buildLevelSet) field.reset();
     smoothMesh(result.mesh, s.meshSmoothing, timer);  // and the normals
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
-        result.grids->surface = meshToSurfaceLevelSet(result.mesh, origin, field, isoValue, s.halfWidthVoxels);
+        result.grids->surface = meshToSurfaceLevelSet(result.mesh, origin, *field, isoValue, s.halfWidthVoxels);
     }
     auto t = timer.scope("mesh");
-    indexMeshToWorld(result.mesh, field.transform(), origin);
+    indexMeshToWorld(result.mesh, *transform, origin);
 }
 
 void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
@@ -111,14 +115,16 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
         const openvdb::FloatGrid::Ptr unsmoothed = result.grids->surface;
-        meshSmoothAndLevelSet(*unsmoothed, 0.0, s, result, timer);
+        meshSmoothAndLevelSet(unsmoothed, 0.0, s, result, timer);
         addVelocities(frame, s, result, timer);
         return result;
     }
 
-    const FieldSplats splats = buildFieldSplats(frame, s, timer);
-    result.nearSurfaceParticles = splats.nearSurface;
     {
+        // The splats (kernels, centres, fill) are freed once the field is rasterised: the mesh,
+        // the smoothing and the level set do not need them, and the meshing is the frame's peak.
+        const FieldSplats splats = buildFieldSplats(frame, s, timer);
+        result.nearSurfaceParticles = splats.nearSurface;
         auto t = timer.scope("rasterise");
         RasteriseOptions o;
         o.voxelSize = s.voxelSize;
@@ -135,7 +141,10 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     result.estimatedBytes = estimateSurfaceBytes(size);
     result.activeVoxels = result.grids->density->activeVoxelCount();
     result.leafNodes = result.grids->density->tree().leafCount();
-    meshSmoothAndLevelSet(*result.grids->density, s.isoValue, s, result, timer);
+    // A mesh-only run needs no field after the meshing: it is freed before the smoothing.
+    openvdb::FloatGrid::Ptr field =
+        s.keepColourField || s.buildLevelSet ? result.grids->density : std::move(result.grids->density);
+    meshSmoothAndLevelSet(std::move(field), s.isoValue, s, result, timer);
     addVelocities(frame, s, result, timer);
     return result;
 }

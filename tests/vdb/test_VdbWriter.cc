@@ -14,6 +14,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <string>
+#include <system_error>
+#include <vector>
 
 using namespace aniso;
 
@@ -26,9 +29,22 @@ std::string slurp(const std::string& path) {
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+/// The files the tests wrote, removed when the test program ends (none is left in /tmp).
+struct WrittenFiles {
+    std::vector<std::string> paths;
+    ~WrittenFiles() {
+        std::error_code ignored;
+        for (const std::string& p : paths) std::filesystem::remove(p, ignored);
+    }
+};
+
 std::string tempPath(const std::string& name) {
-    return (std::filesystem::temp_directory_path() / ("aniso_vdbwriter_" + std::to_string(::getpid()) + "_" + name))
-        .string();
+    static WrittenFiles written;
+    std::string path =
+        (std::filesystem::temp_directory_path() / ("aniso_vdbwriter_" + std::to_string(::getpid()) + "_" + name))
+            .string();
+    written.paths.push_back(path);
+    return path;
 }
 
 /// A sphere level set (radius 2, voxel 0.05: ~25,000 band voxels over many leaves) with a

@@ -142,6 +142,7 @@ int main(int argc, char** argv) {
             rs.wang = row.parts;
             rs.buildLevelSet = !noLevelSet;
             rs.buildVelocities = !noLevelSet;  // as vdb_aniso_mesh: an .obj run has no use for v
+            rs.keepColourField = !noLevelSet;
             std::vector<double> totals;
             std::map<std::string, std::vector<double>> stages;
             SurfaceResult last;

@@ -29,15 +29,31 @@ def sh(cmd):
     return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
 
 
-def walls(cmds, runs):
-    """Median wall seconds of each command, the commands alternated run by run (same drift)."""
+def run_measured(cmd):
+    """(wall seconds, peak resident MiB) of one whole process (wait4's ru_maxrss, KiB on Linux)."""
+    t = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t
+    err = p.stderr.read().decode(errors="replace")
+    p.stderr.close()
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        raise subprocess.CalledProcessError(p.returncode, cmd, stderr=err)
+    return wall, usage.ru_maxrss / 1024.0
+
+
+def measure(cmds, runs):
+    """Median wall seconds and median peak MiB of each command, the commands alternated run by run
+    (same drift): [(seconds, MiB), ...]."""
     times = [[] for _ in cmds]
+    peaks = [[] for _ in cmds]
     for _ in range(runs):
         for k, cmd in enumerate(cmds):
-            t = time.perf_counter()
-            subprocess.run(cmd, capture_output=True, check=True)
-            times[k].append(time.perf_counter() - t)
-    return [statistics.median(t) for t in times]
+            wall, mib = run_measured(cmd)
+            times[k].append(wall)
+            peaks[k].append(mib)
+    return [(statistics.median(t), statistics.median(m)) for t, m in zip(times, peaks)]
 
 
 def xyz_for_splashsurf(path, tmp):
@@ -93,7 +109,7 @@ def main():
             frames += [tuple(f.rsplit(":", 1)) for f in a.frame]
             for path, radius in frames:
                 print(f"record: splashsurf against wang on {path}", file=sys.stderr)
-                ss, w, wv, yt = walls([
+                (ss, ss_mib), (w, w_mib), (wv, wv_mib), (yt, _) = measure([
                     ["pysplashsurf", "reconstruct", xyz_for_splashsurf(path, tmp), "-r", radius, "-l", "2.0", "-c",
                      "0.5", "-t", "0.6", "-o", os.path.join(tmp, "ss.obj"), "-q"],
                     [mesher, path, "--radius", radius, "--obj", os.path.join(tmp, "w.obj"), "-q"],
@@ -106,18 +122,25 @@ def main():
                 with open(os.path.join(tmp, "s.json")) as f:
                     count = json.load(f)["frames"][0]["particles"]
                 rows.append(f"| {os.path.basename(path)} | {count:,} | {radius} | {ss:.2f} | {w:.2f} | {w / ss:.2f} | "
-                            f"{wv:.2f} | {wv / ss:.2f} | {yt:.2f} | {yt / w:.2f} |")
+                            f"{wv:.2f} | {wv / ss:.2f} | {yt:.2f} | {yt / w:.2f} | {ss_mib:.0f} | {w_mib:.0f} | "
+                            f"{w_mib / ss_mib:.2f} | {wv_mib:.0f} |")
             parts.append("## Against splashsurf (the fastest peer), whole processes\n\n"
                          "Extra frames (--frame) are simulated by aniso_sph, e.g. `aniso_sph scenes/fluid_cube.json "
                          "--out 'fc/fluid_cube.$F4.h5part' --frames 1-8` (the paper's figure 7 scene at full "
-                         "resolution, frame 8: the cube still falling).\n\n"
+                         "resolution, frame 8: the cube still falling), or by SPlisHSPlasH (DFSPH), frames the code "
+                         "was not tuned on: `tools/bench/splash_frames.py --out sp` (calm_pool.bgeo, r = 0.009: a "
+                         "pool at rest; violent_splash.bgeo, r = 0.01: two columns colliding).\n\n"
                          "`pysplashsurf reconstruct FILE -r R -l 2.0 -c 0.5 -t 0.6 -o ss.obj -q` against "
                          "`vdb_aniso_mesh FILE --radius R --obj w.obj -q` (wang, voxel 0.5 r, every default), with "
                          "`--vdb` too, and with `--method yu-turk`; the four commands alternated run by run, median "
-                         "of the runs. x yu-turk: yu-turk's time over wang's (the speed-up of the classification).\n\n"
+                         "of the runs. x yu-turk: yu-turk's time over wang's (the speed-up of the classification). "
+                         "MiB: the whole process's peak resident memory (wait4's ru_maxrss), median of the runs; "
+                         "splashsurf's includes its Python launcher (about 30 MiB), ours the program before it reads "
+                         "a particle (about 40 MiB, most of it OpenVDB's code).\n\n"
                          "| frame | particles | r | splashsurf s | wang .obj s | x splashsurf | wang .vdb+.obj s | "
-                         "x splashsurf | yu-turk .obj s | x wang |\n"
-                         "|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
+                         "x splashsurf | yu-turk .obj s | x wang | splashsurf MiB | wang .obj MiB | x splashsurf | "
+                         "wang .vdb+.obj MiB |\n"
+                         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as f:
         f.write("\n".join(parts))

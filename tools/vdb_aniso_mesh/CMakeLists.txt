@@ -6,7 +6,8 @@ add_executable(vdb_aniso_mesh
   OutputCheck.cc
   StatsJson.cc
   Interrupt.cc
-  ../common/MemoryLimit.cc)
+  ../common/MemoryLimit.cc
+  ../common/LoaderPages.cc)
 # aniso_formats is named too: the readers are used here directly (readParticleFile).
 target_link_libraries(vdb_aniso_mesh PRIVATE aniso_vdb aniso_formats)
 if(TARGET CLI11::CLI11)

@@ -199,6 +199,7 @@ ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
     ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius, frame.particle_radius_stored);
     resolved.buildLevelSet = !mOptions.vdbPath.empty();  // only the .vdb holds the level set
     resolved.buildVelocities = !mOptions.vdbPath.empty() || !mOptions.plyPath.empty();  // OBJ has no v
+    resolved.keepColourField = !mOptions.vdbPath.empty();  // the .vdb's `density`; a mesh run frees it early
     if (borrowed) return resolved;
     mLastRadius = resolved.particleRadius;
     if (!mReport.resolved) mReport.resolved = resolved;

@@ -66,6 +66,14 @@ std::string stagesJson(const StageTimer& timer) {
     return out + "}";
 }
 
+/// The process's peak resident memory at the end of each stage, MiB (StageTimer::peakMiB).
+std::string stagePeaksJson(const StageTimer& timer) {
+    std::string out = "{";
+    for (const auto& stage : timer.stages())
+        out += (out.size() > 1 ? ", " : "") + quoted(stage.first) + ": " + number(timer.peakMiB(stage.first));
+    return out + "}";
+}
+
 void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std::optional<ResolvedSettings>& resolved,
                    int indent) {
     // The resolved values (world units, per-method defaults filled in) once a frame was
@@ -117,6 +125,7 @@ void writeFrame(std::ostringstream& out, const FrameRecord& r) {
     o.count("vertices", r.vertices).count("triangles", r.triangles);
     o.num("particle_radius", r.particleRadius).num("voxel_size", r.voxelSize);
     o.raw("stage_seconds", stagesJson(r.timer));
+    o.raw("stage_peak_memory_mib", stagePeaksJson(r.timer));
     o.num("total_seconds", r.seconds).num("peak_memory_mib", r.peakMemoryMiB);
     o.num("leaf_visits", r.leafVisits).num("allocated_voxels", r.allocatedVoxels).num("kernel_voxels", r.kernelVoxels);
     o.num("estimated_memory_mib", r.estimatedMemoryMiB);
@@ -144,6 +153,7 @@ std::string statsJson(const RunReport& report) {
     }
     out << (report.frames.empty() ? "]" : "\n  ]");
     o.raw("stage_seconds", stagesJson(report.stages));
+    o.raw("stage_peak_memory_mib", stagePeaksJson(report.stages));
     o.num("total_seconds", report.seconds);
     o.raw("interrupted", report.interrupted ? "true" : "false");
     o.count("exit_code", std::size_t(report.exitCode));

@@ -3,6 +3,7 @@
 #include "FrameLoop.h"
 #include "Interrupt.h"
 #include "Options.h"
+#include "../common/LoaderPages.h"
 
 #include "core/Errors.h"
 
@@ -36,6 +37,7 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
     using namespace aniso;
+    tool::releaseLoaderPages();  // ~25 MiB of libopenvdb's symbol tables, read once by the loader
     tool::installInterruptHandlers();
     try {
         return run(argc, argv);
