@@ -13,6 +13,7 @@ or  python3 tests/tools/cli_test.py --exe build/tools/vdb_aniso_mesh/vdb_aniso_m
 import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -26,6 +27,7 @@ OPTIONS = [
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
     "--max-voxels", "--memory-limit", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
     "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
+    "--progress-format",
 ]
 FRAME_FIELDS = [
     "frame", "input", "status", "particles", "dropped", "near_surface_particles", "active_voxels",
@@ -315,6 +317,43 @@ def test_missing_radius(c):
     proc = c.run(cache, "--obj", "n.obj", expect=2)
     check("--radius" in proc.stderr, "the message does not suggest --radius")
     c.run(cache, "--obj", "n.obj", "--radius", "0.025", "-q", expect=0)
+
+
+def progress_values(stderr, prefix):
+    """The numbers of the `prefix` lines of stderr, in order (the % of Tractor's stripped)."""
+    return [float(line[len(prefix):].strip().rstrip("%")) for line in stderr.splitlines() if line.startswith(prefix)]
+
+
+def test_progress_format(c):
+    """--progress-format openjd / tractor: progress from 0 to 100 that never goes back, one
+    failure line with the reason; plain (the default) prints neither."""
+    for frame in (1, 2, 3):
+        c.cache(f"fluid.{frame:04d}.h5part", "--frame", str(frame))
+    args = ["fluid.$F4.h5part", "--frames", "1-3", "--obj", "o.$F.obj"]
+    for fmt, prefix in (("openjd", "openjd_progress:"), ("tractor", "TR_PROGRESS ")):
+        proc = c.run(*args, "--progress-format", fmt, "-q", expect=0)
+        values = progress_values(proc.stderr, prefix)
+        print(fmt, values)
+        check(values and values[0] == 0 and values[-1] == 100, f"{fmt}: progress does not run 0 to 100: {values}")
+        check(values == sorted(values), f"{fmt}: progress goes back: {values}")
+        check(len(values) >= 3 * 3, f"{fmt}: fewer than 3 lines a frame: {values}")
+        pattern = r"openjd_progress: \d+(\.\d+)?" if fmt == "openjd" else r"TR_PROGRESS \d{1,3}%"
+        bad = [line for line in proc.stderr.splitlines() if line.startswith(prefix) and not re.fullmatch(pattern, line)]
+        check(not bad, f"{fmt}: malformed lines {bad}")
+        check("openjd_fail" not in proc.stderr, f"{fmt}: a failure line on success")
+    proc = c.run(*args, expect=0)
+    check("openjd_" not in proc.stderr and "TR_PROGRESS" not in proc.stderr, "plain printed farm lines")
+    # Failures: the reason on one openjd_fail line, for an input (3), a usage (2) error, a bad option.
+    proc = c.run("fluid.$F4.h5part", "--frame", "7", "--obj", "o.$F.obj", "--progress-format", "openjd", expect=3)
+    fails = [line for line in proc.stderr.splitlines() if line.startswith("openjd_fail: ")]
+    check(len(fails) == 1 and "fluid.0007.h5part" in fails[0], f"missing input: {fails}")
+    proc = c.run(*args, "--iso", "3", "--progress-format", "openjd", expect=2)
+    fails = [line for line in proc.stderr.splitlines() if line.startswith("openjd_fail: ")]
+    check(len(fails) == 1 and "--iso" in fails[0], f"usage error: {fails}")
+    proc = c.run(*args, "--progress-format", "openjd", "--no-such-option", expect=2)
+    check(proc.stderr.count("openjd_fail: ") == 1, "unknown option: no single openjd_fail line")
+    proc = c.run(*args, "--progress-format", "json", expect=2)
+    check("must be openjd, tractor or plain" in proc.stderr, "bad format: no message naming the choices")
 
 
 TESTS = {name[5:].replace("_", "-"): fn for name, fn in globals().items() if name.startswith("test_")}

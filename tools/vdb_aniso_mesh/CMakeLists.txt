@@ -6,6 +6,7 @@ add_executable(vdb_aniso_mesh
   OutputCheck.cc
   StatsJson.cc
   Interrupt.cc
+  ProgressFormat.cc
   ../common/MemoryLimit.cc)
 # aniso_formats is named too: the readers are used here directly (readParticleFile).
 target_link_libraries(vdb_aniso_mesh PRIVATE aniso_vdb aniso_formats)

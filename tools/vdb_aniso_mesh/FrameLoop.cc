@@ -2,6 +2,7 @@
 
 #include "Interrupt.h"
 #include "OutputCheck.h"
+#include "ProgressFormat.h"
 #include "StatsJson.h"
 
 #include "cache/AtomicFile.h"
@@ -154,6 +155,10 @@ private:
         writeStatsJson(mStatsPath, mReport);
     }
     bool quiet() const { return mOptions.quiet; }
+    /// --progress-format: frames done plus `ofFrame` (0-1) of frame mFrameIndex, of all frames.
+    void progress(double ofFrame) const {
+        reportProgress(mOptions.progressFormat, 100.0 * (mFrameIndex + ofFrame) / mReport.framesRequested);
+    }
     /// Ends the run on the last frame's error: writes the stats, throws the matching error type.
     [[noreturn]] void stop(Clock::time_point start, int exitCode);
 
@@ -163,6 +168,7 @@ private:
     double mLastRadius = std::numeric_limits<double>::quiet_NaN();
     const std::time_t mStartedAt = std::time(nullptr);
     std::set<std::string> mPreparedFolders;
+    std::size_t mFrameIndex = 0;  ///< of the frame being done, from 0
 };
 
 void FrameRunner::prepareFolderOf(const std::string& path) {
@@ -237,6 +243,7 @@ void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const Surf
 
 void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     ParticleFrame frame = read(record, paths);
+    progress(0.1);  // the share of a frame's time reading and surfacing take, roughly
     {
         auto scope = record.timer.scope("validate");
         record.dropped = validateFrame(frame, paths.input, mOptions.dropInvalid);
@@ -269,6 +276,7 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.estimatedMemoryMiB = result.estimatedBytes / (1024.0 * 1024.0);
     record.vertices = result.mesh.vertices.size();
     record.triangles = result.mesh.triangles.size();
+    progress(0.9);
     checkInterrupt();
 
     write(record, paths, result, settings);
@@ -343,7 +351,9 @@ int FrameRunner::run() {
 
     std::size_t worked = 0;  // frames not skipped: the basis of the ETA
     double workSeconds = 0;
+    progress(0);
     for (std::size_t k = 0; k < frames.size() && !interruptRequested(); ++k) {
+        mFrameIndex = k;
         const FramePaths paths = pathsOf(frames[k]);
         FrameRecord& record = mReport.frames.emplace_back();
         record.frame = frames[k];
@@ -396,6 +406,7 @@ int FrameRunner::run() {
         record.peakMemoryMiB = peakMemoryMiB();
         mReport.seconds = secondsSince(start);
         reportFrame(k + 1, record, workSeconds, worked);
+        progress(1);
         writeStats(false);
     }
 

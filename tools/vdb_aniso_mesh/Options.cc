@@ -207,6 +207,17 @@ void addRunOptions(CLI::App& app, Options& o) {
     auto* verbose = app.add_flag("-v,--verbose", o.verbose, "Print a table of seconds per stage for every frame.");
     app.add_flag("-q,--quiet", o.quiet, "Print errors only: no progress line, no summary (excludes -v).")
         ->excludes(verbose);
+    app.add_option_function<std::string>(
+           "--progress-format",
+           [&o](const std::string& name) {
+               if (name == "plain") o.progressFormat = ProgressFormat::Plain;
+               else if (name == "openjd") o.progressFormat = ProgressFormat::OpenJd;
+               else if (name == "tractor") o.progressFormat = ProgressFormat::Tractor;
+               else throw CLI::ValidationError("--progress-format " + name, "must be openjd, tractor or plain");
+           },
+           "Also print farm progress lines on stderr, even with -q: openjd (openjd_progress: P, and "
+           "openjd_fail: REASON on failure), tractor (TR_PROGRESS NN%) or plain (none). Default: plain.")
+        ->type_name("FORMAT");
     app.add_flag("--skip-existing,--no-clobber", o.skipExisting,
                  "Skip a frame whose every requested output exists and is complete (a truncated or unreadable file is redone).");
     app.add_flag("--continue-on-error", o.continueOnError,

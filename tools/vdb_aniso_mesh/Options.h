@@ -1,6 +1,8 @@
 // Command line of vdb_aniso_mesh: what to read, what to write, and the surfacing settings.
 #pragma once
 
+#include "ProgressFormat.h"
+
 #include "surface/SurfaceSettings.h"
 #include "vdb/VdbWriter.h"
 
@@ -22,6 +24,7 @@ struct Options {
     VdbCompression vdbCompression = VdbCompression::Blosc;  ///< --vdb-compression
     bool verbose = false;
     bool quiet = false;
+    ProgressFormat progressFormat = ProgressFormat::Plain;  ///< --progress-format
     bool skipExisting = false;
     bool continueOnError = false;
     bool dropInvalid = false;

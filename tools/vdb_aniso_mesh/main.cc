@@ -3,6 +3,7 @@
 #include "FrameLoop.h"
 #include "Interrupt.h"
 #include "Options.h"
+#include "ProgressFormat.h"
 
 #include "core/Errors.h"
 
@@ -14,21 +15,34 @@
 
 namespace {
 
-int fail(int code, const char* message) {
+using aniso::tool::ProgressFormat;
+
+int fail(int code, const char* message, ProgressFormat format) {
     std::cerr << "vdb_aniso_mesh: error: " << message << "\n";
+    aniso::tool::reportFailure(format, message);
     return code;
 }
 
-int run(int argc, char** argv) {
+/// `options` belongs to main, so that its error lines know options.progressFormat.
+int run(int argc, char** argv, aniso::tool::Options& options) {
     using namespace aniso;
-    tool::Options options;
-    if (const auto exitNow = tool::parseCommandLine(argc, argv, options)) return *exitNow;
+    const ProgressFormat& format = options.progressFormat;
+    const auto exitNow = tool::parseCommandLine(argc, argv, options);
+    if (exitNow) {
+        if (*exitNow != kExitOk) tool::reportFailure(format, "bad command line (see the error above)");
+        return *exitNow;
+    }
     std::unique_ptr<tbb::global_control> threads;
     if (options.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                         static_cast<std::size_t>(options.threads));
     const int code = tool::runFrames(options);
-    if (code == kExitInterrupted) std::cerr << "vdb_aniso_mesh: interrupted; finished frames are kept\n";
+    if (code == kExitInterrupted) {
+        std::cerr << "vdb_aniso_mesh: interrupted; finished frames are kept\n";
+        tool::reportFailure(format, "interrupted by a signal; finished frames are kept");
+    } else if (code != kExitOk) {
+        tool::reportFailure(format, "some frames failed (see the FAILED lines above)");
+    }
     return code;
 }
 
@@ -37,21 +51,23 @@ int run(int argc, char** argv) {
 int main(int argc, char** argv) {
     using namespace aniso;
     tool::installInterruptHandlers();
+    tool::Options options;  // options.progressFormat is set once the command line is parsed
+    const ProgressFormat& format = options.progressFormat;
     try {
-        return run(argc, argv);
+        return run(argc, argv, options);
     } catch (const UsageError& e) {
-        return fail(kExitUsage, e.what());
+        return fail(kExitUsage, e.what(), format);
     } catch (const InputError& e) {
-        return fail(kExitInput, e.what());
+        return fail(kExitInput, e.what(), format);
     } catch (const OutputError& e) {
-        return fail(kExitOutput, e.what());
+        return fail(kExitOutput, e.what(), format);
     } catch (const Interrupted& e) {
-        return fail(kExitInterrupted, e.what());
+        return fail(kExitInterrupted, e.what(), format);
     } catch (const MemoryLimitError& e) {
-        return fail(kExitOutput, e.what());
+        return fail(kExitOutput, e.what(), format);
     } catch (const std::bad_alloc&) {
-        return fail(kExitOutput, "out of memory: an allocation failed (std::bad_alloc)");
+        return fail(kExitOutput, "out of memory: an allocation failed (std::bad_alloc)", format);
     } catch (const std::exception& e) {
-        return fail(kExitFailure, e.what());
+        return fail(kExitFailure, e.what(), format);
     }
 }
