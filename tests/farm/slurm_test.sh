@@ -4,6 +4,9 @@
 #   2. frames 1-5 meshed, frame 6 (never simulated) fails with exit code 3, the check job
 #      fails and names frame 6; per-task logs; no temporary files left
 #   3. a mesh task cancelled while it runs, then re-run alone: byte-identical outputs
+#   4. requeue: a task whose mesher fails with exit 4 once is requeued by itself and succeeds
+#      (its log keeps both runs); one that always fails with 4 gives up after MESH_MAX_RETRIES;
+#      exit 3 (frame 6 above) and a cancelled task are never requeued
 # Exit 77 (ctest SKIP) when SLURM cannot be installed or started here.
 #   slurm_test.sh --sim EXE --mesher EXE --work DIR
 set -euo pipefail
@@ -30,6 +33,24 @@ rc=0; slurm_start "$work/slurm" || rc=$?
 # state ID -> "STATE EXIT" of a job or array task (e.g. 12_3), from scontrol (kept 300 s).
 state() { scontrol show job -o "$1" 2> /dev/null | head -1 |
           sed -E 's/.*JobState=([A-Z_]+).* ExitCode=([0-9]+):([0-9]+).*/\1 \2:\3/'; }
+# restarts ID -> how many times the job or array task was requeued.
+restarts() { scontrol show job -o "$1" 2> /dev/null | head -1 | sed -E 's/.* Restarts=([0-9]+).*/\1/'; }
+# wait_requeued SECONDS ID: until the task ends. A requeued task waits out the begin time SLURM
+# gives it (2 minutes); the test lets it start 2 s after its requeue instead (slurmd refuses to
+# launch a job again within the second its earlier run was killed: "Job credential revoked").
+wait_requeued() {
+  local limit=$((SECONDS + $1)) since=""
+  while [ -n "$(squeue -h -j "$2" 2> /dev/null)" ]; do
+    [ $SECONDS -lt $limit ] || { fail "job $2 still queued after the time limit"; squeue; return 1; }
+    if [ "$(squeue -h -j "$2" -o %r 2> /dev/null)" = "BeginTime" ]; then
+      [ -n "$since" ] || since=$SECONDS
+      [ $(( SECONDS - since )) -lt 2 ] || scontrol update JobId="$2" StartTime=now 2> /dev/null || true
+    else
+      since=""
+    fi
+    sleep 0.2
+  done
+}
 # wait_jobs SECONDS ID... : until none of the jobs is pending or running.
 wait_jobs() {
   local limit=$((SECONDS + $1)); shift
@@ -67,6 +88,8 @@ python3 "$check_py" cache/tiny.000[1-5].h5part > /dev/null && ok "caches pass h5
   || fail "frame 6 task: '$(state "${mesh_id}_6")', expected FAILED 3:0"
 grep -q "frame 6 exit 3 (input missing or invalid)" "logs/mesh_${mesh_id}_6.log" && ok "frame 6 log names the failure" \
   || { fail "frame 6 log"; show "logs/mesh_${mesh_id}_6.log"; }
+[ "$(restarts "${mesh_id}_6")" = 0 ] && grep -q "frame 6: not retried (exit 3" "logs/mesh_${mesh_id}_6.log" \
+  && ok "frame 6 (exit 3) not requeued" || fail "frame 6: $(restarts "${mesh_id}_6") restarts"
 [ ! -e mesh/tiny.0006.vdb ] && [ ! -e mesh/tiny.0006.obj ] || fail "frame 6 left outputs"
 [ "$(state "$check_id")" = "FAILED 1:0" ] && ok "check job failed (exit 1)" || fail "check job: $(state "$check_id")"
 grep -q "re-run them with --frames 6$" "logs/check_$check_id.log" && ok "check job lists frame 6 as missing" \
@@ -89,6 +112,8 @@ ks=$(state "${kill_id}_3")
 echo "cancelled task: $ks"; tail -3 "logs/kill_${kill_id}_3.log" || true
 case $ks in
   CANCELLED*) ok "task cancelled while running"
+              [ "$(restarts "${kill_id}_3")" = 0 ] && ok "cancelled task not requeued" \
+                || fail "cancelled task requeued $(restarts "${kill_id}_3") times"
               [ ! -e mesh/tiny.0003.vdb ] || fail "a cancelled task left mesh/tiny.0003.vdb" ;;
   COMPLETED*) echo "note: the task finished before the cancel arrived (nothing to check)" ;;
   *) fail "cancelled task in state $ks" ;;
@@ -102,6 +127,40 @@ wait_jobs 30 "$rerun_id" || exit 1
 [ "$(state "${rerun_id}_3")" = "COMPLETED 0:0" ] && ok "re-run task completed" || fail "re-run: $(state "${rerun_id}_3")"
 cmp ref/tiny.0003.vdb mesh/tiny.0003.vdb && cmp ref/tiny.0003.obj mesh/tiny.0003.obj \
   && ok "re-run outputs are byte-identical to the first run" || fail "re-run outputs differ"
+
+phase "requeue: a mesher that fails with exit 4 once, one that always does"
+# A stand-in mesher (the test's fault injection): exit 4, as for a full disk, while its marker
+# file is missing (and then creates it), else the real mesher.
+cat > flaky_mesher.sh <<EOF
+#!/usr/bin/env bash
+if [ ! -e "\$FLAKY_MARKER" ]; then
+  echo "flaky_mesher: injected output failure (exit 4)" >&2; : > "\$FLAKY_MARKER" 2> /dev/null; exit 4
+fi
+exec "$mesher" "\$@"
+EOF
+chmod +x flaky_mesher.sh
+rm -f once.marker
+once_id=$(FLAKY_MARKER=$PWD/once.marker VDB_ANISO_MESH=$PWD/flaky_mesher.sh sbatch --parsable --array=2 \
+            --output="logs/once_%A_%a.log" "$farm/slurm_mesh_array.sh" 'cache/tiny.$F4.h5part' --obj 'mesh_once/tiny.$F4.obj')
+# Always failing: the marker's folder does not exist, so the marker is never created.
+always_id=$(FLAKY_MARKER=$PWD/no/such/folder/marker VDB_ANISO_MESH=$PWD/flaky_mesher.sh MESH_MAX_RETRIES=1 \
+              sbatch --parsable --array=2 --output="logs/always_%A_%a.log" "$farm/slurm_mesh_array.sh" \
+              'cache/tiny.$F4.h5part' --obj 'mesh_always/tiny.$F4.obj')
+wait_requeued 60 "$once_id" && wait_requeued 60 "$always_id" || exit 1
+once_log=logs/once_${once_id}_2.log
+[ "$(state "${once_id}_2")" = "COMPLETED 0:0" ] && [ "$(restarts "${once_id}_2")" = 1 ] \
+  && ok "a task failing with exit 4 once was requeued once and completed" \
+  || { fail "flaky task: $(state "${once_id}_2"), $(restarts "${once_id}_2") restarts"; show "$once_log"; }
+grep -q "frame 2 exit 4 (output could not be written)" "$once_log" && grep -q "requeueing job ${once_id}_2 (retry 1 of 2)" "$once_log" \
+  && grep -q "frame 2 exit 0 (ok)" "$once_log" && [ "$(grep -c "slurm_mesh_array: frame 2  job" "$once_log")" -eq 2 ] \
+  && ok "the requeued task appended to its log: both runs in it" || { fail "requeued task's log"; show "$once_log"; }
+cmp mesh/tiny.0002.obj mesh_once/tiny.0002.obj && ok "the requeued task's output is byte-identical" \
+  || fail "the requeued task's output differs"
+always_log=logs/always_${always_id}_2.log
+[ "$(state "${always_id}_2")" = "FAILED 4:0" ] && [ "$(restarts "${always_id}_2")" = 1 ] \
+  && grep -q "giving up (MESH_MAX_RETRIES=1)" "$always_log" \
+  && ok "a task always failing with exit 4 gave up after MESH_MAX_RETRIES=1 requeue" \
+  || { fail "always-failing task: $(state "${always_id}_2"), $(restarts "${always_id}_2") restarts"; show "$always_log"; }
 
 phase "a failing sim: the mesh array is cancelled, the check job still runs and fails"
 printf '{"name": "broken"}\n' > broken_scene.json          # aniso_sph: missing keys, exit 3

@@ -30,6 +30,8 @@ usage: slurm_submit.sh --cache PATTERN --frames LIST [--scene SCENE.json | --no-
   --mesh-cpus N       CPUs per mesh task (default 4); --threads follows it
   --mesh-mem SIZE     memory per mesh task, e.g. 16G (default: the partition's default)
   --max-running N     at most N mesh tasks at a time (array throttle %N)
+  --max-retries N     requeues of a mesh task that failed with exit 4 or 5 (default 2; 0: none);
+                      exits 1-3 are never retried (slurm_mesh_array.sh)
   --frame-offset K    array task id = frame - K (task ids stop at MaxArraySize - 1)
   --partition P       partition for all jobs (default: the cluster's default)
   --time T            time limit per job, e.g. 2:00:00 (default: the partition's)
@@ -42,7 +44,7 @@ die() { echo "slurm_submit: error: $*" >&2; exit 2; }
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 scene="" cache="" frames="" sim_frames="" no_sim=0 sim_resume=0 sim_args="" sim_cpus=8 mesh_cpus=4
-mesh_mem="" max_running="" offset=0 partition="" time_limit="" name="" logs=logs
+mesh_mem="" max_running="" max_retries=2 offset=0 partition="" time_limit="" name="" logs=logs
 while [ $# -gt 0 ]; do
   case $1 in
     --scene) scene=${2:?}; shift ;;
@@ -56,6 +58,7 @@ while [ $# -gt 0 ]; do
     --mesh-cpus) mesh_cpus=${2:?}; shift ;;
     --mesh-mem) mesh_mem=${2:?}; shift ;;
     --max-running) max_running=${2:?}; shift ;;
+    --max-retries) max_retries=${2:?}; shift ;;
     --frame-offset) offset=${2:?}; shift ;;
     --partition) partition=${2:?}; shift ;;
     --time) time_limit=${2:?}; shift ;;
@@ -71,6 +74,7 @@ mesh_opts=("$@")
 
 [ -n "$cache" ] && [ -n "$frames" ] || usage
 [ $no_sim -eq 1 ] || [ -f "$scene" ] || die "scene '$scene' not found (--scene FILE, or --no-sim)"
+case $max_retries in ''|*[!0-9]*) die "--max-retries '$max_retries': must be a whole number >= 0" ;; esac
 [ ${#mesh_opts[@]} -gt 0 ] || die "no vdb_aniso_mesh options after --: give at least --vdb or --obj"
 command -v sbatch > /dev/null || die "sbatch not found: is this a SLURM submit host?"
 
@@ -137,7 +141,7 @@ if [ $no_sim -eq 0 ]; then
   sim_cmd=("$sim_exe" "$scene" --out "$cache" --frames "${sim_frames:-$frames}" --threads "$sim_cpus" -v)
   [ $sim_resume -eq 0 ] || sim_cmd+=(--resume)
   read -r -a extra <<< "$sim_args"
-  sim_cmd+=("${extra[@]}")
+  sim_cmd+=(${extra[@]+"${extra[@]}"})   # set -u on bash <= 4.3: "${a[@]}" of an empty a fails
   job_script "${sim_cmd[@]}"
   sim_id=$(submit --job-name "$name-sim" --cpus-per-task "$sim_cpus" --output "$logs/sim_%j.log")
   submitted+=("$sim_id")
@@ -145,9 +149,10 @@ if [ $no_sim -eq 0 ]; then
 fi
 
 mesh_args=(--job-name "$name-mesh" --array "$array" --cpus-per-task "$mesh_cpus"
-           --output "$logs/mesh_%A_%a.log" --export "ALL,VDB_ANISO_MESH=$mesh_exe,FRAME_OFFSET=$offset")
+           --output "$logs/mesh_%A_%a.log" --open-mode append --requeue
+           --export "ALL,VDB_ANISO_MESH=$mesh_exe,FRAME_OFFSET=$offset,MESH_MAX_RETRIES=$max_retries")
 [ -z "$mesh_mem" ] || mesh_args+=(--mem "$mesh_mem")
-mesh_id=$(submit "${sim_dep[@]}" "${mesh_args[@]}" "$here/slurm_mesh_array.sh" "$cache" "${mesh_opts[@]}")
+mesh_id=$(submit ${sim_dep[@]+"${sim_dep[@]}"} "${mesh_args[@]}" "$here/slurm_mesh_array.sh" "$cache" "${mesh_opts[@]}")
 submitted+=("$mesh_id")
 
 job_script python3 "$here/check_frames.py" --frames "$frames" "${outputs[@]}"
