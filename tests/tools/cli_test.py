@@ -27,7 +27,7 @@ OPTIONS = [
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
     "--max-voxels", "--memory-limit", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
     "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
-    "--progress-format",
+    "--progress-format", "--check",
 ]
 FRAME_FIELDS = [
     "frame", "input", "status", "particles", "dropped", "near_surface_particles", "active_voxels",
@@ -352,6 +352,11 @@ def test_progress_format(c):
     check(len(fails) == 1 and "--iso" in fails[0], f"usage error: {fails}")
     proc = c.run(*args, "--progress-format", "openjd", "--no-such-option", expect=2)
     check(proc.stderr.count("openjd_fail: ") == 1, "unknown option: no single openjd_fail line")
+    # --check: exit 2 with the reason for a usage error, 0 otherwise, and nothing read or written.
+    proc = c.run(*args, "--iso", "3", "--check", "--progress-format", "openjd", expect=2)
+    check("openjd_fail: --iso 3" in proc.stderr, "--check: no openjd_fail naming the usage error")
+    c.run("missing.$F4.h5part", "--frames", "1-3", "--obj", "checked/o.$F.obj", "--check", expect=0)
+    check(not os.path.exists(c.path("checked")), "--check created the output folder")
     proc = c.run(*args, "--progress-format", "json", expect=2)
     check("must be openjd, tractor or plain" in proc.stderr, "bad format: no message naming the choices")
 

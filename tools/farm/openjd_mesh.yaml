@@ -5,6 +5,9 @@
 #       -p CacheInput='cache/fluid.$F4.h5part' -p VdbOutput='mesh/fluid.$F4.vdb' -p Frames=1-240
 #   deadline bundle submit tools/farm   (a job bundle folder holding this file as template.yaml)
 # Relative PATH values given with -p are joined to the current folder; defaults to this folder.
+# Steps: CheckOptions (one task: vdb_aniso_mesh --check, so a usage error fails once, before
+# any frame) -> Mesh (one task per frame, each under TaskTimeout, reporting openjd_progress and
+# openjd_fail) -> CheckFrames. The task logic is openjd_mesh_task.sh in FarmTools.
 specificationVersion: jobtemplate-2023-09
 name: "vdb_aniso_mesh {{Param.Frames}}"
 description: One vdb_aniso_mesh task per frame (exit codes 3 input, 4 output, 5 interrupted), then a check.
@@ -43,14 +46,35 @@ parameterDefinitions:
     default: 0
     minValue: 0
     description: Threads per task; 0 - every core of the worker
+  - name: TaskTimeout
+    type: INT
+    default: 3600
+    minValue: 1
+    description: Seconds a Mesh task may run; then SIGTERM, SIGKILL 10 s later, and the task fails (a hung input)
   - name: FarmTools
     type: PATH
     objectType: DIRECTORY
     dataFlow: IN
     default: "."
-    description: Folder holding check_frames.py (default - this template's folder, tools/farm)
+    description: Folder holding openjd_mesh_task.sh and check_frames.py (default - this template's folder, tools/farm)
 steps:
+  - name: CheckOptions
+    script:
+      actions:
+        onRun:
+          command: bash
+          # Frame: the first of the range (the check reads no file; a pattern needs a frame).
+          args: ["{{Param.FarmTools}}/openjd_mesh_task.sh", "check", "{{Param.Mesher}}", "{{Param.CacheInput}}",
+                 "{{Param.VdbOutput}}", "{{Param.ObjOutput}}", "{{Param.Threads}}", "{{Task.Param.Frame}}",
+                 "{{Param.TaskTimeout}}", "{{Param.MeshArgs}}"]
+    parameterSpace:
+      taskParameterDefinitions:
+        - name: Frame
+          type: STRING
+          range: ["{{Param.Frames}}"]
   - name: Mesh
+    dependencies:
+      - dependsOn: CheckOptions
     parameterSpace:
       taskParameterDefinitions:
         - name: Frame
@@ -61,23 +85,12 @@ steps:
         onRun:
           command: bash
           # Values go in as arguments, never pasted into the script text (paths may hold quotes).
-          args: ["{{Task.File.Mesh}}", "{{Param.Mesher}}", "{{Param.CacheInput}}", "{{Param.VdbOutput}}",
-                 "{{Param.ObjOutput}}", "{{Param.Threads}}", "{{Task.Param.Frame}}", "{{Param.MeshArgs}}"]
+          args: ["{{Param.FarmTools}}/openjd_mesh_task.sh", "mesh", "{{Param.Mesher}}", "{{Param.CacheInput}}",
+                 "{{Param.VdbOutput}}", "{{Param.ObjOutput}}", "{{Param.Threads}}", "{{Task.Param.Frame}}",
+                 "{{Param.TaskTimeout}}", "{{Param.MeshArgs}}"]
           cancelation:
-            mode: NOTIFY_THEN_TERMINATE   # SIGTERM: the mesher stops cleanly, exit 5
-      embeddedFiles:
-        - name: Mesh
-          type: TEXT
-          data: |
-            set -euo pipefail
-            exe=$1 input=$2 vdb=$3 obj=$4 threads=$5 frame=$6
-            read -r -a more <<< "$7"
-            [ -n "$vdb$obj" ] || { echo "openjd_mesh: set VdbOutput or ObjOutput" >&2; exit 2; }
-            cmd=("$exe" "$input" --frame "$frame" --threads "$threads" "${more[@]}")
-            [ -z "$vdb" ] || cmd+=(--vdb "$vdb")
-            [ -z "$obj" ] || cmd+=(--obj "$obj")
-            echo "openjd_mesh: frame $frame on $(hostname): ${cmd[*]}"
-            exec "${cmd[@]}"
+            mode: NOTIFY_THEN_TERMINATE   # SIGTERM: the mesher stops cleanly (exit 5), SIGKILL 30 s later
+            notifyPeriodInSeconds: 30
   - name: CheckFrames
     dependencies:
       - dependsOn: Mesh
@@ -94,4 +107,4 @@ steps:
             set -euo pipefail
             outputs=()
             for o in "$3" "$4"; do [ -z "$o" ] || outputs+=("$o"); done
-            exec python3 "$1/check_frames.py" --frames "$2" "${outputs[@]}"
+            exec python3 "$1/check_frames.py" --frames "$2" ${outputs[@]+"${outputs[@]}"}

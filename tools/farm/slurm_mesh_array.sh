@@ -70,6 +70,7 @@ fi
 # retry_or_give_up RC: requeues this array task unless it was retried MESH_MAX_RETRIES times.
 retry_or_give_up() {
   local restarts=${SLURM_RESTART_COUNT:-0} max=${MESH_MAX_RETRIES:-2}
+  case $max in ''|*[!0-9]*) echo "slurm_mesh_array: MESH_MAX_RETRIES='$max' is not a whole number: no retry"; max=0 ;; esac
   local id=${SLURM_ARRAY_JOB_ID:-}_${SLURM_ARRAY_TASK_ID:-}
   [ -n "${SLURM_ARRAY_JOB_ID:-}" ] || id=${SLURM_JOB_ID:-}
   if [ -z "$id" ] || [ "$id" = "_" ]; then
@@ -88,7 +89,7 @@ rc=0
 # scancel / time limit / preemption signal every process of the task: the mesher stops and
 # exits 5; bash runs this trap after it returned, so the last line below is still written.
 trap 'echo "slurm_mesh_array: SIGTERM (scancel, time limit or preemption)" >&2' TERM
-"${step[@]+"${step[@]}"}" "$exe" "${args[@]}" --frame "$frame" || rc=$?
+${step[@]+"${step[@]}"} "$exe" "${args[@]}" --frame "$frame" || rc=$?
 case $rc in
   0) what="ok" ;; 1) what="internal error" ;; 2) what="bad command line or settings" ;;
   3) what="input missing or invalid" ;; 4) what="output could not be written" ;;

@@ -218,6 +218,9 @@ void addRunOptions(CLI::App& app, Options& o) {
            "Also print farm progress lines on stderr, even with -q: openjd (openjd_progress: P, and "
            "openjd_fail: REASON on failure), tractor (TR_PROGRESS NN%) or plain (none). Default: plain.")
         ->type_name("FORMAT");
+    app.add_flag("--check", o.checkOnly,
+                 "Check the command line (settings, frames, output paths) and exit: 0, or 2 for a usage error. "
+                 "Reads and writes nothing (a farm job's first task).");
     app.add_flag("--skip-existing,--no-clobber", o.skipExisting,
                  "Skip a frame whose every requested output exists and is complete (a truncated or unreadable file is redone).");
     app.add_flag("--continue-on-error", o.continueOnError,

@@ -26,6 +26,7 @@ struct Options {
     bool quiet = false;
     ProgressFormat progressFormat = ProgressFormat::Plain;  ///< --progress-format
     bool skipExisting = false;
+    bool checkOnly = false;  ///< --check: check the command line, read and write nothing
     bool continueOnError = false;
     bool dropInvalid = false;
     int threads = 0;  ///< 0: every core

@@ -32,6 +32,10 @@ int run(int argc, char** argv, aniso::tool::Options& options) {
         if (*exitNow != kExitOk) tool::reportFailure(format, "bad command line (see the error above)");
         return *exitNow;
     }
+    if (options.checkOnly) {
+        if (!options.quiet) std::cerr << "vdb_aniso_mesh: the command line is valid\n";
+        return kExitOk;
+    }
     std::unique_ptr<tbb::global_control> threads;
     if (options.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
