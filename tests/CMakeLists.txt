@@ -28,3 +28,6 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME repo.self_contained
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/self_contained.py ${PROJECT_SOURCE_DIR})
 endif()
+# Every shell script passes shellcheck at severity warning (issue 16); SKIP without shellcheck.
+add_test(NAME repo.shellcheck COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shellcheck.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(repo.shellcheck PROPERTIES SKIP_RETURN_CODE 77)

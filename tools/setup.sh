@@ -17,6 +17,7 @@ APT_PACKAGES=(
   libcli11-dev libgtest-dev libbenchmark-dev
   python3 python3-pip
   slurm-wlm slurm-client                                   # the farm test's one-node cluster
+  shellcheck                                               # test repo.shellcheck: every *.sh
 )
 missing=()
 for p in "${APT_PACKAGES[@]}"; do

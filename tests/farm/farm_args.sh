@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Sourced by the farm tests (openjd_test.sh, slurm_test.sh): parse_farm_args "$@" reads
 # --sim EXE --mesher EXE --work DIR into $sim, $mesher (absolute, executable) and $work
 # (absolute); bad or missing options print the usage and exit 2.

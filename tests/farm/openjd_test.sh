@@ -10,6 +10,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 template=$(cd "$here/../../tools/farm" && pwd)/openjd_mesh.yaml
+# shellcheck source=farm_args.sh
 . "$here/farm_args.sh"
 parse_farm_args "$@"
 

@@ -13,6 +13,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 farm=$(cd "$here/../../tools/farm" && pwd)
 check_py=$(cd "$here/../../tools" && pwd)/h5part_check.py
+# shellcheck source=farm_args.sh
 . "$here/farm_args.sh"
 parse_farm_args "$@"
 
