@@ -196,7 +196,7 @@ class DeadlineAndTractor(unittest.TestCase):
         cmds = [line[4:].split("\x1f") for line in out.splitlines() if line.startswith("CMD ")]
         self.assertEqual(len(cmds), 7)                                  # sim, 5 frames, check
         self.assertEqual(cmds[3], ["/opt/aniso/bin/vdb_aniso_mesh", self.SHOT + "/cache/fluid.$F4.h5part",
-                                   *self.MESH[1:], "--frame", "3"])
+                                   *self.MESH[1:], "--progress-format", "tractor", "--frame", "3"])
         self.assertEqual(cmds[-1][1:4], ["/opt/aniso/tools/farm/check_frames.py", "--frames", "1-5"])
 
 

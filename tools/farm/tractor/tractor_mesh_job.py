@@ -8,6 +8,7 @@ Task tree (Tractor runs a task's subtasks before its own command):
     Task "frames" -serialsubtasks   sim first, then the frame tasks in parallel
       Task "sim"                  aniso_sph SCENE --out CACHE --frames LIST
       Task "mesh"                 subtasks: Task "frame N" per frame, vdb_aniso_mesh ... --frame N
+                                  (--progress-format tractor: TR_PROGRESS NN% lines for the blade)
 A failed frame stays red with its log and exit code (3 input, 4 output, 5 interrupted: retry);
 "check" then does not run until the frame is retried successfully.
 
@@ -40,7 +41,7 @@ def build(a, mesh_args):
     outputs = [mesh_args[i + 1] for i, v in enumerate(mesh_args[:-1]) if v in ("--vdb", "--obj")]
     sim = cmd([a.aniso_sph, a.scene, "--out", a.cache, "--frames", a.sim_frames or a.frames, "-v"],
               a.service, f" -atleast {a.sim_slots}")
-    tasks = "\n".join(f"        Task {{frame {f}}} -cmds {{ {cmd([a.vdb_aniso_mesh, a.cache, *mesh_args, '--frame', str(f)], a.service)} }}"
+    tasks = "\n".join(f"        Task {{frame {f}}} -cmds {{ {cmd([a.vdb_aniso_mesh, a.cache, *mesh_args, '--progress-format', 'tractor', '--frame', str(f)], a.service)} }}"
                       for f in frames)
     check = cmd([a.python, os.path.join(a.farm_tools, "check_frames.py"), "--frames", a.frames, *outputs], a.service)
     return f"""##AlfredToDo 3.0
