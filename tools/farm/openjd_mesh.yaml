@@ -50,7 +50,7 @@ parameterDefinitions:
     type: INT
     default: 3600
     minValue: 1
-    description: Seconds a Mesh task may run; then SIGTERM, SIGKILL 10 s later, and the task fails (a hung input)
+    description: Seconds a Mesh task may run; then SIGTERM, SIGKILL 10 s later, and the task fails (a hung input or output)
   - name: FarmTools
     type: PATH
     objectType: DIRECTORY
@@ -63,7 +63,7 @@ steps:
       actions:
         onRun:
           command: bash
-          # Frame: the first of the range (the check reads no file; a pattern needs a frame).
+          # Frame: the whole range (OpenJD syntax): --check checks the paths of every frame, reads no file.
           args: ["{{Param.FarmTools}}/openjd_mesh_task.sh", "check", "{{Param.Mesher}}", "{{Param.CacheInput}}",
                  "{{Param.VdbOutput}}", "{{Param.ObjOutput}}", "{{Param.Threads}}", "{{Task.Param.Frame}}",
                  "{{Param.TaskTimeout}}", "{{Param.MeshArgs}}"]
