@@ -6,7 +6,7 @@ raw, -l 2.0 -t 0.6 at cube size 0.5 r) against `vdb_aniso_mesh --method wang --o
 files in the same invocation (median of --runs wall times, ratio to splashsurf).
 
   tools/mesh_bench/record.py [--build build] [--runs 3] [--out bench/mesh_bench.md]
-      [--frame fc/fluid_cube.0008.h5part:0.01 ...]
+      [--frame fc/fluid_cube.0008.h5part:0.01 ...] [--peers-only]
 """
 import argparse
 import json
@@ -78,13 +78,15 @@ def main():
     p.add_argument("--frame", action="append", default=[], metavar="FILE:RADIUS",
                    help="another frame for the splashsurf table (an .h5part is converted to .xyz for it), "
                         "e.g. fc/fluid_cube.0008.h5part:0.01")
+    p.add_argument("--peers-only", action="store_true",
+                   help="only the whole-process table against splashsurf (no mesh_bench sections)")
     a = p.parse_args()
     bench = os.path.join(a.build, "tools", "mesh_bench", "mesh_bench")
     mesher = os.path.join(a.build, "tools", "vdb_aniso_mesh", "vdb_aniso_mesh")
     hilbert = os.path.join(EXTERNAL, "hilbert_46843_particles.bgeo")
     runs = str(a.runs)
     command = " ".join(["tools/mesh_bench/record.py"] + sys.argv[1:])
-    parts = [f"# Mesher speed\n\n`{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+    parts = [f"# Mesher speed{' and memory against splashsurf' if a.peers_only else ''}\n\n`{command}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{machine_line()} before the run.\n"
              "Times are wall seconds, median of the runs; ratios are against the first row, measured in the same invocation.\n"]
     sections = [
@@ -96,7 +98,7 @@ def main():
         ("hilbert_46843_particles.bgeo (SPlisHSPlasH frame, r = 0.025), mesh only",
          [bench, "--frame", hilbert, "--runs", runs, "--no-level-set"]),
     ]
-    for title, cmd in sections:
+    for title, cmd in [] if a.peers_only else sections:
         print(f"record: {title}", file=sys.stderr)
         out = sh(cmd)
         table = "\n".join(l for l in out.splitlines() if l.startswith("|") or l.startswith("peak"))

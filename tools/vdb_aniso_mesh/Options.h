@@ -1,6 +1,8 @@
 // Command line of vdb_aniso_mesh: what to read, what to write, and the surfacing settings.
 #pragma once
 
+#include "ProgressFormat.h"
+
 #include "surface/SurfaceSettings.h"
 #include "vdb/VdbWriter.h"
 
@@ -22,7 +24,9 @@ struct Options {
     VdbCompression vdbCompression = VdbCompression::Blosc;  ///< --vdb-compression
     bool verbose = false;
     bool quiet = false;
+    ProgressFormat progressFormat = ProgressFormat::Plain;  ///< --progress-format
     bool skipExisting = false;
+    bool checkOnly = false;  ///< --check: check the command line, read and write nothing
     bool continueOnError = false;
     bool dropInvalid = false;
     int threads = 0;  ///< 0: every core
