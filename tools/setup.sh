@@ -31,12 +31,14 @@ fi
 
 # Python for the bench, plot and check scripts: h5py, numpy, matplotlib for the python3 on PATH.
 # openjd-cli: the Open Job Description runner the farm test validates and runs the template with;
-# pysplashsurf: splashsurf, the peer of the accuracy benchmark.
-if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null || ! command -v openjd > /dev/null \
+# pysplashsurf: splashsurf, the peer of the accuracy benchmark; usd-core: Pixar's USD for
+# tools/usd/usd_sequence.py and the USD tests.
+PIP_PACKAGES=(h5py numpy matplotlib openjd-cli pysplashsurf usd-core)
+if ! python3 -c "import h5py, numpy, matplotlib, pxr.Usd" 2>/dev/null || ! command -v openjd > /dev/null \
    || ! command -v pysplashsurf > /dev/null; then
-  echo "setup: installing h5py numpy matplotlib openjd-cli pysplashsurf for $(command -v python3)"
-  python3 -m pip install --quiet h5py numpy matplotlib openjd-cli pysplashsurf 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib openjd-cli pysplashsurf
+  echo "setup: installing ${PIP_PACKAGES[*]} for $(command -v python3)"
+  python3 -m pip install --quiet "${PIP_PACKAGES[@]}" 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages "${PIP_PACKAGES[@]}"
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release > "$BUILD_DIR.configure.log" 2>&1 \

@@ -10,7 +10,8 @@ add_library(aniso_surface STATIC
   FieldSplats.cc
   MeshSmoothing.cc
   ObjWriter.cc
-  PlyWriter.cc)
+  PlyWriter.cc
+  UsdaWriter.cc)
 target_link_libraries(aniso_surface PUBLIC aniso_core aniso_cache)
 
 # The inner loops of the statistics stage also in AVX2 (surface/SumsKernel.h), chosen at run

@@ -7,5 +7,6 @@ add_library(aniso_vdb STATIC
   ZhuBridson.cc
   SurfacePipeline.cc
   VdbWriter.cc
+  DensityFog.cc
   VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)

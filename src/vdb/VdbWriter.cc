@@ -1,5 +1,6 @@
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
+#include "vdb/DensityFog.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
 #include "vdb/ParallelBuffersGrid.h"
@@ -123,6 +124,30 @@ bool vdbMatchesItsUuid(const std::string& path) {
            _internal::contentUuid(bytes) == std::string(bytes.data() + _internal::kUuidOffset, _internal::kUuidLength);
 }
 
+namespace _internal {
+
+/// The grids of the file, in vdbGrids' order: surface, density (the fog mapping, withDensity), v.
+openvdb::GridPtrVec gridsToWrite(const SurfaceResult& result, const VdbWriteOptions& options) {
+    openvdb::GridPtrVec grids;
+    if (!result.grids) return grids;
+    if (result.grids->surface) grids.push_back(result.grids->surface);
+    if (options.withDensity && result.grids->density)
+        grids.push_back(densityFog(*result.grids->density, options.densityIso));
+    if (result.grids->velocity) grids.push_back(result.grids->velocity);
+    return grids;
+}
+
+}  // namespace _internal
+
+std::vector<VdbGridInfo> vdbGrids(const SurfaceResult& result, const VdbWriteOptions& options) {
+    std::vector<VdbGridInfo> out;
+    if (!result.grids) return out;
+    if (result.grids->surface) out.push_back({"surface", "float", "level set"});
+    if (options.withDensity && result.grids->density) out.push_back({"density", "float", "fog volume"});
+    if (result.grids->velocity) out.push_back({"v", "vec3s", ""});
+    return out;
+}
+
 void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWriteOptions& options) {
     if (result.grids && result.grids->density && !result.grids->surface)
         throw std::logic_error(path + ": writeVdb needs the level set: reconstruct with buildLevelSet");
@@ -133,17 +158,15 @@ void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWri
     // not the caller's grids'.
     openvdb::GridPtrVec grids;
     auto add = [&](const auto& grid) {
-        if (!grid) return;
-        using GridT = typename std::decay_t<decltype(grid)>::element_type;
+        using GridT = typename std::decay_t<decltype(*grid)>;
         auto copy = std::make_shared<_internal::ParallelBuffersGrid<GridT>>(*grid);
         for (const auto& [name, value] : options.metadata) _internal::insertMetadata(*copy, name, value);
         copy->setSaveFloatAsHalf(options.halfFloat);
         grids.push_back(copy);
     };
-    if (result.grids) {
-        add(result.grids->surface);
-        if (options.withDensity) add(result.grids->density);
-        add(result.grids->velocity);
+    for (const openvdb::GridBase::Ptr& grid : _internal::gridsToWrite(result, options)) {
+        if (const auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) add(f);
+        else add(openvdb::gridPtrCast<openvdb::Vec3SGrid>(grid));
     }
     std::vector<char> bytes;
     try {

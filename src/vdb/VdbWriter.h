@@ -23,7 +23,10 @@ enum class VdbCompression {
 using VdbMetadataValue = std::variant<std::string, double, std::int64_t>;
 
 struct VdbWriteOptions {
-    bool withDensity = false;  ///< also write the colour field `density` (GRID_FOG_VOLUME)
+    /// Also write `density`, the colour field as a fog volume in [0, 1] (vdb/DensityFog.h:
+    /// clamp(phi / (2 densityIso), 0, 1), 0.5 on the surface), GRID_FOG_VOLUME.
+    bool withDensity = false;
+    double densityIso = 0.5;  ///< the iso value c of the colour field, in (0, 1): density 0.5 there
     /// Store float values as IEEE half (Houdini's "Save to 16-bit"): relative error <= 2^-11
     /// (a level set of half width 3 voxels keeps its zero within 0.0015 voxel).
     bool halfFloat = false;
@@ -33,8 +36,18 @@ struct VdbWriteOptions {
     std::vector<std::pair<std::string, VdbMetadataValue>> metadata;
 };
 
+/// One grid of the file, as other formats (USD's UsdVolOpenVDBAsset) name it.
+struct VdbGridInfo {
+    std::string name;       ///< "surface", "density", "v"
+    std::string valueType;  ///< "float" or "vec3s" (OpenVDB's type names)
+    std::string gridClass;  ///< "level set", "fog volume", or "" (none)
+};
+
+/// The grids writeVdb(result, path, options) writes, in the file's order.
+std::vector<VdbGridInfo> vdbGrids(const SurfaceResult& result, const VdbWriteOptions& options);
+
 /// Writes the grids: `surface` (narrow-band SDF, GRID_LEVEL_SET, negative inside), with
-/// options.withDensity `density` (the colour field, GRID_FOG_VOLUME), and `v` (Vec3f velocity
+/// options.withDensity `density` (the colour field as a fog volume in [0, 1]), and `v` (Vec3f velocity
 /// on the surface's band, world units per second) when the particles had velocities. Built in
 /// memory, then written atomically (AtomicFile). Throws OutputError.
 void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWriteOptions& options);

@@ -5,6 +5,7 @@ add_executable(vdb_aniso_mesh
   FrameLoop.cc
   OutputCheck.cc
   StatsJson.cc
+  UsdOutput.cc
   Interrupt.cc
   ../common/MemoryLimit.cc)
 # aniso_formats is named too: the readers are used here directly (readParticleFile).

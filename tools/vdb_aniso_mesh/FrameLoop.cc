@@ -3,6 +3,7 @@
 #include "Interrupt.h"
 #include "OutputCheck.h"
 #include "StatsJson.h"
+#include "UsdOutput.h"
 
 #include "cache/AtomicFile.h"
 #include "cache/FramePattern.h"
@@ -12,6 +13,7 @@
 #include "core/ResourceUsage.h"
 #include "formats/ParticleFileReader.h"
 #include "surface/Mesh.h"
+#include "surface/UsdaWriter.h"
 #include "vdb/SurfacePipeline.h"
 
 #include <chrono>
@@ -98,7 +100,7 @@ void checkMeshPrecision(const ParticleFrame& frame, double radius, const std::st
 }
 
 struct FramePaths {
-    std::string input, vdb, obj, ply;
+    std::string input, vdb, obj, ply, usd;
 };
 
 bool nonEmptyFile(const std::string& path) {
@@ -106,7 +108,7 @@ bool nonEmptyFile(const std::string& path) {
     return fs::is_regular_file(path, ec) && fs::file_size(path, ec) > 0 && !ec;
 }
 
-enum class OutputKind { Vdb, Obj, Ply };
+enum class OutputKind { Vdb, Obj, Ply, Usd };
 
 /// --skip-existing: only an output that exists and is complete counts as done.
 bool completeOutput(const std::string& path, OutputKind kind) {
@@ -115,6 +117,7 @@ bool completeOutput(const std::string& path, OutputKind kind) {
         case OutputKind::Vdb: return completeVdb(path);
         case OutputKind::Obj: return completeObj(path);
         case OutputKind::Ply: return completePly(path);
+        case OutputKind::Usd: return completeUsda(path);
     }
     return false;
 }
@@ -138,7 +141,7 @@ private:
     ParticleFrame read(FrameRecord& record, const FramePaths& paths);
     ResolvedSettings resolve(const ParticleFrame& frame);
     void write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result,
-               const ResolvedSettings& settings);
+               const ResolvedSettings& settings, double framesPerSecond);
     void checkInterrupt() const {
         if (interruptRequested()) throw Interrupted("interrupted by signal " + std::to_string(interruptSignal()));
     }
@@ -176,9 +179,10 @@ void FrameRunner::prepareFolderOf(const std::string& path) {
 }
 
 FramePaths FrameRunner::pathsOf(const std::optional<std::int64_t>& frame) const {
-    if (!frame) return {mOptions.input, mOptions.vdbPath, mOptions.objPath, mOptions.plyPath};
+    if (!frame) return {mOptions.input, mOptions.vdbPath, mOptions.objPath, mOptions.plyPath, mOptions.usdPath};
     return {expandFramePattern(mOptions.input, *frame), expandFramePattern(mOptions.vdbPath, *frame),
-            expandFramePattern(mOptions.objPath, *frame), expandFramePattern(mOptions.plyPath, *frame)};
+            expandFramePattern(mOptions.objPath, *frame), expandFramePattern(mOptions.plyPath, *frame),
+            expandFramePattern(mOptions.usdPath, *frame)};
 }
 
 ParticleFrame FrameRunner::read(FrameRecord& record, const FramePaths& paths) {
@@ -198,7 +202,7 @@ ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
     if (borrowed) cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
     ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius, frame.particle_radius_stored);
     resolved.buildLevelSet = !mOptions.vdbPath.empty();  // only the .vdb holds the level set
-    resolved.buildVelocities = !mOptions.vdbPath.empty() || !mOptions.plyPath.empty();  // OBJ has no v
+    resolved.buildVelocities = !mOptions.vdbPath.empty() || !mOptions.plyPath.empty() || !mOptions.usdPath.empty();  // OBJ has no v
     if (borrowed) return resolved;
     mLastRadius = resolved.particleRadius;
     if (!mReport.resolved) mReport.resolved = resolved;
@@ -206,12 +210,13 @@ ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
 }
 
 void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result,
-                        const ResolvedSettings& settings) {
+                        const ResolvedSettings& settings, double framesPerSecond) {
+    VdbWriteOptions o;
+    o.withDensity = mOptions.density;
+    o.densityIso = settings.isoValue;
     if (!paths.vdb.empty()) {
         auto scope = record.timer.scope("write vdb");
         prepareFolderOf(paths.vdb);
-        VdbWriteOptions o;
-        o.withDensity = mOptions.density;
         o.halfFloat = mOptions.vdbHalf;
         o.compression = mOptions.vdbCompression;
         o.metadata = {{"creator", std::string("vdb_aniso_mesh " ANISO_VERSION)},
@@ -233,6 +238,13 @@ void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const Surf
         prepareFolderOf(paths.ply);
         writePly(result.mesh, paths.ply, kMaxPlyVertexErrorInRadii * record.particleRadius);
     }
+    if (!paths.usd.empty()) {
+        auto scope = record.timer.scope("write usd");
+        prepareFolderOf(paths.usd);
+        UsdOutput usd{paths.usd, paths.vdb, std::nullopt, framesPerSecond, mOptions.usdMetersPerUnit, mOptions.usdUpAxis};
+        if (record.frame) usd.timeCode = double(*record.frame);
+        writeFrameUsd(result, o, usd);
+    }
 }
 
 void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
@@ -244,7 +256,7 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.particles = frame.size();
     const ResolvedSettings settings = resolve(frame);
     checkPositionPrecision(frame, settings.particleRadius, paths.input);  // float32 far from the origin
-    if (!paths.obj.empty() || !paths.ply.empty())  // mesh vertices: float32 relative to a local origin
+    if (!paths.obj.empty() || !paths.ply.empty() || !paths.usd.empty())  // mesh vertices: float32 relative to a local origin
         checkMeshPrecision(frame, settings.particleRadius, paths.input);
     record.particleRadius = settings.particleRadius;
     record.voxelSize = settings.voxelSize;
@@ -271,7 +283,7 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.triangles = result.mesh.triangles.size();
     checkInterrupt();
 
-    write(record, paths, result, settings);
+    write(record, paths, result, settings, frame.fps);
 }
 
 void FrameRunner::reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const {
@@ -351,7 +363,8 @@ int FrameRunner::run() {
         const auto frameStart = Clock::now();
         if (mOptions.skipExisting && (paths.vdb.empty() || completeOutput(paths.vdb, OutputKind::Vdb)) &&
             (paths.obj.empty() || completeOutput(paths.obj, OutputKind::Obj)) &&
-            (paths.ply.empty() || completeOutput(paths.ply, OutputKind::Ply))) {
+            (paths.ply.empty() || completeOutput(paths.ply, OutputKind::Ply)) &&
+            (paths.usd.empty() || completeOutput(paths.usd, OutputKind::Usd))) {
             record.status = FrameStatus::Skipped;
         } else {
             try {

@@ -34,7 +34,7 @@ Lengths (--radius, --voxel-size, --kernel-radius, --neighbour-radius) are in wor
 written with a trailing 'r' ("0.5r"). r is --radius if given, else the cache's
 particle_radius attribute; without either, the run stops with exit code 2.
 
-Frame patterns (in INPUT, --vdb, --obj, --ply, --stats): $F (not padded), $F4 (zero-padded to
+Frame patterns (in INPUT, --vdb, --obj, --ply, --usd, --stats): $F (not padded), $F4 (zero-padded to
 4 digits, $F2..$F9), #### (one digit per '#'), %04d or %d. Quote them in the shell.
 Frames: --frames 1-240, 1-240x2 (every 2nd), 1-10,20,30-40; --frame N for one frame (one
 farm task). INPUT without a pattern and --frame N: frame N of a multi-step file (by its
@@ -66,7 +66,7 @@ Examples:
 
 /// Option values CLI11 stores as text; converted and checked after parsing.
 struct RawOptions {
-    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression;
+    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression, usdUpAxis;
     std::int64_t frame = 0;
 };
 
@@ -97,7 +97,22 @@ void addInputOutputOptions(CLI::App& app, Options& o, RawOptions& raw) {
                    "Write the mesh as binary PLY (x y z, nx ny nz, and vx vy vz in world units per second\n"
                    "when the cache has velocities: per-vertex motion blur).")
         ->type_name("PATH");
-    app.add_flag("--density", o.density, "Also write the colour field as the fog grid 'density' (needs --vdb).")
+    auto* usd = app.add_option("--usd", o.usdPath,
+                               "Write the frame as a USD stage (.usda text): a UsdGeomMesh (points, normals, and\n"
+                               "velocities in world units per second when the cache has velocities) and, with --vdb,\n"
+                               "a UsdVolVolume whose OpenVDBAsset fields reference the .vdb's grids. Numbered frames\n"
+                               "are time samples at the frame number: tools/usd/usd_sequence.py makes one stage of them.")
+                    ->type_name("PATH");
+    app.add_option("--usd-meters-per-unit", o.usdMetersPerUnit,
+                   "The USD stage's metersPerUnit: metres per world unit, > 0." + defaultText("1 (metres, as in our scenes)"))
+        ->type_name("M")
+        ->needs(usd);
+    app.add_option("--usd-up-axis", raw.usdUpAxis, "The USD stage's upAxis." + defaultText("Y (our scenes' gravity is -y)"))
+        ->type_name("Y|Z")
+        ->needs(usd);
+    app.add_flag("--density", o.density,
+                 "Also write the colour field phi as the fog grid 'density' in [0, 1]:\n"
+                 "clamp(phi / (2 iso), 0, 1), 0.5 on the surface (needs --vdb).")
         ->needs(vdb);
     app.add_flag("--half", o.vdbHalf,
                  "Store the .vdb's float values as 16-bit halves (Houdini's \"Save to 16-bit\"): relative error\n"
@@ -247,6 +262,11 @@ void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     else if (raw.vdbCompression == "none") o.vdbCompression = VdbCompression::None;
     else if (!raw.vdbCompression.empty())
         throw UsageError("--vdb-compression " + raw.vdbCompression + ": must be blosc, zip or none");
+    if (raw.usdUpAxis == "Y" || raw.usdUpAxis == "y") o.usdUpAxis = 'Y';
+    else if (raw.usdUpAxis == "Z" || raw.usdUpAxis == "z") o.usdUpAxis = 'Z';
+    else if (!raw.usdUpAxis.empty()) throw UsageError("--usd-up-axis " + raw.usdUpAxis + ": must be Y or Z");
+    if (!(o.usdMetersPerUnit > 0) || !std::isfinite(o.usdMetersPerUnit))
+        throw UsageError("--usd-meters-per-unit " + formatNumber(o.usdMetersPerUnit) + ": must be > 0");
     s.voxelSize = parseLengthOption("--voxel-size", raw.voxelSize, s.voxelSize);
     s.kernelRadius = parseLengthOption("--kernel-radius", raw.kernelRadius, s.kernelRadius);
     s.neighbourRadius = parseLengthOption("--neighbour-radius", raw.neighbourRadius, s.neighbourRadius);
@@ -290,12 +310,13 @@ void checkPattern(const char* what, const std::string& path, const Options& o) {
 
 void checkPaths(const Options& o) {
     if (o.input.empty()) throw UsageError("no INPUT given (run with --help for the usage)");
-    if (o.vdbPath.empty() && o.objPath.empty() && o.plyPath.empty())
-        throw UsageError("no output given: use --vdb PATH, --obj PATH and/or --ply PATH");
+    if (o.vdbPath.empty() && o.objPath.empty() && o.plyPath.empty() && o.usdPath.empty())
+        throw UsageError("no output given: use --vdb PATH, --obj PATH, --ply PATH and/or --usd PATH");
     checkPattern("INPUT", o.input, o);
     checkPattern("--vdb", o.vdbPath, o);
     checkPattern("--obj", o.objPath, o);
     checkPattern("--ply", o.plyPath, o);
+    checkPattern("--usd", o.usdPath, o);
     checkPattern("--stats", o.statsPath, o);
     if (hasFramePattern(o.statsPath) && o.frames.size() > 1)
         throw UsageError("--stats " + o.statsPath + ": a frame pattern here needs a single --frame");
@@ -306,14 +327,19 @@ void checkPaths(const Options& o) {
         const std::string vdb = expandFramePattern(o.vdbPath, f);
         const std::string obj = expandFramePattern(o.objPath, f);
         const std::string ply = expandFramePattern(o.plyPath, f);
+        const std::string usd = expandFramePattern(o.usdPath, f);
         const std::string stats = expandFramePattern(o.statsPath, f);
-        for (const auto& [option, out] : {std::pair{"--vdb", vdb}, {"--obj", obj}, {"--ply", ply}, {"--stats", stats}})
+        for (const auto& [option, out] :
+             {std::pair{"--vdb", vdb}, {"--obj", obj}, {"--ply", ply}, {"--usd", usd}, {"--stats", stats}})
             if (!out.empty() && samePath(in, out))
                 throw UsageError(std::string(option) + " " + out + ": is the input file; refusing to overwrite it");
         if (!vdb.empty() && !obj.empty() && samePath(vdb, obj))
             throw UsageError("--vdb and --obj are the same file: " + vdb);
         if (!ply.empty() && ((!vdb.empty() && samePath(ply, vdb)) || (!obj.empty() && samePath(ply, obj))))
             throw UsageError("--ply " + ply + ": is also another output");
+        if (!usd.empty() && ((!vdb.empty() && samePath(usd, vdb)) || (!obj.empty() && samePath(usd, obj)) ||
+                             (!ply.empty() && samePath(usd, ply))))
+            throw UsageError("--usd " + usd + ": is also another output");
     }
 }
 

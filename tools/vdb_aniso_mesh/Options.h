@@ -16,6 +16,9 @@ struct Options {
     std::string vdbPath;  ///< empty: no .vdb output
     std::string objPath;  ///< empty: no .obj output
     std::string plyPath;  ///< empty: no .ply output (binary, with per-vertex velocity)
+    std::string usdPath;  ///< empty: no .usda output (UsdGeomMesh, and UsdVolVolume with --vdb)
+    double usdMetersPerUnit = 1;  ///< --usd-meters-per-unit: the stage's metersPerUnit
+    char usdUpAxis = 'Y';         ///< --usd-up-axis: Y or Z
     std::string statsPath;
     bool density = false;
     bool vdbHalf = false;                                   ///< --half: 16-bit floats in the .vdb
