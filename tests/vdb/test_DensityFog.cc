@@ -42,8 +42,9 @@ openvdb::FloatGrid::Ptr readDensity(const std::string& path) {
 }
 }  // namespace
 
-// Written by writeVdb: every value (active voxels and tiles) in [0, 1], 1 inside, 0 away, the mesh
-// (the colour field's iso surface) at 0.5, and where phi < 2c the raw field recovered as 2 c density.
+// Written by writeVdb: every value (active voxels and tiles) in [0, 1], ~1 inside, 0 away, the
+// 0.5 iso surface exactly phi's c (voxel by voxel), the mesh at 0.5, and where phi < 2c the raw
+// field recovered as 2 c density.
 // The old grid stored phi itself: values to ~1.7 on this sphere, and c (0.3 for wang) on the surface.
 TEST_F(DensityFog, SphereIsFogInUnitRangeWithSurfaceAtHalf) {
     for (SurfaceMethod m : {SurfaceMethod::Isotropic, SurfaceMethod::YuTurk, SurfaceMethod::Wang}) {
@@ -61,6 +62,7 @@ TEST_F(DensityFog, SphereIsFogInUnitRangeWithSurfaceAtHalf) {
 
         float lo = 1, hi = 0, rawMax = 0;
         double worstRecovery = 0;
+        std::size_t sidesDiffer = 0;  // voxels where density vs 0.5 and phi vs c disagree
         const openvdb::FloatGrid& phi = *res.grids->density;
         for (auto it = density->cbeginValueAll(); it; ++it) {
             lo = std::min(lo, *it);
@@ -70,14 +72,17 @@ TEST_F(DensityFog, SphereIsFogInUnitRangeWithSurfaceAtHalf) {
             rawMax = std::max(rawMax, *it);
             const float d = density->tree().getValue(it.getCoord());
             if (*it < 2 * c) worstRecovery = std::max(worstRecovery, std::abs(2 * c * d - *it));
+            sidesDiffer += (d >= 0.5f) != (*it >= c);
         }
         EXPECT_GE(lo, 0.0f) << methodName(m);
         EXPECT_LE(hi, 1.0f) << methodName(m);
         EXPECT_GT(rawMax, 1.0f) << methodName(m) << ": the raw field should exceed 1 here (else the test shows nothing)";
-        EXPECT_EQ(density->tree().getValue(openvdb::Coord(0, 0, 0)), 1.0f) << methodName(m);
+        EXPECT_GE(density->tree().getValue(openvdb::Coord(0, 0, 0)), 0.99f) << methodName(m);  // the centre
         EXPECT_LE(worstRecovery, 1e-6) << methodName(m);
+        EXPECT_EQ(sidesDiffer, 0u) << methodName(m) << ": the 0.5 iso surface of density is not phi's c";
 
-        // The mesh's vertices are the iso crossings of phi along voxel edges: density 0.5 there.
+        // The mesh (volumeToMesh's vertices: one a cell, near the iso crossings of its edges) lies
+        // at density 0.5 to the mesher's accuracy; the old grid had c there (0.3 for wang).
         const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sample(*density);
         double worst = 0;
         for (std::size_t i = 0; i < res.mesh.vertices.size(); ++i) {
@@ -86,7 +91,7 @@ TEST_F(DensityFog, SphereIsFogInUnitRangeWithSurfaceAtHalf) {
         }
         std::printf("[ density ] %-10s raw max %.3f, fog [%.3f, %.3f], |fog - 0.5| on the mesh <= %.4f\n",
                     methodName(m), rawMax, lo, hi, worst);
-        EXPECT_LE(worst, 0.02) << methodName(m);
+        EXPECT_LE(worst, 0.05) << methodName(m);
     }
 }
 

@@ -108,7 +108,7 @@ def build_layers(frames, out, fps, scratch):
     for key in ("startTimeCode", "endTimeCode", "timeCodesPerSecond", "framesPerSecond"):  # the root layer's
         topology.pseudoRoot.ClearInfo(key)
 
-    root = Sdf.Layer.CreateAnonymous(".usda")
+    root = Sdf.Layer.CreateNew(os.path.join(scratch, base))  # beside the topology, as OUT will be
     root.subLayerPaths.append("./" + topology_name)
     stage = Usd.Stage.Open(root)
     first, last = frames[0][0], frames[-1][0]
@@ -118,7 +118,7 @@ def build_layers(frames, out, fps, scratch):
     stage.SetFramesPerSecond(fps)
     for key, value in stage_metadata(frames[0][2]).items():
         stage.SetMetadata(key, value)
-    stage.SetDefaultPrim(stage.GetPrimAtPath("/Fluid"))
+    root.defaultPrim = "Fluid"
     root.comment = ""
     root.documentation = f"usd_sequence: {len(frames)} frames {first:g}-{last:g} at {fps:g} fps"
 
