@@ -201,6 +201,8 @@ void writeUsda(const TriangleMesh& mesh, const std::string& path, const UsdFrame
     for (const UsdVolumeField& f : options.fields)
         if (!isIdentifier(f.name)) throw UsageError(path + ": grid name '" + f.name + "' is not a USD prim name");
     UsdaText t(options);
+    // About 40 characters a vertex tuple (points, normals, velocities) and 20 a triangle.
+    t.str().reserve(4096 + 120 * mesh.vertices.size() + 24 * mesh.triangles.size());
     writeHeader(t, options);
     t.line(0, "def Xform \"Fluid\"");
     t.line(0, "{");
