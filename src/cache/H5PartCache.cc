@@ -85,6 +85,16 @@ Hid fileAccess(bool forWriting) {
     return fapl;
 }
 
+/// An object creation property list (H5P_FILE_CREATE for the root group, H5P_GROUP_CREATE,
+/// H5P_DATASET_CREATE) that records no access/modification times in the object headers: the
+/// same frame gives the same bytes whenever it is written (a re-simulated or resumed frame
+/// compares equal, farm checksums hold).
+Hid untimedCreation(hid_t cls) {
+    Hid plist(H5Pcreate(cls), H5Pclose);
+    if (plist.valid()) H5Pset_obj_track_times(plist.get(), false);
+    return plist;
+}
+
 /// Turns off HDF5's printing of error stacks (per thread in thread-safe builds: call every time).
 void quietHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
@@ -524,7 +534,8 @@ void writeArray(const Writer& w, hid_t group, const std::string& name, const std
                 hid_t fileType, hid_t memType) {
     const hsize_t n = values.size();
     Hid space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    Hid ds(H5Dcreate2(group, name.c_str(), fileType, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    const Hid dcpl = untimedCreation(H5P_DATASET_CREATE);
+    Hid ds(H5Dcreate2(group, name.c_str(), fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
            H5Dclose);
     if (!ds.valid()) w.fail("cannot create dataset " + name);
     if (n > 0 && H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
@@ -580,7 +591,8 @@ void checkWritable(const Writer& w, const ParticleFrame& f, std::size_t index) {
 /// Writes one frame as group Step#<step>; per-file attributes that differ from the root's are
 /// repeated on the step group.
 void writeStep(const Writer& w, hid_t file, int step, const ParticleFrame& f, const ParticleFrame& root) {
-    Hid g(H5Gcreate2(file, stepName(step).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    const Hid gcpl = untimedCreation(H5P_GROUP_CREATE);
+    Hid g(H5Gcreate2(file, stepName(step).c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
     if (!g.valid()) w.fail("cannot create group " + stepName(step));
 
     // TimeValue (seconds, float64) is always written: ParaView and VisIt animate by it. Unknown
@@ -639,7 +651,8 @@ void writeFile(const std::string& path, const ParticleFrame* frames, std::size_t
     const Hid fapl = fileAccess(true);
     if (!fapl.valid() || H5Pset_fapl_core(fapl.get(), 4 << 20, /*backing_store=*/0) < 0)
         w.fail("cannot set up HDF5's in-memory file" + hdf5Detail());
-    Hid file(H5Fcreate(out.tempPath().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+    const Hid fcpl = untimedCreation(H5P_FILE_CREATE);
+    Hid file(H5Fcreate(out.tempPath().c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose);
     if (!file.valid()) w.fail("cannot create the HDF5 file in memory" + hdf5Detail());
     // Per-file attributes (from the first frame) on the root group.
     const ParticleFrame& root = frames[0];
