@@ -1,8 +1,8 @@
 # Tests of the vdb_aniso_mesh command and of its surface-library parts (settings, OBJ output).
 
-# Unit tests: SurfaceSettings.cc and ObjWriter.cc (no OpenVDB: builds in seconds).
+# Unit tests: SurfaceSettings.cc, ObjWriter.cc and PlyWriter.cc (no OpenVDB: builds in seconds).
 aniso_add_test(test_settings
-  SOURCES test_settings.cc test_obj_writer.cc test_memory_limit.cc ../../tools/common/MemoryLimit.cc
+  SOURCES test_settings.cc test_obj_writer.cc test_ply_writer.cc test_memory_limit.cc ../../tools/common/MemoryLimit.cc
   LIBS aniso_surface)
 
 # End-to-end tests: run the built binary on tiny caches written by make_test_cache.
