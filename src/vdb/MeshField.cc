@@ -3,6 +3,7 @@
 #include "surface/MeshSmoothing.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -25,15 +26,21 @@ TriangleMesh volumeTriangles(const openvdb::FloatGrid& grid, double isoValue, do
     openvdb::tools::volumeToMesh(grid, points, tris, quads, isoValue, adaptivity);
     TriangleMesh mesh;
     mesh.vertices.resize(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i)
-        mesh.vertices[i] = Eigen::Vector3f(points[i].x(), points[i].y(), points[i].z());
-    mesh.triangles.reserve(tris.size() + 2 * quads.size());
-    auto add = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) { mesh.triangles.push_back({a, c, b}); };
-    for (const auto& t : tris) add(t[0], t[1], t[2]);
-    for (const auto& q : quads) {
-        add(q[0], q[1], q[2]);
-        add(q[0], q[2], q[3]);
-    }
+    mesh.triangles.resize(tris.size() + 2 * quads.size());
+    // In parallel, each element to its own place: the same mesh for any thread count.
+    const auto each = [](std::size_t n, const auto& body) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
+        });
+    };
+    each(points.size(), [&](std::size_t i) { mesh.vertices[i] = Eigen::Vector3f(points[i].x(), points[i].y(), points[i].z()); });
+    const auto reversed = [](std::uint32_t a, std::uint32_t b, std::uint32_t c) { return std::array<std::uint32_t, 3>{a, c, b}; };
+    each(tris.size(), [&](std::size_t i) { mesh.triangles[i] = reversed(tris[i][0], tris[i][1], tris[i][2]); });
+    each(quads.size(), [&](std::size_t i) {
+        const openvdb::Vec4I& q = quads[i];
+        mesh.triangles[tris.size() + 2 * i] = reversed(q[0], q[1], q[2]);
+        mesh.triangles[tris.size() + 2 * i + 1] = reversed(q[0], q[2], q[3]);
+    });
     return mesh;
 }
 }  // namespace
