@@ -10,11 +10,12 @@ Two parts, each a table in markdown on stdout (bench/adaptive_mesh.md holds a ru
    sphere, torus and droplets only), and the share of closed (edge-manifold, no boundary) meshes.
 2. Real frames (FILE:RADIUS): for each A the triangles, closed / manifold / oriented, the
    stage times from --stats, and the error against the mesh of A = 0 on the same frame: the
-   signed distance of area-weighted sample points to the A = 0 mesh (nearest A = 0 vertex, along
-   its normal: the reference mesh has ~2 vertices a voxel, so this is second-order close to the
-   point-to-surface distance), its mean (bias) and spread (roughness), and the angle between the
-   A mesh's face normals / interpolated vertex normals and the reference normal there, in units
-   of the voxel and degrees.
+   signed distance of each triangle's centroid (weighted by its area) to the A = 0 mesh (nearest
+   A = 0 vertex, along its normal: the reference mesh has ~2 vertices a voxel, so this is
+   second-order close to the point-to-surface distance), its mean (bias) and spread (roughness),
+   and the angle between the A mesh's face normal / vertex normals interpolated at the centroid
+   and the reference normal there, in units of the voxel and degrees. Rows are printed as they
+   are measured, then the table.
 
     tools/bench/adaptive_mesh.py --build build --adaptivity 0,0.01,0.05 \
         --frame tests/data/external/hilbert_46843_particles.bgeo:0.025
@@ -174,20 +175,25 @@ def frame_rows(exe, frames, adaptivities, work):
                 row.update(bias=0.0, roughness=0.0, p99=0.0, face_deg=0.0, vn_deg=0.0)
             else:
                 Vr, Nr, nn = ref
-                P, W, fidx, cross, area = metrics.samples(V, F)
+                # At the centroids, weighted by area (one nearest-vertex query per triangle).
+                a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+                cross = np.cross(b - a, c - a)
+                W = 0.5 * np.linalg.norm(cross, axis=1)
                 keep = W > 0
-                P, W, fidx = P[keep], W[keep], fidx[keep]
+                P, W, cross, Fk = ((a + b + c) / 3)[keep], W[keep], cross[keep], F[keep]
                 arg, _ = nn.query(P)
                 d = ((P - Vr[arg]) * Nr[arg]).sum(1) / voxel
                 bias = float((W * d).sum() / W.sum())
                 row.update(bias=bias, roughness=float(math.sqrt((W * (d - bias) ** 2).sum() / W.sum())),
                            p99=metrics._weighted_quantile(np.abs(d), W, 0.99))
-                nf = cross[fidx] / np.maximum(2 * area[fidx], 1e-30)[:, None]
-                ang = np.degrees(np.arccos(np.clip((nf * Nr[arg]).sum(1), -1, 1)))
-                row["face_deg"] = float(math.sqrt((W * ang * ang).sum() / W.sum()))
-                grad = lambda p: Nr[nn.query(p)[0]]  # noqa: E731
-                row["vn_deg"] = interpolated_normal_error(V, F, N, grad)
+                rms_deg = lambda ang: float(math.sqrt((W * ang * ang).sum() / W.sum()))  # noqa: E731
+                nf = cross / (2 * W)[:, None]
+                row["face_deg"] = rms_deg(np.degrees(np.arccos(np.clip((nf * Nr[arg]).sum(1), -1, 1))))
+                nv = N[Fk].sum(1)  # the vertex normals interpolated at the centroid
+                nv /= np.maximum(np.linalg.norm(nv, axis=1, keepdims=True), 1e-30)
+                row["vn_deg"] = rms_deg(np.degrees(np.arccos(np.clip((nv * Nr[arg]).sum(1), -1, 1))))
             rows.append(row)
+            print(frame_table([row]).splitlines()[-1], flush=True)
             os.remove(obj)
     return rows
 
