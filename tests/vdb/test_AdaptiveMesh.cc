@@ -103,6 +103,13 @@ struct Bound {
     std::size_t inwardNormals;
 };
 
+void expectWithin(const Checked& c, const Bound& b, const std::string& what) {
+    EXPECT_LT(c.rms, b.rms * kR) << what;
+    EXPECT_LT(c.max, b.max * kR) << what;
+    EXPECT_LE(c.inwardArea, b.inwardArea) << what;
+    EXPECT_LE(c.inwardNormals, b.inwardNormals) << what;
+}
+
 // The sphere: every adaptivity gives a closed genus-0 mesh with outward vertex normals, within
 // the error bounds; higher adaptivity, fewer triangles.
 TEST(AdaptiveMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
@@ -118,10 +125,7 @@ TEST(AdaptiveMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
                            Bound{0.05, 0.55, 1.6, 0.02, 1}, Bound{0.2, 0.65, 2.4, 0.01, 0}}) {
         const std::string what = "sphere A=" + std::to_string(b.adaptivity).substr(0, 4);
         const Checked c = checkMesh(reconstruct(f, b.adaptivity), sdf, normal, volume, what);
-        EXPECT_LT(c.rms, b.rms * kR) << what;
-        EXPECT_LT(c.max, b.max * kR) << what;
-        EXPECT_LE(c.inwardArea, b.inwardArea) << what;
-        EXPECT_LE(c.inwardNormals, b.inwardNormals) << what;
+        expectWithin(c, b, what);
         if (previous) {
             EXPECT_LT(c.triangles, previous) << what;
         }
@@ -157,10 +161,7 @@ TEST(AdaptiveMesh, BoxIsClosedManifoldOutwardAndNearTheBox) {
                                Bound{0.05, 0.25, 0.7, 0.001, 0}, Bound{0.2, 0.35, 1.3, 0.01, 0}}) {
         const std::string what = "box A=" + std::to_string(bound.adaptivity).substr(0, 4);
         const Checked c = checkMesh(reconstruct(f, bound.adaptivity), sdf, normal, volume, what);
-        EXPECT_LT(c.rms, bound.rms * kR) << what;
-        EXPECT_LT(c.max, bound.max * kR) << what;
-        EXPECT_LE(c.inwardArea, bound.inwardArea) << what;
-        EXPECT_LE(c.inwardNormals, bound.inwardNormals) << what;
+        expectWithin(c, bound, what);
         if (uniform) {
             EXPECT_LT(c.triangles, uniform / 2) << what;
         } else {
