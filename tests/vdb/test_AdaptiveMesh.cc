@@ -13,8 +13,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <functional>
+#include <initializer_list>
 #include <random>
 #include <set>
+#include <string>
+#include <vector>
 
 using namespace aniso;
 
@@ -103,11 +106,21 @@ struct Bound {
     std::size_t inwardNormals;
 };
 
-void expectWithin(const Checked& c, const Bound& b, const std::string& what) {
-    EXPECT_LT(c.rms, b.rms * kR) << what;
-    EXPECT_LT(c.max, b.max * kR) << what;
-    EXPECT_LE(c.inwardArea, b.inwardArea) << what;
-    EXPECT_LE(c.inwardNormals, b.inwardNormals) << what;
+/// checkMesh and the bounds for every adaptivity of `bounds`; the triangle counts, in order.
+std::vector<std::size_t> checkAdaptivities(const ParticleFrame& f, const char* shape, std::initializer_list<Bound> bounds,
+                                           const std::function<double(const Vec3d&)>& sdf,
+                                           const std::function<Vec3d(const Vec3d&)>& normalOf, double volume) {
+    std::vector<std::size_t> triangles;
+    for (const Bound& b : bounds) {
+        const std::string what = std::string(shape) + " A=" + std::to_string(b.adaptivity).substr(0, 4);
+        const Checked c = checkMesh(reconstruct(f, b.adaptivity), sdf, normalOf, volume, what);
+        EXPECT_LT(c.rms, b.rms * kR) << what;
+        EXPECT_LT(c.max, b.max * kR) << what;
+        EXPECT_LE(c.inwardArea, b.inwardArea) << what;
+        EXPECT_LE(c.inwardNormals, b.inwardNormals) << what;
+        triangles.push_back(c.triangles);
+    }
+    return triangles;
 }
 
 // The sphere: every adaptivity gives a closed genus-0 mesh with outward vertex normals, within
@@ -119,18 +132,13 @@ TEST(AdaptiveMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
     const double R = std::cbrt(3 * volume / (4 * kPi));
     const auto sdf = [&](const Vec3d& p) { return p.norm() - R; };
     const auto normal = [](const Vec3d& p) { return Vec3d(p.normalized()); };
-    std::size_t previous = 0;
     // measured: 0.16 / 0.56 r / 0; 0.32 / 0.84 r / 0.13 %; 0.38 / 1.10 r / 1.03 %; 0.46 / 1.68 r / 0.26 %
-    for (const Bound& b : {Bound{0.0, 0.25, 0.8, 0.0, 0}, Bound{0.01, 0.45, 1.2, 0.005, 1},
-                           Bound{0.05, 0.55, 1.6, 0.02, 1}, Bound{0.2, 0.65, 2.4, 0.01, 0}}) {
-        const std::string what = "sphere A=" + std::to_string(b.adaptivity).substr(0, 4);
-        const Checked c = checkMesh(reconstruct(f, b.adaptivity), sdf, normal, volume, what);
-        expectWithin(c, b, what);
-        if (previous) {
-            EXPECT_LT(c.triangles, previous) << what;
-        }
-        previous = c.triangles;
-    }
+    const std::vector<std::size_t> triangles = checkAdaptivities(
+        f, "sphere",
+        {Bound{0.0, 0.25, 0.8, 0.0, 0}, Bound{0.01, 0.45, 1.2, 0.005, 1}, Bound{0.05, 0.55, 1.6, 0.02, 1},
+         Bound{0.2, 0.65, 2.4, 0.01, 0}},
+        sdf, normal, volume);
+    for (std::size_t i = 1; i < triangles.size(); ++i) EXPECT_LT(triangles[i], triangles[i - 1]);
 }
 
 // The box (16 x 12 x 8 spacings): the same properties, normals checked on the faces (2 r or
@@ -155,19 +163,13 @@ TEST(AdaptiveMesh, BoxIsClosedManifoldOutwardAndNearTheBox) {
         n[axis] = p[axis] < 0 ? -1 : 1;
         return n;
     };
-    std::size_t uniform = 0;
     // measured: 0.15 / 0.44 r / 0; 0.10 / 0.44 r / 0; 0.11 / 0.45 r / 0.003 %; 0.19 / 0.90 r / 0.31 %
-    for (const Bound& bound : {Bound{0.0, 0.25, 0.7, 0.0, 0}, Bound{0.01, 0.25, 0.7, 0.001, 0},
-                               Bound{0.05, 0.25, 0.7, 0.001, 0}, Bound{0.2, 0.35, 1.3, 0.01, 0}}) {
-        const std::string what = "box A=" + std::to_string(bound.adaptivity).substr(0, 4);
-        const Checked c = checkMesh(reconstruct(f, bound.adaptivity), sdf, normal, volume, what);
-        expectWithin(c, bound, what);
-        if (uniform) {
-            EXPECT_LT(c.triangles, uniform / 2) << what;
-        } else {
-            uniform = c.triangles;
-        }
-    }
+    const std::vector<std::size_t> triangles = checkAdaptivities(
+        f, "box",
+        {Bound{0.0, 0.25, 0.7, 0.0, 0}, Bound{0.01, 0.25, 0.7, 0.001, 0}, Bound{0.05, 0.25, 0.7, 0.001, 0},
+         Bound{0.2, 0.35, 1.3, 0.01, 0}},
+        sdf, normal, volume);
+    for (std::size_t i = 1; i < triangles.size(); ++i) EXPECT_LT(triangles[i], triangles[0] / 2);
 }
 
 // Velocities are sampled at the adaptive mesh's vertices as at the uniform one's: a translating
