@@ -3,6 +3,7 @@
 add_library(aniso_vdb STATIC
   RasteriseField.cc
   MeshField.cc
+  LeafBuckets.cc
   MeshLevelSet.cc
   ZhuBridson.cc
   SurfacePipeline.cc

@@ -1,5 +1,7 @@
 #include "vdb/MeshLevelSet.h"
 
+#include "vdb/LeafBuckets.h"
+
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -7,7 +9,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -15,7 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace aniso {
@@ -27,6 +28,7 @@ using openvdb::Vec3d;
 using CpTree = openvdb::Vec3STree;  // closest point on the mesh, local index coordinates
 using CpLeaf = CpTree::LeafNodeType;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+using MaskLeaf = openvdb::MaskTree::LeafNodeType;
 constexpr double kSeedRadius = 1.0;  // voxels: seeds take their closest point from the triangles
 
 /// Triangle abc prepared for many closest-point queries (Ericson, "Real-Time Collision
@@ -49,6 +51,24 @@ public:
     }
 
     const Vec3d& unitNormal() const { return mNormal; }  ///< (b - a) x (c - a), normalised; 0 if degenerate
+    /// The axis along which the plane is least steep (the largest normal component).
+    int flattestAxis() const {
+        const Vec3d n(std::fabs(mNormal.x()), std::fabs(mNormal.y()), std::fabs(mNormal.z()));
+        return n.x() >= n.y() && n.x() >= n.z() ? 0 : n.y() >= n.z() ? 1 : 2;
+    }
+    /// The interval of coordinate `axis` (the flattest) along the line through p where the
+    /// plane is nearer than `radius`, widened a little (query decides): the voxels outside it
+    /// are rejected by query's first test anyway. The whole line if degenerate.
+    std::pair<double, double> nearPlane(int axis, const Vec3d& p, double radius) const {
+        const double na = mNormal[axis];
+        if (!mHasNormal || na == 0) return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+        double c = 0;
+        for (int k = 0; k < 3; ++k)
+            if (k != axis) c += mNormal[k] * (p[k] - mA[k]);
+        const double r = radius * (1 + 1e-9) + 1e-9;
+        const double t1 = mA[axis] + (-r - c) / na, t2 = mA[axis] + (r - c) / na;
+        return {std::min(t1, t2), std::max(t1, t2)};
+    }
     Vec3d point(const Query& q) const { return mA + q.v * mAB + q.w * mAC; }
 
     /// The closest point to p, unless the plane alone shows it is not nearer than `bound`
@@ -91,13 +111,6 @@ private:
     bool mHasNormal = false;
 };
 
-/// A leaf of the seeds and one triangle that may reach it; sorted by leaf, then triangle.
-struct LeafTriangle {
-    Coord leaf;
-    std::uint32_t triangle;
-    bool operator<(const LeafTriangle& o) const { return leaf < o.leaf || (leaf == o.leaf && triangle < o.triangle); }
-};
-
 class Seeding {
 public:
     Seeding(const TriangleMesh& mesh, const Coord& origin) : mMesh(mesh), mOrigin(origin) {}
@@ -130,38 +143,6 @@ private:
     const TriangleMesh& mMesh;
     Coord mOrigin;
 };
-
-Coord leafOf(const Coord& c) { return c & ~(FloatLeaf::DIM - 1); }
-
-/// Every (leaf, triangle) pair whose seed range meets, sorted.
-std::vector<LeafTriangle> bucketTriangles(const TriangleMesh& mesh, const Seeding& seeding) {
-    const std::size_t n = mesh.triangles.size();
-    std::vector<std::size_t> offsets(n + 1, 0);
-    auto leafRange = [&](std::size_t t) {
-        const openvdb::CoordBBox r = seeding.voxelRange(t);
-        return openvdb::CoordBBox(leafOf(r.min()), leafOf(r.max()));
-    };
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t t = r.begin(); t != r.end(); ++t) {
-            const openvdb::CoordBBox l = leafRange(t);
-            const Coord d = (l.max() - l.min()) >> 3;
-            offsets[t + 1] = std::size_t(d.x() + 1) * std::size_t(d.y() + 1) * std::size_t(d.z() + 1);
-        }
-    });
-    for (std::size_t t = 0; t < n; ++t) offsets[t + 1] += offsets[t];
-    std::vector<LeafTriangle> pairs(offsets[n]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t t = r.begin(); t != r.end(); ++t) {
-            const openvdb::CoordBBox l = leafRange(t);
-            std::size_t k = offsets[t];
-            for (int x = l.min().x(); x <= l.max().x(); x += 8)
-                for (int y = l.min().y(); y <= l.max().y(); y += 8)
-                    for (int z = l.min().z(); z <= l.max().z(); z += 8) pairs[k++] = {Coord(x, y, z), std::uint32_t(t)};
-        }
-    });
-    tbb::parallel_sort(pairs.begin(), pairs.end());
-    return pairs;
-}
 
 /// Inside by the field the mesh came from: side > iso for a fog volume, side < iso for a level set.
 struct SideSign {
@@ -222,50 +203,57 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
 
     // 1. Seeds: the exact closest point on the mesh for every voxel within kSeedRadius of it,
     //    each leaf from the triangles whose range meets it, with the signed distance (voxels).
-    const std::vector<LeafTriangle> pairs = bucketTriangles(mesh, seeding);
-    std::vector<std::size_t> groups;  // start of each leaf's run of pairs, then pairs.size()
-    for (std::size_t i = 0; i < pairs.size(); ++i)
-        if (i == 0 || !(pairs[i].leaf == pairs[i - 1].leaf)) groups.push_back(i);
-    groups.push_back(pairs.size());
-    const std::size_t leafCount = groups.size() - 1;
+    const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return seeding.voxelRange(t); });
+    const std::size_t leafCount = buckets.leafCount();
     std::vector<std::unique_ptr<CpLeaf>> cpLeaves(leafCount);
     std::vector<std::unique_ptr<FloatLeaf>> seedLeaves(leafCount);
+    struct Nearest {  // the closest point found so far, valid where `reached` is on
+        PreparedTriangle::Query query;
+        std::uint32_t triangle;
+    };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
         auto sideAcc = side.getConstAccessor();
-        std::vector<double> best(FloatLeaf::SIZE);
-        std::vector<std::int64_t> bestTriangle(FloatLeaf::SIZE);
+        std::vector<Nearest> best(FloatLeaf::SIZE);
         for (std::size_t g = r.begin(); g != r.end(); ++g) {
-            const Coord leafOrigin = pairs[groups[g]].leaf;
+            const Coord leafOrigin = buckets.leafOrigins[g];
             const openvdb::CoordBBox leafBox(leafOrigin, leafOrigin.offsetBy(FloatLeaf::DIM - 1));
-            std::fill(best.begin(), best.end(), kSeedRadius * kSeedRadius);
-            std::fill(bestTriangle.begin(), bestTriangle.end(), -1);
-            for (std::size_t i = groups[g]; i < groups[g + 1]; ++i) {
-                const std::uint32_t t = pairs[i].triangle;
+            FloatLeaf::NodeMaskType reached;
+            for (std::size_t i = buckets.start[g]; i < buckets.start[g + 1]; ++i) {
+                const std::uint32_t t = buckets.items[i];
                 const auto& tri = mesh.triangles[t];
                 const PreparedTriangle prepared(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
                 openvdb::CoordBBox box = seeding.voxelRange(t);
                 box.intersect(leafBox);
-                for (int x = box.min().x(); x <= box.max().x(); ++x)
-                    for (int y = box.min().y(); y <= box.max().y(); ++y)
-                        for (int z = box.min().z(); z <= box.max().z(); ++z) {
-                            const Coord ijk(x, y, z);
+                // Along the flattest axis only the voxels near the plane (a slab 2 / |n_a| <= 3.5 thick).
+                const int a = prepared.flattestAxis(), u = (a + 1) % 3, v = (a + 2) % 3;
+                Coord ijk;
+                for (ijk[u] = box.min()[u]; ijk[u] <= box.max()[u]; ++ijk[u])
+                    for (ijk[v] = box.min()[v]; ijk[v] <= box.max()[v]; ++ijk[v]) {
+                        ijk[a] = box.min()[a];
+                        const auto [from, to] = prepared.nearPlane(a, seeding.local(ijk), kSeedRadius);
+                        const int first = std::max(box.min()[a], origin[a] + int(std::max(std::ceil(from), -1e9)));
+                        const int last = std::min(box.max()[a], origin[a] + int(std::min(std::floor(to), 1e9)));
+                        for (ijk[a] = first; ijk[a] <= last; ++ijk[a]) {
                             const openvdb::Index offset = FloatLeaf::coordToOffset(ijk);
-                            const double d2 = prepared.query(seeding.local(ijk), best[offset]).distanceSquared;
-                            if (d2 < best[offset]) {
-                                best[offset] = d2;
-                                bestTriangle[offset] = t;
+                            const double bound = reached.isOn(offset) ? best[offset].query.distanceSquared
+                                                                      : kSeedRadius * kSeedRadius;
+                            const PreparedTriangle::Query q = prepared.query(seeding.local(ijk), bound);
+                            if (q.distanceSquared < bound) {
+                                best[offset] = {q, t};
+                                reached.setOn(offset);
                             }
                         }
+                    }
             }
             auto cpLeaf = std::make_unique<CpLeaf>(leafOrigin, openvdb::Vec3s(0.0f), false);
             auto seedLeaf = std::make_unique<FloatLeaf>(leafOrigin, 0.0f, false);
-            for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
-                if (bestTriangle[offset] < 0) continue;
-                const auto& tri = mesh.triangles[std::size_t(bestTriangle[offset])];
+            for (auto it = reached.beginOn(); it; ++it) {
+                const openvdb::Index offset = it.pos();
+                const PreparedTriangle::Query& q = best[offset].query;
+                const auto& tri = mesh.triangles[best[offset].triangle];
                 const PreparedTriangle prepared(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
                 const Coord ijk = cpLeaf->offsetToGlobalCoord(offset);
                 const Vec3d p = seeding.local(ijk);
-                const PreparedTriangle::Query q = prepared.query(p, std::numeric_limits<double>::infinity());
                 const Vec3d closest = prepared.point(q);
                 const Vec3d towards = p - closest;
                 // Sign: the face normal in the interior (exact); on an edge or a corner the vertex
@@ -280,11 +268,11 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                         const auto& nk = mesh.normals[tri[k]];
                         n += weight[k] * Vec3d(nk.x(), nk.y(), nk.z());
                     }
-                    const double q = towards.dot(n);
-                    if (q * q >= 0.04 * towards.lengthSqr() * n.lengthSqr()) s = q;
+                    const double along = towards.dot(n);
+                    if (along * along >= 0.04 * towards.lengthSqr() * n.lengthSqr()) s = along;
                 }
                 if (s == 0) s = sideSign.inside(sideAcc.getValue(ijk)) ? -1 : 1;
-                const double d = std::sqrt(best[offset]);
+                const double d = std::sqrt(q.distanceSquared);
                 seedLeaf->setValueOn(offset, float(s < 0 ? -d : d));
                 cpLeaf->setValueOn(offset, openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z())));
             }
@@ -303,50 +291,43 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     //    d - shells < 1 of the mesh, a seed, that many voxels towards it), each voxel taking the
     //    nearest of its 26 neighbours' closest points (those of earlier shells only: deterministic).
     const int shells = std::max(1, int(std::ceil(halfWidthVoxels - kSeedRadius)));
-    openvdb::MaskTree reach(cpTree, false, openvdb::TopologyCopy());
-    openvdb::tools::dilateActiveValues(reach, shells, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
-    for (auto it = reach.cbeginLeaf(); it; ++it) cpTree.touchLeaf(it->origin());
-    openvdb::tree::LeafManager<CpTree> cpLeafManager(cpTree);
-    const std::size_t cpLeafCount = cpLeafManager.leafCount();
-    std::vector<std::array<const CpLeaf*, 27>> around(cpLeafCount);
-    cpLeafManager.foreach([&](const CpLeaf& leaf, std::size_t n) {
-        for (int i = 0; i < 27; ++i)
-            around[n][i] = cpTree.probeConstLeaf(leaf.origin().offsetBy(8 * (i / 9 - 1), 8 * (i / 3 % 3 - 1), 8 * (i % 3 - 1)));
-    });
-    std::unordered_map<const CpLeaf*, std::size_t> indexOf;
-    for (std::size_t n = 0; n < cpLeafCount; ++n) indexOf.emplace(&cpLeafManager.leaf(n), n);
-    std::vector<std::vector<std::size_t>> neighbours(cpLeafCount);  // indices of around[n]
-    for (std::size_t n = 0; n < cpLeafCount; ++n)
-        for (const CpLeaf* other : around[n])
-            if (other) neighbours[n].push_back(indexOf.at(other));
-    // A leaf is visited only when it or a neighbour changed in the shell before.
-    std::vector<std::uint8_t> changed(cpLeafCount), visit(cpLeafCount);
-    for (std::size_t n = 0; n < cpLeafCount; ++n) changed[n] = !cpLeafManager.leaf(n).isEmpty();
-    std::vector<std::vector<std::pair<openvdb::Index, openvdb::Vec3s>>> found(cpLeafCount);
     const double reachSquared = halfWidthVoxels * halfWidthVoxels;  // farther: off the band anyway
+    // Only the voxels next to the shell before (its frontier) can change; the others keep
+    // what their neighbours offered them before.
+    auto frontier = std::make_unique<openvdb::MaskTree>(cpTree, false, openvdb::TopologyCopy());
     for (int shell = 0; shell < shells; ++shell) {
-        for (std::size_t n = 0; n < cpLeafCount; ++n) {
-            visit[n] = 0;
-            for (const std::size_t other : neighbours[n])
-                if (changed[other]) visit[n] = 1;
-        }
-        cpLeafManager.foreach([&](const CpLeaf& leaf, std::size_t n) {
-            found[n].clear();
-            if (!visit[n]) return;
-            const auto* reachLeaf = reach.probeConstLeaf(leaf.origin());
-            if (!reachLeaf) return;
-            const auto open = reachLeaf->getValueMask() & !leaf.getValueMask();
+        openvdb::MaskTree open(*frontier);
+        openvdb::tools::dilateActiveValues(open, 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+        for (auto it = open.cbeginLeaf(); it; ++it) cpTree.touchLeaf(it->origin());
+        openvdb::tree::LeafManager<const openvdb::MaskTree> openLeaves(open);
+        std::vector<std::unique_ptr<MaskLeaf>> filled(openLeaves.leafCount());  // this shell's voxels
+        std::vector<std::vector<std::pair<openvdb::Index, openvdb::Vec3s>>> found(openLeaves.leafCount());
+        openLeaves.foreach([&](const MaskLeaf& openLeaf, std::size_t n) {
+            openvdb::tree::ValueAccessor<const CpTree> acc(cpTree);
+            const CpLeaf* around[27];
+            for (int i = 0; i < 27; ++i)
+                around[i] = acc.probeConstLeaf(openLeaf.origin().offsetBy(8 * (i / 9 - 1), 8 * (i / 3 % 3 - 1), 8 * (i % 3 - 1)));
+            const CpLeaf& leaf = *around[13];
+            const auto candidates = openLeaf.getValueMask() & !leaf.getValueMask();
             openvdb::Vec3s nearest;
-            for (auto it = open.beginOn(); it; ++it) {
+            for (auto it = candidates.beginOn(); it; ++it) {
                 const Coord l = CpLeaf::offsetToLocalCoord(it.pos());
-                if (nearestOfNeighbours(around[n].data(), l, seeding.local(leaf.origin() + l), reachSquared, nearest))
+                if (nearestOfNeighbours(around, l, seeding.local(leaf.origin() + l), reachSquared, nearest))
                     found[n].emplace_back(it.pos(), nearest);
             }
         });
-        cpLeafManager.foreach([&](CpLeaf& leaf, std::size_t n) {
-            changed[n] = !found[n].empty();
-            for (const auto& [offset, q] : found[n]) leaf.setValueOn(offset, q);
+        tbb::parallel_for(std::size_t(0), openLeaves.leafCount(), [&](std::size_t n) {
+            if (found[n].empty()) return;
+            CpLeaf* leaf = cpTree.probeLeaf(openLeaves.leaf(n).origin());
+            filled[n] = std::make_unique<MaskLeaf>(leaf->origin(), false);
+            for (const auto& [offset, q] : found[n]) {
+                leaf->setValueOn(offset, q);
+                filled[n]->setValueOn(offset);
+            }
         });
+        frontier = std::make_unique<openvdb::MaskTree>(false);
+        for (auto& f : filled)
+            if (f) frontier->addLeaf(f.release());
     }
 
     // 3. The level set: seeds signed by the mesh, the rest by the side field; |d| >= w off at +-w.
