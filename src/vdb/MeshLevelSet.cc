@@ -16,7 +16,6 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <utility>
 #include <vector>
 
 namespace aniso {
@@ -51,24 +50,6 @@ public:
     }
 
     const Vec3d& unitNormal() const { return mNormal; }  ///< (b - a) x (c - a), normalised; 0 if degenerate
-    /// The axis along which the plane is least steep (the largest normal component).
-    int flattestAxis() const {
-        const Vec3d n(std::fabs(mNormal.x()), std::fabs(mNormal.y()), std::fabs(mNormal.z()));
-        return n.x() >= n.y() && n.x() >= n.z() ? 0 : n.y() >= n.z() ? 1 : 2;
-    }
-    /// The interval of coordinate `axis` (the flattest) along the line through p where the
-    /// plane is nearer than `radius`, widened a little (query decides): the voxels outside it
-    /// are rejected by query's first test anyway. The whole line if degenerate.
-    std::pair<double, double> nearPlane(int axis, const Vec3d& p, double radius) const {
-        const double na = mNormal[axis];
-        if (!mHasNormal || na == 0) return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-        double c = 0;
-        for (int k = 0; k < 3; ++k)
-            if (k != axis) c += mNormal[k] * (p[k] - mA[k]);
-        const double r = radius * (1 + 1e-9) + 1e-9;
-        const double t1 = mA[axis] + (-r - c) / na, t2 = mA[axis] + (r - c) / na;
-        return {std::min(t1, t2), std::max(t1, t2)};
-    }
     Vec3d point(const Query& q) const { return mA + q.v * mAB + q.w * mAC; }
 
     /// The closest point to p, unless the plane alone shows it is not nearer than `bound`
@@ -224,16 +205,10 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                 const PreparedTriangle prepared(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
                 openvdb::CoordBBox box = seeding.voxelRange(t);
                 box.intersect(leafBox);
-                // Along the flattest axis only the voxels near the plane (a slab 2 / |n_a| <= 3.5 thick).
-                const int a = prepared.flattestAxis(), u = (a + 1) % 3, v = (a + 2) % 3;
-                Coord ijk;
-                for (ijk[u] = box.min()[u]; ijk[u] <= box.max()[u]; ++ijk[u])
-                    for (ijk[v] = box.min()[v]; ijk[v] <= box.max()[v]; ++ijk[v]) {
-                        ijk[a] = box.min()[a];
-                        const auto [from, to] = prepared.nearPlane(a, seeding.local(ijk), kSeedRadius);
-                        const int first = std::max(box.min()[a], origin[a] + int(std::max(std::ceil(from), -1e9)));
-                        const int last = std::min(box.max()[a], origin[a] + int(std::min(std::floor(to), 1e9)));
-                        for (ijk[a] = first; ijk[a] <= last; ++ijk[a]) {
+                for (int x = box.min().x(); x <= box.max().x(); ++x)
+                    for (int y = box.min().y(); y <= box.max().y(); ++y)
+                        for (int z = box.min().z(); z <= box.max().z(); ++z) {
+                            const Coord ijk(x, y, z);
                             const openvdb::Index offset = FloatLeaf::coordToOffset(ijk);
                             const double bound = reached.isOn(offset) ? best[offset].query.distanceSquared
                                                                       : kSeedRadius * kSeedRadius;
@@ -243,7 +218,6 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                                 reached.setOn(offset);
                             }
                         }
-                    }
             }
             auto cpLeaf = std::make_unique<CpLeaf>(leafOrigin, openvdb::Vec3s(0.0f), false);
             auto seedLeaf = std::make_unique<FloatLeaf>(leafOrigin, 0.0f, false);
