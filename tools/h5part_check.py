@@ -17,6 +17,17 @@ except ImportError as e:  # pragma: no cover
 
 STEP = re.compile(r"^Step#(\d+)$")
 
+# vtkH5PartReader's names for each axis (VTK IO/H5part), compared ignoring case.
+COORDINATE_NAMES = (("x", "coords_0", "coords0"), ("y", "coords_1", "coords1"), ("z", "coords_2", "coords2"))
+
+
+def coordinate_names(step):
+    """The coordinate datasets of a step by vtkH5PartReader's rule (src/cache/H5PartCache.cc the
+    same): per axis the first dataset in name order whose lower-cased name is in
+    COORDINATE_NAMES; None for an axis without one."""
+    datasets = sorted(k for k in step if isinstance(step[k], h5py.Dataset))
+    return [next((k for k in datasets if k.lower() in names), None) for names in COORDINATE_NAMES]
+
 
 def check(path):
     """Returns the list of broken rules (empty when the file is fine)."""
@@ -54,10 +65,11 @@ def check(path):
             for a in g.attrs:
                 if a != "TimeValue" and a.lower().startswith("time"):
                     problems.append(f"{where}: attribute '{a}' starts with Time/time (VisIt takes it as a time)")
-            coords = ("x", "y", "z") if "x" in g else ("coords_0", "coords_1", "coords_2")
-            missing = [c for c in coords if c not in g or not isinstance(g[c], h5py.Dataset)]
+            coords = coordinate_names(g)
+            missing = [axis[0] for axis, c in zip(COORDINATE_NAMES, coords) if c is None]
             if missing:
-                problems.append(f"{where}: missing coordinate datasets {' '.join(missing)}")
+                problems.append(f"{where}: missing coordinate datasets {' '.join(missing)} "
+                                "(x y z, coords_0..2 or coords0..2, in any case)")
                 continue
             ds = [g[c] for c in coords]
             for d in ds:

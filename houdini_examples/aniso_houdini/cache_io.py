@@ -124,7 +124,13 @@ def read_cache(path, frame=None):
     radius, frame, time, fps, scene. frame picks a step of a multi-step file."""
     with h5py.File(path, "r") as f:
         s = _step_for_frame(f, frame)
-        names = ("x", "y", "z") if "x" in s else ("coords_0", "coords_1", "coords_2")
+        # vtkH5PartReader's rule, as vdb_aniso_mesh: per axis the first dataset in name order
+        # named x / coords_0 / coords0 (y, z alike) in any case.
+        datasets = sorted(k for k in s if isinstance(s[k], h5py.Dataset))
+        names = [next((k for k in datasets if k.lower() in (a, "coords_%d" % i, "coords%d" % i)), None)
+                 for i, a in enumerate("xyz")]
+        if None in names:
+            raise ValueError(f"{path}: no {'xyz'[names.index(None)]} coordinate dataset")
         P = np.stack([s[a][()] for a in names], axis=1).astype(np.float64)
         n = len(P)
 

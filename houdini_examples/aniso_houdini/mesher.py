@@ -26,11 +26,11 @@ _TOKEN = re.compile(r"\$F([1-9])?(?![A-Za-z0-9_])|(#+)|%(?:0(\d{1,2}))?d")
 
 def expand(pattern, frame):
     """The frame tokens of vdb_aniso_mesh ($F, $F4, ####, %04d) -> this frame's path. In Houdini,
-    hou.expandStringAtFrame does the same for $F4; this also covers #### and %04d."""
+    hou.expandStringAtFrame does the same for $F4; this also covers #### and %04d. Negative
+    frames are padded as printf's %04d pads them (the width counts the sign: -12 -> -012)."""
     def sub(m):
         width = len(m.group(2)) if m.group(2) else int(m.group(1) or m.group(3) or 1)
-        digits = str(abs(frame)).zfill(width)
-        return "-" + digits if frame < 0 else digits
+        return "%0*d" % (width, frame)
     return _TOKEN.sub(sub, pattern)
 
 

@@ -58,8 +58,11 @@ std::size_t tokenAt(const std::string& s, std::size_t i, int& width) {
 std::string formatFrame(std::int64_t frame, int width) {
     // Magnitude as unsigned: -INT64_MIN does not fit in int64.
     const std::uint64_t magnitude = frame < 0 ? 0 - static_cast<std::uint64_t>(frame) : static_cast<std::uint64_t>(frame);
+    // printf's %0Nd: the width counts the sign, so -12 in 4 is "-012" (as Houdini's padzero).
     std::string digits = std::to_string(magnitude);
-    if (static_cast<int>(digits.size()) < width) digits.insert(0, static_cast<std::size_t>(width) - digits.size(), '0');
+    const int digitWidth = frame < 0 ? width - 1 : width;
+    if (static_cast<int>(digits.size()) < digitWidth)
+        digits.insert(0, static_cast<std::size_t>(digitWidth) - digits.size(), '0');
     return frame < 0 ? "-" + digits : digits;
 }
 

@@ -13,10 +13,13 @@
 #include "cache/Hdf5Lock.h"
 #include "core/Errors.h"
 #include "core/FileProblem.h"
+#include "core/FrameTime.h"
 
 #include <hdf5.h>
+#include <strings.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -412,6 +415,60 @@ void readFrameAttributes(const Reader& r, hid_t file, hid_t group, ParticleFrame
     frame.frame = readFrameAttr(r, group);
 }
 
+/// The datasets of a group, in HDF5's name order (byte order: the order H5Part and VTK list them).
+std::vector<std::string> datasetNames(hid_t g) {
+    std::vector<std::string> out;
+    H5G_info_t ginfo;
+    if (H5Gget_info(g, &ginfo) < 0) return out;
+    for (hsize_t i = 0; i < ginfo.nlinks; ++i) {
+        const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+        if (len < 0) continue;
+        std::string name(static_cast<std::size_t>(len) + 1, '\0');
+        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
+        name.resize(static_cast<std::size_t>(len));
+        H5O_info_t oinfo;
+        if (H5Oget_info_by_name(g, name.c_str(), &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET) {
+            H5Eclear2(H5E_DEFAULT);
+            continue;
+        }
+        out.push_back(std::move(name));
+    }
+    return out;
+}
+
+/// Names a coordinate dataset may have, per axis (vtkH5PartReader's list), compared ignoring case.
+const char* const kCoordinateNames[3][3] = {
+    {"x", "coords_0", "coords0"}, {"y", "coords_1", "coords1"}, {"z", "coords_2", "coords2"}};
+
+bool isCoordinateNameOf(int axis, const std::string& name) {
+    for (const char* candidate : kCoordinateNames[axis])
+        if (strcasecmp(name.c_str(), candidate) == 0) return true;
+    return false;
+}
+
+bool isCoordinateName(const std::string& name) {
+    return isCoordinateNameOf(0, name) || isCoordinateNameOf(1, name) || isCoordinateNameOf(2, name);
+}
+
+/// vtkH5PartReader's rule (VTK IO/H5part, RequestInformation + vtkPickArray): for each axis the
+/// first dataset in name order whose name equals x, coords_0 or coords0 (y: ..._1 / ...1, z:
+/// ..._2 / ...2) ignoring case. So `x`, `X`, `coords_0`, `Coords_0`, `COORDS0` all are x; when
+/// a step has several (say `X` and `x`), the first in byte order wins (`X`), as in ParaView.
+std::array<std::string, 3> coordinateNames(const Reader& r, const std::vector<std::string>& datasets) {
+    std::array<std::string, 3> names;
+    for (int axis = 0; axis < 3; ++axis) {
+        for (const std::string& name : datasets)
+            if (isCoordinateNameOf(axis, name)) {
+                names[axis] = name;
+                break;
+            }
+        if (names[axis].empty())
+            r.fail(std::string("missing dataset ") + kCoordinateNames[axis][0] + " (coordinates are x, y, z or " +
+                   "coords_0..2 or coords0..2, in any case)");
+    }
+    return names;
+}
+
 ParticleFrame readStep(Reader& r, hid_t file, int step) {
     const int count = stepIndex(r, file, false).count;
     r.step = step;
@@ -425,12 +482,10 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
     ParticleFrame frame;
     readFrameAttributes(r, file, g, frame);
 
-    // Coordinates: x y z, or coords_0..2 when there is no x.
-    const bool coords = !hasLink(g, "x") && hasLink(g, "coords_0");
-    const char* names[3] = {"x", "y", "z"};
-    if (coords) names[0] = "coords_0", names[1] = "coords_1", names[2] = "coords_2";
-    for (const char* n : names)
-        if (!hasLink(g, n)) r.fail(std::string("missing dataset ") + n + " (coordinates must be x, y, z)");
+    // Coordinates by vtkH5PartReader's rule (coordinateNames).
+    const std::vector<std::string> links = datasetNames(g);
+    const std::array<std::string, 3> coordNames = coordinateNames(r, links);
+    const char* names[3] = {coordNames[0].c_str(), coordNames[1].c_str(), coordNames[2].c_str()};
     DatasetInfo info;
     std::vector<double> xyz[3];
     hsize_t n = 0;
@@ -468,23 +523,11 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
 
     // Any other 1-D numeric dataset of one value per particle goes to `extra`; other objects
     // (groups, strings, 2-D arrays, per-step scalars) are not per-particle arrays: skipped.
-    H5G_info_t ginfo;
-    if (H5Gget_info(g, &ginfo) < 0) r.fail("cannot list " + stepName(step) + hdf5Detail());
-    for (hsize_t i = 0; i < ginfo.nlinks; ++i) {
-        const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-        if (len < 0) continue;
-        std::string name(static_cast<std::size_t>(len) + 1, '\0');
-        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
-        name.resize(static_cast<std::size_t>(len));
-        if (name == names[0] || name == names[1] || name == names[2] || name == "id" || name == "density" ||
+    for (const std::string& name : links) {
+        if (isCoordinateName(name) || name == "id" || name == "density" ||
             name == "mass" || (hasVelocity && name.rfind("velocity_", 0) == 0 && name.size() == 10 &&
                                name[9] >= '0' && name[9] <= '2'))
             continue;
-        H5O_info_t oinfo;
-        if (H5Oget_info_by_name(g, name.c_str(), &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET) {
-            H5Eclear2(H5E_DEFAULT);
-            continue;
-        }
         Hid ds(H5Dopen2(g, name.c_str(), H5P_DEFAULT), H5Dclose);
         if (!ds.valid()) r.fail("cannot open dataset " + name + hdf5Detail());
         info = inspect(r, ds.get(), name);
@@ -584,11 +627,11 @@ void writeStep(const Writer& w, hid_t file, int step, const ParticleFrame& f, co
     if (!g.valid()) w.fail("cannot create group " + stepName(step));
 
     // TimeValue (seconds, float64) is always written: ParaView and VisIt animate by it. Unknown
-    // time falls back to frame / fps, else to the step index.
+    // time falls back to frameToTime(frame, fps) = (frame - 1) / fps, else to the step index.
     double time = f.time;
     if (!std::isfinite(time))
         time = (f.frame != ParticleFrame::kNoFrame && std::isfinite(f.fps) && f.fps > 0)
-                   ? static_cast<double>(f.frame) / f.fps
+                   ? frameToTime(f.frame, f.fps)
                    : static_cast<double>(step);
     writeDoubleAttr(w, g.get(), "TimeValue", time);
     if (f.frame != ParticleFrame::kNoFrame)

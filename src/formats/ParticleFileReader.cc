@@ -7,6 +7,7 @@
 #include "core/FileProblem.h"
 #include "formats/BgeoReader.h"
 #include "formats/PySphReader.h"
+#include "formats/ReaderRegistry.h"
 #include "formats/VtkLegacyReader.h"
 
 #include <hdf5.h>
@@ -24,6 +25,8 @@ namespace aniso {
 namespace {
 
 constexpr unsigned char kHdf5Signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+/// OpenVDB's OPENVDB_MAGIC (0x56444220, " BDV") written as a little-endian int64 (io/Archive).
+constexpr unsigned char kVdbMagic[8] = {0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0};
 
 std::string hexBytes(const unsigned char* p, std::size_t n) {
     std::string s;
@@ -105,6 +108,7 @@ ParticleFormat detect(const std::string& path, std::string& why) {
         return ParticleFormat::Unknown;
     }
     if (got >= 14 && std::memcmp(head, "# vtk DataFile", 14) == 0) return ParticleFormat::VtkLegacy;
+    if (got >= 8 && std::memcmp(head, kVdbMagic, 8) == 0) return ParticleFormat::VdbPoints;
     why = "unknown format (first bytes " + hexBytes(head, std::min<std::size_t>(got, 8)) + ")";
     return ParticleFormat::Unknown;
 }
@@ -117,6 +121,7 @@ const char* formatName(ParticleFormat format) {
         case ParticleFormat::PySph: return "PySPH HDF5";
         case ParticleFormat::BgeoV5: return "BGEO V5";
         case ParticleFormat::VtkLegacy: return "legacy VTK";
+        case ParticleFormat::VdbPoints: return "OpenVDB points";
         case ParticleFormat::Unknown: break;
     }
     return "unknown";
@@ -176,6 +181,11 @@ ParticleFrame readParticleFile(const std::string& path, const ReadOptions& optio
         case ParticleFormat::PySph: return readPySph(path, options.pysphArray);
         case ParticleFormat::BgeoV5: return readBgeo(path);
         case ParticleFormat::VtkLegacy: return readVtkLegacy(path);
+        case ParticleFormat::VdbPoints:
+            if (const ParticleReaderFunction reader = registeredParticleReader(ParticleFormat::VdbPoints))
+                return reader(path, options);
+            throw InputError(path + ": OpenVDB file, but this program has no OpenVDB points reader "
+                                    "(it links no OpenVDB)");
         case ParticleFormat::Unknown: break;
     }
     throw InputError(path + ": " + why);

@@ -14,12 +14,15 @@ enum class ParticleFormat {
     PySph,      ///< PySPH output (HDF5, /particles/<array>/arrays/<prop>)
     BgeoV5,     ///< classic Houdini BGEO V5 (gzip or plain); partio / SPlisHSPlasH / .bhclassic
     VtkLegacy,  ///< legacy VTK (ASCII or big-endian binary), POLYDATA or UNSTRUCTURED_GRID POINTS
+    VdbPoints,  ///< OpenVDB .vdb file (points::PointDataGrid); read by a registered reader
+                ///< (formats/ReaderRegistry.h, vdb/VdbPointsReader.h)
 };
 
 const char* formatName(ParticleFormat format);
 
-/// Looks at the first bytes (HDF5 signature, gzip magic + "Bgeo", "# vtk DataFile"), and for
-/// HDF5 at the group layout. Throws InputError for a missing file or a directory.
+/// Looks at the first bytes (HDF5 signature, gzip magic + "Bgeo", "# vtk DataFile", OpenVDB's
+/// magic number 0x56444220 as a little-endian int64), and for HDF5 at the group layout. A .vdb
+/// file is VdbPoints whatever grids it holds (its reader says when it has no PointDataGrid). Throws InputError for a missing file or a directory.
 ParticleFormat detectParticleFormat(const std::string& path);
 
 struct ReadOptions {
@@ -28,6 +31,8 @@ struct ReadOptions {
     std::int64_t frame = ParticleFrame::kNoFrame;
     /// PySPH: name of the particle array to read (empty: "fluid", else the only array).
     std::string pysphArray;
+    /// OpenVDB points: name of the PointDataGrid to read (empty: the first in file order).
+    std::string vdbPointsGrid;
     /// HDF5 files (H5Part, PySPH) are read first in a forked child process, so that a corrupt
     /// file that crashes the HDF5 library gives an InputError instead of killing this process
     /// (cache/Hdf5Lock.h). Costs one fork and a second read. Off also when the environment

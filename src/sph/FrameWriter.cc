@@ -2,6 +2,7 @@
 
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
+#include "core/FrameTime.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,7 +13,7 @@
 
 namespace aniso::sph {
 
-double frameTime(std::int64_t frame, double fps) { return double(frame - 1) / fps; }
+double frameTime(std::int64_t frame, double fps) { return frameToTime(frame, fps); }
 
 ParticleFrame makeCacheFrame(WcsphSolver& solver, std::int64_t frame) {
     solver.updateDensities();

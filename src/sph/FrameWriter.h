@@ -16,7 +16,7 @@
 
 namespace aniso::sph {
 
-/// Time of frame `frame` (frames start at 1).
+/// Time of frame `frame` (frames start at 1): core/FrameTime.h's frameToTime, (frame - 1) / fps.
 double frameTime(std::int64_t frame, double fps);
 
 /// The cache frame of the current state: x y z (float32), id, velocity_0..2, density, and the

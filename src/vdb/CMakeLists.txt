@@ -9,3 +9,8 @@ add_library(aniso_vdb STATIC
   VdbWriter.cc
   VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)
+
+# aniso_vdb_points: the OpenVDB points reader (.vdb PointDataGrid -> ParticleFrame), registered
+# with aniso_formats at run time (formats/ReaderRegistry.h): aniso_formats links no OpenVDB.
+add_library(aniso_vdb_points STATIC VdbPointsReader.cc)
+target_link_libraries(aniso_vdb_points PUBLIC aniso_formats aniso_core OpenVDB::openvdb TBB::tbb)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 using namespace aniso;
 using Frames = std::vector<std::int64_t>;
 
@@ -28,12 +30,22 @@ TEST(FramePattern, ExpandsWithZeroPadding) {
     EXPECT_EQ(expandFramePattern("$F4", 0), "0000");
 }
 
-TEST(FramePattern, NegativeFramesGetASignBeforeThePadding) {
-    EXPECT_EQ(expandFramePattern("p.$F4.h5part", -12), "p.-0012.h5part");
-    EXPECT_EQ(expandFramePattern("p.####.h5part", -3), "p.-0003.h5part");
-    EXPECT_EQ(expandFramePattern("p.%04d.h5part", -12), "p.-0012.h5part");
+TEST(FramePattern, NegativeFramesArePaddedAsPrintfPadsThem) {
+    // printf's %0Nd counts the '-' in the width: the reference is snprintf itself.
+    for (const std::int64_t frame : {-12, -3, -1, -1234, -12345, 0, 7}) {
+        for (const int width : {1, 2, 3, 4, 5, 6, 9}) {
+            char ref[32];
+            std::snprintf(ref, sizeof ref, "%0*lld", width, static_cast<long long>(frame));
+            const std::string w = std::to_string(width);
+            EXPECT_EQ(expandFramePattern("p.%0" + w + "d", frame), std::string("p.") + ref) << frame << " " << width;
+            EXPECT_EQ(expandFramePattern("p." + std::string(width, '#'), frame), std::string("p.") + ref);
+            EXPECT_EQ(expandFramePattern("p.$F" + w, frame), std::string("p.") + ref);
+        }
+    }
+    EXPECT_EQ(expandFramePattern("p.$F4.h5part", -12), "p.-012.h5part");
     EXPECT_EQ(expandFramePattern("p.$F", -1), "p.-1");
     EXPECT_EQ(expandFramePattern("$F", std::numeric_limits<std::int64_t>::min()), "-9223372036854775808");
+    EXPECT_EQ(expandFramePattern("$F9", std::numeric_limits<std::int64_t>::min()), "-9223372036854775808");
 }
 
 TEST(FramePattern, NoTokenIsUnchanged) {

@@ -172,14 +172,17 @@ TEST_F(H5Part, AbsentArraysAndAttributesStayAbsent) {
     EXPECT_EQ(names(path, "/Step#0", true), std::vector<std::string>{"TimeValue"});
 }
 
-TEST_F(H5Part, UnknownTimeIsFrameOverFps) {
-    ParticleFrame f;
-    f.position = {Vec3d(1, 2, 3)};
-    f.frame = 36;
-    f.fps = 24;
-    const std::string path = file("t.h5part");
-    writeH5Part(path, f);
-    EXPECT_DOUBLE_EQ(readH5PartStep(path).time, 1.5);
+TEST_F(H5Part, UnknownTimeIsHoudinisFrameToTime) {
+    // (frame - 1) / fps, as aniso_sph and the Houdini export write it: frame 1 is t = 0.
+    for (const auto& [frame, fps] : {std::pair<std::int64_t, double>{36, 24}, {1, 24}, {-11, 25}, {1001, 30}}) {
+        ParticleFrame f;
+        f.position = {Vec3d(1, 2, 3)};
+        f.frame = frame;
+        f.fps = fps;
+        const std::string path = file("t.h5part");
+        writeH5Part(path, f);
+        EXPECT_EQ(readH5PartStep(path).time, double(frame - 1) / fps) << frame << " at " << fps;
+    }
 }
 
 TEST_F(H5Part, ZeroParticlesIsAValidEmptyFrame) {
@@ -528,4 +531,57 @@ TEST_F(H5Part, WriteIntoAMissingOrImpossibleFolderFails) {
     EXPECT_THROW(writeH5Part(file("adir"), fullFrame(3, false)), OutputError);
     EXPECT_TRUE(std::filesystem::is_directory(file("adir")));
     EXPECT_EQ(listing(), (std::vector<std::string>{"adir", "plain"}));
+}
+
+namespace {
+
+/// A one-step file whose step holds 1-D float64 datasets `names` (values 1 2 3 times k + 1 for
+/// the k-th name).
+void writeNamedDatasets(const std::string& path, const std::vector<std::string>& names) {
+    rawh5::File raw(path);
+    rawh5::Group g(raw.id, "Step#0");
+    rawh5::attribute(g.id, "TimeValue", H5T_IEEE_F64LE, 0.0);
+    for (std::size_t k = 0; k < names.size(); ++k) {
+        const double m = double(k + 1);
+        rawh5::dataset(g.id, names[k], H5T_IEEE_F64LE, {m, 2 * m, 3 * m});
+    }
+}
+
+}  // namespace
+
+TEST_F(H5Part, CoordinateNamesIgnoreCaseAsVtkH5PartReader) {
+    // vtkH5PartReader: per axis, the first dataset in name order equal to x, coords_0 or coords0
+    // (y: _1 / 1, z: _2 / 2) ignoring case.
+    const std::vector<std::vector<std::string>> spellings = {
+        {"X", "Y", "Z"}, {"Coords_0", "Coords_1", "Coords_2"}, {"COORDS_0", "coords_1", "Coords_2"},
+        {"coords0", "coords1", "coords2"}, {"Coords0", "COORDS1", "coords2"}, {"x", "Y", "coords_2"}};
+    for (const auto& n : spellings) {
+        const std::string path = file("case.h5part");
+        writeNamedDatasets(path, {n[0], n[1], n[2], "h"});
+        const ParticleFrame f = readH5PartStep(path);
+        ASSERT_EQ(f.size(), 3u) << n[0];
+        EXPECT_EQ(f.position[1], Vec3d(2, 4, 6)) << n[0] << " " << n[1] << " " << n[2];
+        EXPECT_EQ(f.extra.size(), 1u) << "only h is an extra array";
+        EXPECT_EQ(f.extra.count("h"), 1u);
+    }
+}
+
+TEST_F(H5Part, SeveralCoordinateSpellingsTakeTheFirstInNameOrder) {
+    // Byte order: "Coords_0" < "X" < "coords_0" < "x". The others are not extra arrays (the
+    // writer reserves those names, so aniso_convert would fail writing them back).
+    const std::string path = file("several.h5part");
+    writeNamedDatasets(path, {"x", "y", "z", "X", "Y", "Z", "coords_0", "coords_1", "coords_2"});
+    ParticleFrame f = readH5PartStep(path);
+    EXPECT_EQ(f.position[0], Vec3d(4, 5, 6));  // X Y Z (written 4th to 6th)
+    EXPECT_TRUE(f.extra.empty());
+    writeNamedDatasets(path, {"x", "y", "z", "Coords_0", "Coords_1", "Coords_2"});
+    f = readH5PartStep(path);
+    EXPECT_EQ(f.position[0], Vec3d(4, 5, 6));
+    writeH5Part(file("back.h5part"), f);  // no reserved extra name
+}
+
+TEST_F(H5Part, MissingCoordinateNamesTheAcceptedSpellings) {
+    const std::string path = file("noz.h5part");
+    writeNamedDatasets(path, {"X", "Y", "zz"});
+    expectInputError(path, "step 0: missing dataset z (coordinates are x, y, z or coords_0..2 or coords0..2, in any case)");
 }

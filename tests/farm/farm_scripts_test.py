@@ -40,7 +40,12 @@ class FrameSpec(unittest.TestCase):
         e = framespec.expand
         self.assertEqual(e("f.$F4.h5part", 12), "f.0012.h5part")
         self.assertEqual(e("f.####.%03d.%d.$F", 7), "f.0007.007.7.7")
-        self.assertEqual(e("f.$F4.vdb", -12), "f.-0012.vdb")
+        self.assertEqual(e("f.$F4.vdb", -12), "f.-012.vdb")             # printf's %04d of -12
+        for frame in (-12, -3, -1, -1234, -12345, 0, 7):
+            for width in (1, 2, 3, 4, 5, 9):
+                ref = "%0*d" % (width, frame)                          # C printf's rule
+                self.assertEqual(e("p.%%0%dd.#%s" % (width, "#" * (width - 1)), frame), "p.%s.%s" % (ref, ref))
+                self.assertEqual(e("p.$F%d" % width, frame), "p." + ref)
         self.assertEqual(e("$FPS.$F45.%4d.%0d", 3), "$FPS.$F45.%4d.%0d")   # not tokens
         self.assertFalse(framespec.has_pattern("fluid.h5part"))
 

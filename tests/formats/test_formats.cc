@@ -4,6 +4,7 @@
 #include "core/Errors.h"
 #include "formats/BgeoReader.h"
 #include "formats/ParticleFileReader.h"
+#include "formats/ReaderRegistry.h"
 #include "formats/PySphReader.h"
 #include "formats/VtkLegacyReader.h"
 
@@ -644,6 +645,18 @@ TEST(FormatsErrors, MissingEmptyDirectoryGarbage) {
     const std::string otherHdf5 = scratchFile("other.h5");
     { H5::H5File f(otherHdf5, H5F_ACC_TRUNC); f.createGroup("mesh"); }
     expectInputError([&] { readParticleFile(otherHdf5); }, otherHdf5, "neither");
+}
+
+TEST(FormatsErrors, VdbFileWithoutARegisteredReader) {
+    // OpenVDB's magic number (0x56444220, little-endian int64) then anything: detected as OpenVDB
+    // points by content; this program (aniso_formats alone, no OpenVDB) registered no reader.
+    const std::string vdb = scratchFile("points.vdb");
+    writeBytes(vdb, std::string("\x20\x42\x44\x56\0\0\0\0", 8) + std::string(64, '\x01'));
+    EXPECT_EQ(detectParticleFormat(vdb), ParticleFormat::VdbPoints);
+    EXPECT_STREQ(formatName(ParticleFormat::VdbPoints), "OpenVDB points");
+    expectInputError([&] { readParticleFile(vdb); }, vdb, "no OpenVDB points reader");
+    // The formats read here cannot be replaced by a registered reader.
+    EXPECT_THROW(registerParticleReader(ParticleFormat::H5Part, nullptr), UsageError);
 }
 
 TEST(FormatsErrors, TruncatedGzipBgeo) {

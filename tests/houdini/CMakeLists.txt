@@ -14,3 +14,15 @@ if(Python3_Interpreter_FOUND)
       --work ${CMAKE_CURRENT_BINARY_DIR}/houdini_work)
   set_tests_properties(houdini_conversion PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS houdini)
 endif()
+
+# One TimeValue rule, (frame - 1) / fps: aniso_sph, aniso_convert and the Houdini export agree.
+if(Python3_Interpreter_FOUND AND TARGET aniso_sph AND TARGET aniso_convert)
+  set(time_bins --sph $<TARGET_FILE:aniso_sph> --convert $<TARGET_FILE:aniso_convert>)
+  if(TARGET make_vdb_points)
+    list(APPEND time_bins --vdb-maker $<TARGET_FILE:make_vdb_points>)
+  endif()
+  add_test(NAME houdini_time_value_rule
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/time_value_rule.py ${time_bins}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/time_value_work)
+  set_tests_properties(houdini_time_value_rule PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS houdini)
+endif()

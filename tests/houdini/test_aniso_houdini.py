@@ -148,10 +148,24 @@ class Write(Work):
         with self.assertRaises(ValueError):
             cache_io.read_cache(out, 12)
 
+    def test_read_coordinates_as_vtk_names_them(self):
+        # vtkH5PartReader: per axis the first dataset in name order named x / coords_0 / coords0,
+        # ignoring case (vdb_aniso_mesh and tools/h5part_check.py the same).
+        for names in (("Coords_0", "Coords_1", "Coords_2"), ("X", "Y", "Z"), ("coords0", "COORDS1", "z")):
+            out = self.path("coords.h5part")
+            with h5py.File(out, "w") as f:
+                s = f.create_group("Step#0")
+                s.attrs["TimeValue"] = 0.0
+                for k, a in enumerate(names):
+                    s[a] = np.arange(3, dtype=np.float64) + 10 * k
+            np.testing.assert_array_equal(cache_io.read_cache(out)["P"][1], [1, 11, 21])
+            self.assertEqual(h5part_check(out).returncode, 0, h5part_check(out).stdout)
+
 
 class Mesher(Work):
     def test_expand_and_command(self):
         self.assertEqual(mesher.expand("a.$F4.b.####.%03d", 7), "a.0007.b.0007.007")
+        self.assertEqual(mesher.expand("a.$F4.b.####.%03d", -12), "a.-012.b.-012.-12")  # as printf pads
         argv = mesher.mesh_command("c.$F4.h5part", 7, vdb="m.$F4.vdb", exe="/x/vdb_aniso_mesh",
                                    extra="--voxel-size 0.5r", skip_existing=True)
         self.assertEqual(argv, ["/x/vdb_aniso_mesh", "c.$F4.h5part", "--frame", "7", "--threads", "0", "-q",

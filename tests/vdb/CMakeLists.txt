@@ -6,3 +6,21 @@ target_include_directories(test_vdb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 
 aniso_add_test(test_external_frames SOURCES test_ExternalFrames.cc LIBS aniso_vdb aniso_formats)
 target_include_directories(test_external_frames PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+
+# OpenVDB points input: files written by OpenVDB's point conversion (VdbPointsSample, one
+# OpenVDB TU shared with make_vdb_points, which the CLI tests use).
+add_library(aniso_test_vdb_points STATIC VdbPointsSample.cc)
+target_link_libraries(aniso_test_vdb_points PUBLIC aniso_core OpenVDB::openvdb)
+target_include_directories(aniso_test_vdb_points PUBLIC ${PROJECT_SOURCE_DIR}/src)
+aniso_add_test(test_vdb_points SOURCES test_VdbPointsReader.cc LIBS aniso_vdb_points aniso_test_vdb_points aniso_cache)
+
+add_executable(make_vdb_points make_vdb_points.cc)
+target_link_libraries(make_vdb_points PRIVATE aniso_test_vdb_points aniso_cache)
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND AND TARGET aniso_convert AND TARGET vdb_aniso_mesh)
+  add_test(NAME vdb_points_cli
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/vdb_points_cli.py
+      --maker $<TARGET_FILE:make_vdb_points> --convert $<TARGET_FILE:aniso_convert>
+      --mesher $<TARGET_FILE:vdb_aniso_mesh> --work ${CMAKE_CURRENT_BINARY_DIR}/vdb_points_work)
+  set_tests_properties(vdb_points_cli PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS cli)
+endif()

@@ -1,11 +1,12 @@
 // aniso_convert: converts one frame of any supported particle file (classic BGEO V5, legacy
-// VTK, PySPH HDF5, H5Part) to our H5Part cache (one Step#0, written atomically).
+// VTK, PySPH HDF5, OpenVDB points, H5Part) to our H5Part cache (one Step#0, written atomically).
 // Exit codes (core/Errors.h): 0 ok, 2 usage, 3 input, 4 output or out of memory, 1 internal error.
 #include "cache/H5PartCache.h"
 #include "cache/ParticleValidation.h"
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
 #include "formats/ParticleFileReader.h"
+#include "vdb/VdbPointsReader.h"
 
 #include <CLI/CLI.hpp>
 
@@ -32,8 +33,9 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 int main(int argc, char** argv) {
     const std::time_t startedAt = std::time(nullptr);
     std::signal(SIGXFSZ, SIG_IGN);  // past RLIMIT_FSIZE a write fails (EFBIG, exit 4) instead of killing us
-    std::string input, output, pysphArray;
+    std::string input, output, pysphArray, vdbPointsGrid;
     double radius = std::numeric_limits<double>::quiet_NaN();
+    double fps = std::numeric_limits<double>::quiet_NaN();
     std::int64_t frameNumber = ParticleFrame::kNoFrame;
     bool quiet = false;
 
@@ -41,7 +43,8 @@ int main(int argc, char** argv) {
         "Converts one frame of a particle file to an H5Part cache that vdb_aniso_mesh, ParaView and\n"
         "VisIt read. The input format is detected from the file's content, not its extension:\n"
         "classic Houdini BGEO V5 (gzip or plain; partio, SPlisHSPlasH, .bhclassic), legacy VTK\n"
-        "(ASCII or binary; POLYDATA / UNSTRUCTURED_GRID), PySPH .hdf5 output, or H5Part.\n"
+        "(ASCII or binary; POLYDATA / UNSTRUCTURED_GRID), PySPH .hdf5 output, OpenVDB points\n"
+        "(.vdb with a PointDataGrid), or H5Part.\n"
         "Example: aniso_convert dam_break_frame_9.bgeo dam_break.0009.h5part --radius 0.025 --frame 9\n",
         "aniso_convert"};
     app.add_option("INPUT", input, "Particle file to read (format detected by content)")->required();
@@ -57,7 +60,10 @@ int main(int argc, char** argv) {
             },
             "R>0", "positive"));
     app.add_option("--frame", frameNumber, "Frame number N (integer, see below)");
+    app.add_option("--fps", fps, "Frames per second F, stored as fps (see below)")->check(CLI::PositiveNumber);
     app.add_option("--pysph-array", pysphArray, "PySPH particle array to read (default: fluid)");
+    app.add_option("--vdb-points-grid", vdbPointsGrid,
+                   "OpenVDB PointDataGrid to read (default: the first in the file)");
     app.add_flag("-q,--quiet", quiet, "Print only errors (default: a summary line on stdout)");
     app.footer(
         "Options in detail:\n"
@@ -74,8 +80,14 @@ int main(int argc, char** argv) {
         "  --frame N      Picks frame N from a multi-step H5Part input (by its frame attribute,\n"
         "                 else step index N) and stores N as the output's frame number.\n"
         "                 Default: Step#0, and the input's own frame number if it has one.\n"
+        "  --fps F        Stored as the cache's fps (replaces the input's). When the input\n"
+        "                 stores no time, TimeValue is (N - 1) / F, Houdini's frameToTime\n"
+        "                 (frame 1 at t = 0), as aniso_sph and the Houdini export write it.\n"
         "  --pysph-array  PySPH files hold several arrays (fluid, boundary, ...). Default:\n"
         "                 'fluid', else the only array; otherwise the error lists the names.\n"
+        "  --vdb-points-grid  A .vdb may hold several PointDataGrids: default the first in\n"
+        "                 file order. Positions are P in world space (the grid's transform),\n"
+        "                 v velocity, id ids, radius the median of pscale (else --radius).\n"
         "Units in the output: positions in world units, velocity in world units per second,\n"
         "density kg/m^3, mass kg, TimeValue seconds (as the input stores them; no scaling).\n"
         "Exit codes: 0 written; 1 internal error; 2 bad command line, or no radius for an input\n"
@@ -92,6 +104,7 @@ int main(int argc, char** argv) {
         return kExitUsage;
     }
 
+    registerVdbPointsReader();  // .vdb PointDataGrids (aniso_vdb_points)
     try {
         // Detection first: a missing radius is reported before the data is read.
         const ParticleFormat format = detectParticleFormat(input);
@@ -103,6 +116,7 @@ int main(int argc, char** argv) {
         ReadOptions options;
         options.frame = frameNumber;
         options.pysphArray = pysphArray;
+        options.vdbPointsGrid = vdbPointsGrid;
         ParticleFrame frame = readParticleFile(input, options);  // throws InputError for Unknown
         validateFrame(frame, input, /*dropInvalid=*/false);
 
@@ -117,6 +131,7 @@ int main(int argc, char** argv) {
             throw UsageError(input + ": no particle radius in the file and none could be estimated: "
                              "pass --radius R (world units)");
         if (frameNumber != ParticleFrame::kNoFrame) frame.frame = frameNumber;
+        if (std::isfinite(fps)) frame.fps = fps;  // the writer derives TimeValue when there is none
 
         if (!quiet && !endsWith(output, ".h5part"))
             std::cerr << "aniso_convert: warning: " << output

@@ -23,11 +23,9 @@ def has_pattern(path):
 
 
 def expand(pattern, frame):
-    """Replaces every frame token by the frame, zero-padded; negative frames as -0012."""
-    def sub(m):
-        digits = str(abs(frame)).zfill(_width(m))
-        return "-" + digits if frame < 0 else digits
-    return _TOKEN.sub(sub, pattern)
+    """Replaces every frame token by the frame, zero-padded as printf's %0Nd pads it: the width
+    counts the sign, so -12 in a 4-wide token is -012."""
+    return _TOKEN.sub(lambda m: "%0*d" % (_width(m), frame), pattern)
 
 
 def parse_frames(text):

@@ -5,6 +5,7 @@
 #include "Options.h"
 
 #include "core/Errors.h"
+#include "vdb/VdbPointsReader.h"
 
 #include <tbb/global_control.h>
 
@@ -23,6 +24,7 @@ int run(int argc, char** argv) {
     using namespace aniso;
     tool::Options options;
     if (const auto exitNow = tool::parseCommandLine(argc, argv, options)) return *exitNow;
+    registerVdbPointsReader();  // .vdb PointDataGrids as input (aniso_vdb_points)
     std::unique_ptr<tbb::global_control> threads;
     if (options.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
