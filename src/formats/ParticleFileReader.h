@@ -31,7 +31,8 @@ struct ReadOptions {
     std::int64_t frame = ParticleFrame::kNoFrame;
     /// PySPH: name of the particle array to read (empty: "fluid", else the only array).
     std::string pysphArray;
-    /// OpenVDB points: name of the PointDataGrid to read (empty: the first in file order).
+    /// OpenVDB points: name of the PointDataGrid to read (empty: the first by name;
+    /// vdb/VdbPointsReader.h).
     std::string vdbPointsGrid;
     /// HDF5 files (H5Part, PySPH) are read first in a forked child process, so that a corrupt
     /// file that crashes the HDF5 library gives an InputError instead of killing this process

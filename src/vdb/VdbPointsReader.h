@@ -21,7 +21,9 @@ namespace aniso {
 void registerVdbPointsReader();
 
 /// Reads the PointDataGrid named `options.vdbPointsGrid`, or when that is empty the first
-/// PointDataGrid in file order (other grids, and further PointDataGrids, are ignored).
+/// PointDataGrid by name: OpenVDB's io::File lists a file's grids by name (as vdb_print shows
+/// them) and keeps their byte positions private, so "first" is by name, not by position. Other
+/// grids, and further PointDataGrids, are ignored.
 ///  - position: attribute `P` (Vec3f voxel-space offset, any codec) + the voxel's index, to
 ///    world space by the grid's transform, in double (`position_is_double` is set: the file
 ///    keeps more precision than float32 world coordinates far from the origin); particles in

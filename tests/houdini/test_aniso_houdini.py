@@ -159,7 +159,8 @@ class Write(Work):
                 for k, a in enumerate(names):
                     s[a] = np.arange(3, dtype=np.float64) + 10 * k
             np.testing.assert_array_equal(cache_io.read_cache(out)["P"][1], [1, 11, 21])
-            self.assertEqual(h5part_check(out).returncode, 0, h5part_check(out).stdout)
+            check = h5part_check(out)
+            self.assertEqual(check.returncode, 0, check.stdout)
 
 
 class Mesher(Work):

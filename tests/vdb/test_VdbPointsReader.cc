@@ -73,7 +73,9 @@ void expectMatches(const ParticleFrame& f, const VdbPointsSample& s, double posi
         ASSERT_NE(it, index.end()) << "id " << s.id[k] << " missing";
         const std::size_t i = it->second;
         worst = std::max(worst, (f.position[i] - s.position[k]).cwiseAbs().maxCoeff());
-        if (!s.velocity.empty()) EXPECT_EQ(f.velocity[i], s.velocity[k]) << "id " << s.id[k];
+        if (!s.velocity.empty()) {
+            EXPECT_EQ(f.velocity[i], s.velocity[k]) << "id " << s.id[k];
+        }
     }
     EXPECT_LE(worst, positionTolerance);
 }
@@ -125,19 +127,20 @@ TEST(VdbPointsReader, FixedPointPositionsWithinTheirQuantisation) {
     expectMatches(read(written("fixed.vdb", s)), s, s.voxelSize / 65535.0);
 }
 
-TEST(VdbPointsReader, FirstPointDataGridOrTheNamedOne) {
+TEST(VdbPointsReader, FirstPointDataGridByNameOrTheNamedOne) {
     VdbPointsSample s = latticeSample(3, 0.05, Vec3d(0, 0, 0), 5);
     s.leadingFogGrid = true;    // a FloatGrid first: skipped
-    s.secondPointsGrid = true;  // "other": the same points moved by +1 in x
+    s.secondPointsGrid = true;  // "other", written after "points": the same points moved by +1 in x
     const std::string path = written("two.vdb", s);
-    expectMatches(read(path), s, 1e-7);
     VdbPointsSample shifted = s;
     for (auto& p : shifted.position) p.x() += 1;
+    expectMatches(read(path), shifted, 1e-7);  // "other" < "points" by name
+    expectMatches(read(path, "points"), s, 1e-7);
     expectMatches(read(path, "other"), shifted, 1e-7);
     const std::string msg = inputErrorOf([&] { read(path, "fluid"); });
     EXPECT_NE(msg.find(path), std::string::npos) << msg;
     EXPECT_NE(msg.find("no PointDataGrid named 'fluid'"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("'points', 'other'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("'other', 'points'"), std::string::npos) << msg;
 }
 
 TEST(VdbPointsReader, NoPointDataGridNamesTheGridsItHas) {

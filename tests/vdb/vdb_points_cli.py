@@ -9,6 +9,7 @@ Exit 77 (ctest SKIP) without h5py/numpy.
 import argparse
 import os
 import shutil
+import tempfile
 import subprocess
 import sys
 import unittest
@@ -51,12 +52,8 @@ def obj_vertices(path):
 
 class VdbPoints(unittest.TestCase):
     def setUp(self):
-        self.dir = os.path.join(ARGS.work, self.id().split(".")[-1])
-        shutil.rmtree(self.dir, ignore_errors=True)
-        os.makedirs(self.dir)
-
-    def path(self, name):
-        return os.path.join(self.dir, name)
+        self.dir = tempfile.mkdtemp(prefix=self._testMethodName + ".", dir=ARGS.work)
+        self.path = lambda name: os.path.join(self.dir, name)
 
     def make(self, name, *options):
         r = run(ARGS.maker, self.path(name), "--reference", self.path(name + ".ref.h5part"), *options)
@@ -122,11 +119,11 @@ class VdbPoints(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             objs.append(obj_vertices(obj))
         a, b = objs
-        self.assertGreater(len(a), 100)
-        self.assertLess(abs(len(a) - len(b)), 0.01 * len(b))
-        # positions 1e-7 apart: the surfaces' bounds agree far below a voxel (0.0125)
-        np.testing.assert_allclose(a.min(0), b.min(0), atol=1e-4)
-        np.testing.assert_allclose(a.max(0), b.max(0), atol=1e-4)
+        self.assertGreater(len(a), 1000)
+        # positions ~1e-8 apart (float voxel offsets): the same surface, vertices within 1e-3 voxel
+        # (voxel 0.0125; measured 5.6e-7). Compared per axis sorted (the particle order differs).
+        self.assertEqual(len(a), len(b))
+        self.assertLess(np.abs(np.sort(a, 0) - np.sort(b, 0)).max(), 1.25e-5)
 
 
 def main():
@@ -137,7 +134,8 @@ def main():
     p.add_argument("--mesher", required=True)
     p.add_argument("--work", required=True)
     ARGS, rest = p.parse_known_args()
-    os.makedirs(ARGS.work, exist_ok=True)
+    shutil.rmtree(ARGS.work, ignore_errors=True)
+    os.makedirs(ARGS.work)
     unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
 
 

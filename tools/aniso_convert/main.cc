@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     app.add_option("--fps", fps, "Frames per second F, stored as fps (see below)")->check(CLI::PositiveNumber);
     app.add_option("--pysph-array", pysphArray, "PySPH particle array to read (default: fluid)");
     app.add_option("--vdb-points-grid", vdbPointsGrid,
-                   "OpenVDB PointDataGrid to read (default: the first in the file)");
+                   "OpenVDB PointDataGrid to read (default: the first by name)");
     app.add_flag("-q,--quiet", quiet, "Print only errors (default: a summary line on stdout)");
     app.footer(
         "Options in detail:\n"
@@ -85,8 +85,8 @@ int main(int argc, char** argv) {
         "                 (frame 1 at t = 0), as aniso_sph and the Houdini export write it.\n"
         "  --pysph-array  PySPH files hold several arrays (fluid, boundary, ...). Default:\n"
         "                 'fluid', else the only array; otherwise the error lists the names.\n"
-        "  --vdb-points-grid  A .vdb may hold several PointDataGrids: default the first in\n"
-        "                 file order. Positions are P in world space (the grid's transform),\n"
+        "  --vdb-points-grid  A .vdb may hold several PointDataGrids: default the first by\n"
+        "                 name (the order vdb_print lists them). Positions are P in world space (the grid's transform),\n"
         "                 v velocity, id ids, radius the median of pscale (else --radius).\n"
         "Units in the output: positions in world units, velocity in world units per second,\n"
         "density kg/m^3, mass kg, TimeValue seconds (as the input stores them; no scaling).\n"

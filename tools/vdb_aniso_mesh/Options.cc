@@ -27,7 +27,7 @@ const char* const kDescription =
     "with anisotropic kernels (Yu & Turk 2013; Wang et al. 2016 by default).";
 
 const char* const kFooter = R"(Inputs: H5Part caches (our format), PySPH HDF5 output, Houdini BGEO V5, legacy VTK
-point files and OpenVDB points (.vdb, the first PointDataGrid), detected by content.
+point files and OpenVDB points (.vdb: its PointDataGrid, the first by name), detected by content.
 
 Lengths (--radius, --voxel-size, --kernel-radius, --neighbour-radius) are in world units
 (the cache's units, metres in our scenes), or in multiples of the particle radius r when
