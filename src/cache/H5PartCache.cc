@@ -562,12 +562,22 @@ struct Writer {
     }
 };
 
+/// A creation property list (H5P_FILE_CREATE, H5P_GROUP_CREATE, H5P_DATASET_CREATE) that records
+/// no object times: HDF5 otherwise stamps each object header with the second it was written, so
+/// the same frame written twice (aniso_sph --resume, a farm re-run) gave different bytes.
+Hid untimed(hid_t cls) {
+    Hid p(H5Pcreate(cls), H5Pclose);
+    if (p.valid()) H5Pset_obj_track_times(p.get(), false);
+    return p;
+}
+
 template <typename T>
 void writeArray(const Writer& w, hid_t group, const std::string& name, const std::vector<T>& values,
                 hid_t fileType, hid_t memType) {
     const hsize_t n = values.size();
     Hid space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    Hid ds(H5Dcreate2(group, name.c_str(), fileType, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    const Hid dcpl = untimed(H5P_DATASET_CREATE);
+    Hid ds(H5Dcreate2(group, name.c_str(), fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
            H5Dclose);
     if (!ds.valid()) w.fail("cannot create dataset " + name);
     if (n > 0 && H5Dwrite(ds.get(), memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
@@ -623,7 +633,8 @@ void checkWritable(const Writer& w, const ParticleFrame& f, std::size_t index) {
 /// Writes one frame as group Step#<step>; per-file attributes that differ from the root's are
 /// repeated on the step group.
 void writeStep(const Writer& w, hid_t file, int step, const ParticleFrame& f, const ParticleFrame& root) {
-    Hid g(H5Gcreate2(file, stepName(step).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    const Hid gcpl = untimed(H5P_GROUP_CREATE);
+    Hid g(H5Gcreate2(file, stepName(step).c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
     if (!g.valid()) w.fail("cannot create group " + stepName(step));
 
     // TimeValue (seconds, float64) is always written: ParaView and VisIt animate by it. Unknown
@@ -682,7 +693,8 @@ void writeFile(const std::string& path, const ParticleFrame* frames, std::size_t
     const Hid fapl = fileAccess(true);
     if (!fapl.valid() || H5Pset_fapl_core(fapl.get(), 4 << 20, /*backing_store=*/0) < 0)
         w.fail("cannot set up HDF5's in-memory file" + hdf5Detail());
-    Hid file(H5Fcreate(out.tempPath().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+    const Hid fcpl = untimed(H5P_FILE_CREATE);  // the root group's times
+    Hid file(H5Fcreate(out.tempPath().c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose);
     if (!file.valid()) w.fail("cannot create the HDF5 file in memory" + hdf5Detail());
     // Per-file attributes (from the first frame) on the root group.
     const ParticleFrame& root = frames[0];

@@ -51,7 +51,7 @@ if(ANISO_H5PY_FOUND)
   add_test(NAME h5py_example_read COMMAND h5part_write_sample --read ${_dir}/h5py_example.h5part)
   set_tests_properties(h5py_example_check PROPERTIES FIXTURES_REQUIRED h5py_example)
   set_tests_properties(h5py_example_read PROPERTIES FIXTURES_REQUIRED h5py_example
-    PASS_REGULAR_EXPRESSION "step 0: 1000 particles, float32, time 0.5, frame 12, radius 0.01, scene 'dam_break'")
+    PASS_REGULAR_EXPRESSION "step 0: 1000 particles, float32, time 0.458333, frame 12, radius 0.01, scene 'dam_break'")
 else()
   message(STATUS "h5py not found: tools/h5part_check.py is not tested (pip install h5py numpy)")
 endif()

@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
             }
             f.frame = 10 + k;
             f.fps = 24;
-            f.time = f.frame / 24.0;
+            f.time = (f.frame - 1) / 24.0;  // (frame - 1) / fps, as every writer here
             f.particle_radius = 0.01;
             f.scene = "sample";
             f.position_is_double = k == 1;  // all steps need not share the type; each step's x y z do

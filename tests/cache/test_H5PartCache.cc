@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <thread>
 #include <sys/stat.h>
 
 using namespace aniso;
@@ -584,4 +586,20 @@ TEST_F(H5Part, MissingCoordinateNamesTheAcceptedSpellings) {
     const std::string path = file("noz.h5part");
     writeNamedDatasets(path, {"X", "Y", "zz"});
     expectInputError(path, "step 0: missing dataset z (coordinates are x, y, z or coords_0..2 or coords0..2, in any case)");
+}
+
+TEST_F(H5Part, SameFrameWrittenLaterGivesTheSameBytes) {
+    // HDF5 stamps object headers with the second of writing unless told not to: the same frame
+    // written again (aniso_sph --resume, a farm re-run) must give the same file.
+    ParticleFrame f;
+    f.position = {Vec3d(1, 2, 3), Vec3d(4, 5, 6)};
+    f.id = {7, 8};
+    f.frame = 3;
+    f.fps = 24;
+    f.particle_radius = 0.01;
+    const std::string a = file("first.h5part"), b = file("second.h5part");
+    writeH5Part(a, f);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // into the next second
+    writeH5Part(b, f);
+    EXPECT_TRUE(readBytes(a) == readBytes(b)) << "the files differ";
 }
