@@ -13,10 +13,13 @@
 #include "cache/Hdf5Lock.h"
 #include "core/Errors.h"
 #include "core/FileProblem.h"
+#include "core/FrameTime.h"
 
 #include <hdf5.h>
+#include <strings.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -83,16 +86,6 @@ Hid fileAccess(bool forWriting) {
     if (fapl.valid()) H5Pset_file_locking(fapl.get(), false, true);
     if (fapl.valid() && forWriting) H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18);
     return fapl;
-}
-
-/// An object creation property list (H5P_FILE_CREATE for the root group, H5P_GROUP_CREATE,
-/// H5P_DATASET_CREATE) that records no access/modification times in the object headers: the
-/// same frame gives the same bytes whenever it is written (a re-simulated or resumed frame
-/// compares equal, farm checksums hold).
-Hid untimedCreation(hid_t cls) {
-    Hid plist(H5Pcreate(cls), H5Pclose);
-    if (plist.valid()) H5Pset_obj_track_times(plist.get(), false);
-    return plist;
 }
 
 /// Turns off HDF5's printing of error stacks (per thread in thread-safe builds: call every time).
@@ -422,6 +415,60 @@ void readFrameAttributes(const Reader& r, hid_t file, hid_t group, ParticleFrame
     frame.frame = readFrameAttr(r, group);
 }
 
+/// The datasets of a group, in HDF5's name order (byte order: the order H5Part and VTK list them).
+std::vector<std::string> datasetNames(hid_t g) {
+    std::vector<std::string> out;
+    H5G_info_t ginfo;
+    if (H5Gget_info(g, &ginfo) < 0) return out;
+    for (hsize_t i = 0; i < ginfo.nlinks; ++i) {
+        const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+        if (len < 0) continue;
+        std::string name(static_cast<std::size_t>(len) + 1, '\0');
+        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
+        name.resize(static_cast<std::size_t>(len));
+        H5O_info_t oinfo;
+        if (H5Oget_info_by_name(g, name.c_str(), &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET) {
+            H5Eclear2(H5E_DEFAULT);
+            continue;
+        }
+        out.push_back(std::move(name));
+    }
+    return out;
+}
+
+/// Names a coordinate dataset may have, per axis (vtkH5PartReader's list), compared ignoring case.
+const char* const kCoordinateNames[3][3] = {
+    {"x", "coords_0", "coords0"}, {"y", "coords_1", "coords1"}, {"z", "coords_2", "coords2"}};
+
+bool isCoordinateNameOf(int axis, const std::string& name) {
+    for (const char* candidate : kCoordinateNames[axis])
+        if (strcasecmp(name.c_str(), candidate) == 0) return true;
+    return false;
+}
+
+bool isCoordinateName(const std::string& name) {
+    return isCoordinateNameOf(0, name) || isCoordinateNameOf(1, name) || isCoordinateNameOf(2, name);
+}
+
+/// vtkH5PartReader's rule (VTK IO/H5part, RequestInformation + vtkPickArray): for each axis the
+/// first dataset in name order whose name equals x, coords_0 or coords0 (y: ..._1 / ...1, z:
+/// ..._2 / ...2) ignoring case. So `x`, `X`, `coords_0`, `Coords_0`, `COORDS0` all are x; when
+/// a step has several (say `X` and `x`), the first in byte order wins (`X`), as in ParaView.
+std::array<std::string, 3> coordinateNames(const Reader& r, const std::vector<std::string>& datasets) {
+    std::array<std::string, 3> names;
+    for (int axis = 0; axis < 3; ++axis) {
+        for (const std::string& name : datasets)
+            if (isCoordinateNameOf(axis, name)) {
+                names[axis] = name;
+                break;
+            }
+        if (names[axis].empty())
+            r.fail(std::string("missing dataset ") + kCoordinateNames[axis][0] + " (coordinates are x, y, z or " +
+                   "coords_0..2 or coords0..2, in any case)");
+    }
+    return names;
+}
+
 ParticleFrame readStep(Reader& r, hid_t file, int step) {
     const int count = stepIndex(r, file, false).count;
     r.step = step;
@@ -435,12 +482,10 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
     ParticleFrame frame;
     readFrameAttributes(r, file, g, frame);
 
-    // Coordinates: x y z, or coords_0..2 when there is no x.
-    const bool coords = !hasLink(g, "x") && hasLink(g, "coords_0");
-    const char* names[3] = {"x", "y", "z"};
-    if (coords) names[0] = "coords_0", names[1] = "coords_1", names[2] = "coords_2";
-    for (const char* n : names)
-        if (!hasLink(g, n)) r.fail(std::string("missing dataset ") + n + " (coordinates must be x, y, z)");
+    // Coordinates by vtkH5PartReader's rule (coordinateNames).
+    const std::vector<std::string> links = datasetNames(g);
+    const std::array<std::string, 3> coordNames = coordinateNames(r, links);
+    const char* names[3] = {coordNames[0].c_str(), coordNames[1].c_str(), coordNames[2].c_str()};
     DatasetInfo info;
     std::vector<double> xyz[3];
     hsize_t n = 0;
@@ -478,23 +523,11 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
 
     // Any other 1-D numeric dataset of one value per particle goes to `extra`; other objects
     // (groups, strings, 2-D arrays, per-step scalars) are not per-particle arrays: skipped.
-    H5G_info_t ginfo;
-    if (H5Gget_info(g, &ginfo) < 0) r.fail("cannot list " + stepName(step) + hdf5Detail());
-    for (hsize_t i = 0; i < ginfo.nlinks; ++i) {
-        const ssize_t len = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-        if (len < 0) continue;
-        std::string name(static_cast<std::size_t>(len) + 1, '\0');
-        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT);
-        name.resize(static_cast<std::size_t>(len));
-        if (name == names[0] || name == names[1] || name == names[2] || name == "id" || name == "density" ||
+    for (const std::string& name : links) {
+        if (isCoordinateName(name) || name == "id" || name == "density" ||
             name == "mass" || (hasVelocity && name.rfind("velocity_", 0) == 0 && name.size() == 10 &&
                                name[9] >= '0' && name[9] <= '2'))
             continue;
-        H5O_info_t oinfo;
-        if (H5Oget_info_by_name(g, name.c_str(), &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET) {
-            H5Eclear2(H5E_DEFAULT);
-            continue;
-        }
         Hid ds(H5Dopen2(g, name.c_str(), H5P_DEFAULT), H5Dclose);
         if (!ds.valid()) r.fail("cannot open dataset " + name + hdf5Detail());
         info = inspect(r, ds.get(), name);
@@ -529,12 +562,21 @@ struct Writer {
     }
 };
 
+/// A creation property list (H5P_FILE_CREATE, H5P_GROUP_CREATE, H5P_DATASET_CREATE) that records
+/// no object times: HDF5 otherwise stamps each object header with the second it was written, so
+/// the same frame written twice (aniso_sph --resume, a farm re-run) gave different bytes.
+Hid untimed(hid_t cls) {
+    Hid p(H5Pcreate(cls), H5Pclose);
+    if (p.valid()) H5Pset_obj_track_times(p.get(), false);
+    return p;
+}
+
 template <typename T>
 void writeArray(const Writer& w, hid_t group, const std::string& name, const std::vector<T>& values,
                 hid_t fileType, hid_t memType) {
     const hsize_t n = values.size();
     Hid space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    const Hid dcpl = untimedCreation(H5P_DATASET_CREATE);
+    const Hid dcpl = untimed(H5P_DATASET_CREATE);
     Hid ds(H5Dcreate2(group, name.c_str(), fileType, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
            H5Dclose);
     if (!ds.valid()) w.fail("cannot create dataset " + name);
@@ -591,16 +633,16 @@ void checkWritable(const Writer& w, const ParticleFrame& f, std::size_t index) {
 /// Writes one frame as group Step#<step>; per-file attributes that differ from the root's are
 /// repeated on the step group.
 void writeStep(const Writer& w, hid_t file, int step, const ParticleFrame& f, const ParticleFrame& root) {
-    const Hid gcpl = untimedCreation(H5P_GROUP_CREATE);
+    const Hid gcpl = untimed(H5P_GROUP_CREATE);
     Hid g(H5Gcreate2(file, stepName(step).c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
     if (!g.valid()) w.fail("cannot create group " + stepName(step));
 
     // TimeValue (seconds, float64) is always written: ParaView and VisIt animate by it. Unknown
-    // time falls back to frame / fps, else to the step index.
+    // time falls back to frameToTime(frame, fps) = (frame - 1) / fps, else to the step index.
     double time = f.time;
     if (!std::isfinite(time))
         time = (f.frame != ParticleFrame::kNoFrame && std::isfinite(f.fps) && f.fps > 0)
-                   ? static_cast<double>(f.frame) / f.fps
+                   ? frameToTime(f.frame, f.fps)
                    : static_cast<double>(step);
     writeDoubleAttr(w, g.get(), "TimeValue", time);
     if (f.frame != ParticleFrame::kNoFrame)
@@ -651,7 +693,7 @@ void writeFile(const std::string& path, const ParticleFrame* frames, std::size_t
     const Hid fapl = fileAccess(true);
     if (!fapl.valid() || H5Pset_fapl_core(fapl.get(), 4 << 20, /*backing_store=*/0) < 0)
         w.fail("cannot set up HDF5's in-memory file" + hdf5Detail());
-    const Hid fcpl = untimedCreation(H5P_FILE_CREATE);
+    const Hid fcpl = untimed(H5P_FILE_CREATE);  // the root group's times
     Hid file(H5Fcreate(out.tempPath().c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()), H5Fclose);
     if (!file.valid()) w.fail("cannot create the HDF5 file in memory" + hdf5Detail());
     // Per-file attributes (from the first frame) on the root group.

@@ -7,6 +7,7 @@
 #include "../common/LoaderPages.h"
 
 #include "core/Errors.h"
+#include "vdb/VdbPointsReader.h"
 
 #include <tbb/global_control.h>
 
@@ -37,6 +38,7 @@ int run(int argc, char** argv, aniso::tool::Options& options) {
         if (!options.quiet) std::cerr << "vdb_aniso_mesh: the command line is valid\n";
         return kExitOk;
     }
+    registerVdbPointsReader();  // .vdb PointDataGrids as input (aniso_vdb_points)
     std::unique_ptr<tbb::global_control> threads;
     if (options.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
