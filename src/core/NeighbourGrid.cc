@@ -12,19 +12,18 @@
 
 namespace aniso {
 
-NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, double fallbackCellSize)
-    : mCellSize(cellSize) {
+namespace {
+struct Box {
+    Vec3d lo = Vec3d::Constant(INFINITY), hi = Vec3d::Constant(-INFINITY);
+    bool finite = true;
+};
+
+/// The bounds of the positions; throws for a non-finite one or more than 2^32 particles.
+Box particleBox(const std::vector<Vec3d>& positions, double cellSize) {
     if (!(cellSize > 0) || !std::isfinite(cellSize))
         throw std::invalid_argument("NeighbourGrid: cell size must be positive, got " + std::to_string(cellSize));
     const std::size_t n = positions.size();
     if (n > std::size_t(0xffffffffu)) throw std::invalid_argument("NeighbourGrid: more than 2^32 particles");
-    if (n == 0) { mCellStart.push_back(0); return; }
-
-    // 1. Bounds (the lowest corner becomes the origin of cell coordinates).
-    struct Box {
-        Vec3d lo = Vec3d::Constant(INFINITY), hi = Vec3d::Constant(-INFINITY);
-        bool finite = true;
-    };
     const Box box = tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, n, 4096), Box(),
         [&](const tbb::blocked_range<std::size_t>& r, Box b) {
@@ -39,14 +38,42 @@ NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSiz
             return Box{a.lo.cwiseMin(b.lo), a.hi.cwiseMax(b.hi), a.finite && b.finite};
         });
     if (!box.finite) throw std::invalid_argument("NeighbourGrid: non-finite particle position");
+    return box;
+}
+
+void checkSpan(double extent, double cellSize, double maxCell) {
+    if (extent / cellSize >= maxCell)
+        throw std::invalid_argument("NeighbourGrid: particles span more than 2^21 cells of size " +
+                                    std::to_string(cellSize) + " along an axis");
+}
+}  // namespace
+
+NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, double fallbackCellSize)
+    : mCellSize(cellSize) {
+    // 1. Bounds (the lowest corner becomes the origin of cell coordinates).
+    const Box box = particleBox(positions, cellSize);
+    if (positions.empty()) { mCellStart.push_back(0); return; }
     mOrigin = box.lo;
     const double extent = (box.hi - box.lo).maxCoeff();
     if (extent / cellSize >= double(kMaxCell) && std::isfinite(fallbackCellSize) && fallbackCellSize > cellSize)
         cellSize = mCellSize = fallbackCellSize;
-    if (extent / cellSize >= double(kMaxCell))
-        throw std::invalid_argument("NeighbourGrid: particles span more than 2^21 cells of size " +
-                                    std::to_string(cellSize) + " along an axis");
+    checkSpan(extent, cellSize, double(kMaxCell));
+    bucket(positions);
+}
 
+NeighbourGrid::NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, const Vec3d& origin)
+    : mCellSize(cellSize), mOrigin(origin) {
+    const Box box = particleBox(positions, cellSize);
+    if (positions.empty()) { mCellStart.push_back(0); return; }
+    if ((box.lo - origin).minCoeff() < 0)
+        throw std::invalid_argument("NeighbourGrid: a particle lies below the lattice origin");
+    checkSpan((box.hi - origin).maxCoeff(), cellSize, double(kMaxCell));
+    bucket(positions);
+}
+
+void NeighbourGrid::bucket(const std::vector<Vec3d>& positions) {
+    const std::size_t n = positions.size();
+    const double cellSize = mCellSize;
     // 2. Cell key of every particle, then sort by (key, index): a total order, so the result
     //    does not depend on the thread count.
     std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);

@@ -31,6 +31,14 @@ public:
     /// `fallbackCellSize` > cellSize is given, an extent too wide for `cellSize` uses cells of
     /// `fallbackCellSize` instead (and throws only if that is too wide as well).
     NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, double fallbackCellSize = 0);
+    /// Builds the grid on a given lattice: cell (i, j, k) spans origin + [i, i + 1) cellSize ...
+    /// (no fallback). Tiles of a frame (vdb/TiledSurface.h) use the lattice of the whole frame, so
+    /// that a particle's neighbours come in the same order as in the untiled frame. Throws
+    /// std::invalid_argument as above, and for a particle below `origin` along some axis.
+    NeighbourGrid(const std::vector<Vec3d>& positions, double cellSize, const Vec3d& origin);
+
+    /// The lowest corner of cell (0, 0, 0), world units (the lowest particle for the first constructor).
+    const Vec3d& origin() const { return mOrigin; }
 
     double cellSize() const { return mCellSize; }
     std::size_t size() const { return mSortedIndex.size(); }
@@ -74,6 +82,8 @@ private:
     }
     /// Index of the first cell whose key is >= `key`, searching from cell `from` on.
     std::size_t lowerCell(std::uint64_t key, std::size_t from = 0) const;
+    /// Steps 2 and 3 of the constructors: keys on the lattice (mOrigin, mCellSize), sort, cells.
+    void bucket(const std::vector<Vec3d>& positions);
 
     double mCellSize = 0;
     Vec3d mOrigin = Vec3d::Zero();

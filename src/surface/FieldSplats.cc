@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 namespace aniso {
 
@@ -47,9 +48,42 @@ Splat constantSplat(const Vec3d& centre, double radius, double value) {
     return s;
 }
 
+StatsOptions statsOptions(const ResolvedSettings& s) {
+    StatsOptions o;
+    o.neighbourRadius = s.neighbourRadius;
+    o.kernelRadius = s.kernelRadius;
+    o.lambda = s.lambda;
+    o.eigenSolver = s.eigenSolver;
+    return o;
+}
+
+/// The neighbour grid of the splats: cell size `cell` (or `fallback` for a scene too wide), or `lattice`.
+NeighbourGrid splatGrid(const ParticleFrame& frame, double cell, double fallback, const SplatLattice* lattice) {
+    if (lattice) return NeighbourGrid(frame.position, lattice->cellSize, lattice->origin);
+    return NeighbourGrid(frame.position, cell, fallback);
+}
+
 }  // namespace
 
-FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+SplatLattice fieldSplatLattice(const std::vector<Vec3d>& positions, const ResolvedSettings& s) {
+    SplatLattice l;
+    if (positions.empty()) return l;
+    const bool iso = s.method == SurfaceMethod::Isotropic;
+    const double cell = iso ? s.kernelRadius : statsCellSize(statsOptions(s));
+    const double fallback = iso ? 0.0 : std::max(s.neighbourRadius, s.kernelRadius);
+    Vec3d lo = positions[0], hi = positions[0];
+    for (const Vec3d& p : positions) {
+        if (!p.allFinite()) throw std::invalid_argument("NeighbourGrid: non-finite particle position");
+        lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    }
+    const double extent = (hi - lo).maxCoeff(), maxCells = double((std::int64_t(1) << 21) - 1);
+    l.cellSize = extent / cell >= maxCells && fallback > cell ? fallback : cell;
+    l.origin = lo;
+    return l;
+}
+
+FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
+                             const SplatLattice* lattice) {
     FieldSplats out;
     const std::size_t n = frame.size();
     if (n == 0) return out;
@@ -59,7 +93,7 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         // No neighbourhood needed: W_iso(., h) at every particle, in cell order for locality.
         auto t = timer.scope("kernels");
         const KernelMatrix k = isotropicKernelMatrix(s.kernelRadius);
-        NeighbourGrid grid(frame.position, s.kernelRadius);
+        const NeighbourGrid grid = splatGrid(frame, s.kernelRadius, 0.0, lattice);
         const auto& order = grid.cellOrder();
         out.splats.resize(n);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -70,17 +104,13 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         return out;
     }
 
-    StatsOptions o;
-    o.neighbourRadius = s.neighbourRadius;
-    o.kernelRadius = s.kernelRadius;
-    o.lambda = s.lambda;
-    o.eigenSolver = s.eigenSolver;
+    const StatsOptions o = statsOptions(s);
     // 1. Neighbour search: cells of statsCellSize(), or of max(l, h) for a scene too wide for
     //    2^21 of those along an axis.
     NeighbourGrid grid;
     {
         auto t = timer.scope("neighbours");
-        grid = NeighbourGrid(frame.position, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius));
+        grid = splatGrid(frame, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius), lattice);
     }
     // 2. Statistics and eigen-analysis.
     std::vector<NeighbourhoodStats> stats;

@@ -36,9 +36,23 @@ struct FieldSplats {
 /// settings.particleVolume = (2r)^3.
 std::vector<double> particleVolumes(const ParticleFrame& frame, const ResolvedSettings& settings);
 
+/// The lattice of the neighbour grid: cells of `cellSize` world units from `origin`.
+struct SplatLattice {
+    double cellSize = 0;
+    Vec3d origin = Vec3d::Zero();
+};
+
+/// The lattice buildFieldSplats picks for these positions (origin: their lowest corner).
+/// Throws std::invalid_argument like core/NeighbourGrid for non-finite or too widely spread positions.
+SplatLattice fieldSplatLattice(const std::vector<Vec3d>& positions, const ResolvedSettings& settings);
+
 /// Runs the neighbour search, statistics, kernels and classification of settings.method
 /// (not ZhuBridson) and returns the splats. Stages are timed in `timer`.
-FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);
+/// With `lattice`, the neighbour grid uses it (a tile of a frame, vdb/TiledSurface.h: the
+/// whole frame's lattice, so that every sum over neighbours runs in the untiled order and the
+/// splats are those of the untiled frame, in the same relative order).
+FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer,
+                             const SplatLattice* lattice = nullptr);
 
 /// The field at a point by brute force over all splats: the naive reference of the rasteriser.
 double evaluateField(const FieldSplats& splats, const Vec3d& x);

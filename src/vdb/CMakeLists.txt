@@ -6,6 +6,7 @@ add_library(aniso_vdb STATIC
   MeshLevelSet.cc
   ZhuBridson.cc
   SurfacePipeline.cc
+  TiledSurface.cc
   VdbWriter.cc
   VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)

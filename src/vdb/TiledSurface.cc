@@ -1,0 +1,411 @@
+#include "vdb/TiledSurface.h"
+
+#include "core/Errors.h"
+#include "core/ResourceUsage.h"
+#include "surface/FieldSplats.h"
+#include "surface/MeshSmoothing.h"
+#include "surface/SurfaceMemory.h"
+#include "vdb/MeshField.h"
+#include "vdb/MeshLevelSet.h"
+#include "vdb/RasteriseField.h"
+#include "vdb/SurfaceGrids.h"
+#include "vdb/VelocityField.h"
+
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/SignedFloodFill.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <unordered_map>
+
+namespace aniso {
+
+namespace {
+
+constexpr int kLeafDim = 8;
+constexpr std::int64_t kOpen = std::int64_t(1) << 30;  // an open side of an outermost tile, voxels
+
+using openvdb::Coord;
+using openvdb::CoordBBox;
+
+/// One tile: its voxel box [lo, hi) per axis (whole leaves; +-kOpen on open sides).
+struct Tile {
+    std::array<std::int64_t, 3> lo, hi;
+    bool contains(const std::array<std::int64_t, 3>& c) const {
+        for (int a = 0; a < 3; ++a)
+            if (c[a] < lo[a] || c[a] >= hi[a]) return false;
+        return true;
+    }
+    /// The box grown by `margin` voxels, as an OpenVDB box (clamped to +-kOpen).
+    CoordBBox bbox(std::int64_t margin = 0) const {
+        Coord a, b;
+        for (int i = 0; i < 3; ++i) {
+            a[i] = int(std::max(lo[i] - margin, -kOpen));
+            b[i] = int(std::min(hi[i] + margin, kOpen) - 1);
+        }
+        return CoordBBox(a, b);
+    }
+    /// Whether world position x lies within `halo` world units of the box (voxel i centred at i voxel).
+    bool near(const Vec3d& x, double voxel, double halo) const {
+        for (int a = 0; a < 3; ++a) {
+            if (lo[a] > -kOpen && x[a] < (double(lo[a]) - 0.5) * voxel - halo) return false;
+            if (hi[a] < kOpen && x[a] > (double(hi[a]) - 0.5) * voxel + halo) return false;
+        }
+        return true;
+    }
+};
+
+std::int64_t voxelOf(double x, double voxel) { return std::int64_t(std::floor(x / voxel + 0.5)); }
+
+std::int64_t floorDiv(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+/// The tiles: the leaves the particles' voxels span, cut into counts.n[a] runs of whole leaves
+/// along each axis (x fastest); the outermost sides open.
+std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const TileCounts& counts) {
+    std::array<std::int64_t, 3> lo{}, hi{};
+    for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<std::int64_t>::max(), hi[a] = std::numeric_limits<std::int64_t>::min();
+    for (const Vec3d& p : frame.position)
+        for (int a = 0; a < 3; ++a) {
+            const std::int64_t v = voxelOf(p[a], voxel);
+            lo[a] = std::min(lo[a], v), hi[a] = std::max(hi[a], v);
+        }
+    std::array<std::vector<std::int64_t>, 3> cuts;
+    for (int a = 0; a < 3; ++a) {
+        const int n = counts.n[a];
+        if (n < 1) throw UsageError("tiles: " + std::to_string(n) + " along an axis, must be >= 1");
+        const std::int64_t l0 = floorDiv(lo[a], kLeafDim), leaves = floorDiv(hi[a], kLeafDim) - l0 + 1;
+        cuts[a].push_back(-kOpen);
+        for (int k = 1; k < n; ++k) cuts[a].push_back(kLeafDim * (l0 + leaves * k / n));
+        cuts[a].push_back(kOpen);
+    }
+    std::vector<Tile> tiles;
+    for (int z = 0; z < counts.n[2]; ++z)
+        for (int y = 0; y < counts.n[1]; ++y)
+            for (int x = 0; x < counts.n[0]; ++x) {
+                const int i[3] = {x, y, z};
+                Tile t;
+                for (int a = 0; a < 3; ++a) t.lo[a] = cuts[a][i[a]], t.hi[a] = cuts[a][i[a] + 1];
+                tiles.push_back(t);
+            }
+    return tiles;
+}
+
+/// The particles of `frame` near tile `t` (within `halo` world units), in the frame's order.
+ParticleFrame tileFrame(const ParticleFrame& frame, const Tile& t, double voxel, double halo) {
+    ParticleFrame sub;
+    sub.particle_radius = frame.particle_radius;
+    sub.rest_density = frame.rest_density;
+    sub.time = frame.time;
+    sub.fps = frame.fps;
+    sub.frame = frame.frame;
+    sub.particle_radius_stored = frame.particle_radius_stored;
+    sub.position_is_double = frame.position_is_double;
+    const std::size_t n = frame.size();
+    const bool vel = frame.velocity.size() == n, mass = frame.mass.size() == n, rho = frame.density.size() == n;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!t.near(frame.position[i], voxel, halo)) continue;
+        sub.position.push_back(frame.position[i]);
+        if (vel) sub.velocity.push_back(frame.velocity[i]);
+        if (mass) sub.mass.push_back(frame.mass[i]);
+        if (rho) sub.density.push_back(frame.density[i]);
+    }
+    return sub;
+}
+
+/// Copies the leaves of `src` whose origin lies in `box` (a box of whole leaves) into `dst`, and,
+/// with `tiles`, its tiles clipped to `box` (those holding the background inactive excepted).
+template <typename GridT>
+void copyBox(const GridT& src, GridT& dst, const CoordBBox& box, bool tiles) {
+    using TreeT = typename GridT::TreeType;
+    using LeafT = typename TreeT::LeafNodeType;
+    for (auto it = src.tree().cbeginLeaf(); it; ++it)
+        if (box.isInside(it->origin())) dst.tree().addLeaf(new LeafT(*it));
+    if (!tiles) return;
+    auto it = src.tree().cbeginValueAll();
+    it.setMaxDepth(TreeT::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; it; ++it) {
+        if (!it.isTileValue() || (!it.isValueOn() && *it == src.background())) continue;
+        CoordBBox b;
+        it.getBoundingBox(b);
+        if (box.isInside(b)) {
+            dst.tree().addTile(it.getLevel(), b.min(), *it, it.isValueOn());
+        } else {
+            b.intersect(box);
+            if (!b.empty()) dst.tree().fill(b, *it, it.isValueOn());
+        }
+    }
+}
+
+/// The float bits of a vertex: its identity across tiles (see the header).
+struct VertexKey {
+    std::uint32_t b[3];
+    bool operator==(const VertexKey& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
+};
+struct VertexKeyHash {
+    std::size_t operator()(const VertexKey& k) const {
+        std::uint64_t h = 1469598103934665603ull;
+        for (std::uint32_t v : k.b) h = (h ^ v) * 1099511628211ull;
+        return std::size_t(h);
+    }
+};
+VertexKey keyOf(const Vec3f& v) {
+    VertexKey k;
+    std::memcpy(k.b, v.data(), sizeof k.b);
+    return k;
+}
+
+/// The cell (index coordinates) holding index-space point `p` of a mesh relative to `origin`.
+std::array<std::int64_t, 3> cellOf(const Vec3f& p, const Coord& origin) {
+    return {origin[0] + std::int64_t(std::floor(p[0])), origin[1] + std::int64_t(std::floor(p[1])),
+            origin[2] + std::int64_t(std::floor(p[2]))};
+}
+
+/// The merged mesh (index space) and, per vertex, the tile that added it (the owner of one of its
+/// triangles: the vertex lies within 2 cells of that tile's box, plus what the smoothing moved it).
+struct MergedMesh {
+    TriangleMesh mesh;
+    std::vector<int> vertexTile;
+    std::unordered_map<VertexKey, std::uint32_t, VertexKeyHash> index;  ///< unsmoothed bits -> vertex
+};
+
+/// Adds the triangles of `tile` (index-space mesh, smoothed; `unsmoothed` its vertices as meshed)
+/// whose centroid's cell lies in `t`, welding vertices by their unsmoothed bits.
+void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmoothed, const Tile& t, int tileIndex,
+                       const Coord& origin, MergedMesh& out) {
+    std::vector<std::uint32_t> map(unsmoothed.size(), UINT32_MAX);
+    for (const auto& tri : tile.triangles) {
+        const Vec3f c = (unsmoothed[tri[0]] + unsmoothed[tri[1]] + unsmoothed[tri[2]]) / 3.0f;
+        if (!t.contains(cellOf(c, origin))) continue;
+        std::array<std::uint32_t, 3> m;
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t v = tri[k];
+            if (map[v] == UINT32_MAX) {
+                const auto [it, added] = out.index.emplace(keyOf(unsmoothed[v]), std::uint32_t(out.mesh.vertices.size()));
+                if (added) {
+                    out.mesh.vertices.push_back(tile.vertices[v]);
+                    if (!tile.normals.empty()) out.mesh.normals.push_back(tile.normals[v]);
+                    out.vertexTile.push_back(tileIndex);
+                }
+                map[v] = it->second;
+            }
+            m[k] = map[v];
+        }
+        out.mesh.triangles.push_back({m[0], m[1], m[2]});
+    }
+}
+
+double stretchBound(const ResolvedSettings& s) {
+    // kernelStretch (surface/AnisotropicKernel.cc): t = u / cbrt(u1 u2 u3), u in [1/kr, 1]: at most
+    // kr^(2/3); with Yu & Turk's k_s scale k_s s1 u, s1 <= (2 l)^2 (the spread of points within l); kn for few neighbours.
+    const double t = s.scale == KernelScale::YuTurkKs ? s.ks * 4.0 * s.neighbourRadius * s.neighbourRadius
+                                                      : std::cbrt(s.kr * s.kr);
+    return std::max({t, s.kn, 1.0});
+}
+
+/// Stage A of tile t: its colour field leaves into `density`; the counts into `report`.
+void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, const SplatLattice& lattice,
+                 const TileHalo& halo, StageTimer& timer, openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface,
+                 TileReport& report) {
+    ParticleFrame sub;
+    {
+        auto scope = timer.scope("tile particles");
+        sub = tileFrame(frame, t, s.voxelSize, halo.fieldWorld);
+    }
+    report.fieldParticles = sub.size();
+    for (const Vec3d& p : sub.position)
+        report.ownParticles += t.contains({voxelOf(p[0], s.voxelSize), voxelOf(p[1], s.voxelSize), voxelOf(p[2], s.voxelSize)});
+    SurfaceSize size;
+    size.particles = sub.size();
+    size.levelSet = s.buildLevelSet;
+    checkSurfaceMemory(size, s.memoryLimitBytes);
+    if (sub.empty()) return;
+    const FieldSplats splats = buildFieldSplats(sub, s, timer, &lattice);
+    for (const Splat& sp : splats.splats)
+        if (!sp.constant && t.contains({voxelOf(sp.centre[0], s.voxelSize), voxelOf(sp.centre[1], s.voxelSize),
+                                        voxelOf(sp.centre[2], s.voxelSize)}))
+            ++nearSurface;
+    openvdb::FloatGrid::Ptr field;
+    {
+        auto scope = timer.scope("rasterise");
+        RasteriseOptions o;
+        o.voxelSize = s.voxelSize;
+        o.maxVoxels = s.maxVoxels;
+        o.memoryLimitBytes = s.memoryLimitBytes;
+        o.levelSet = s.buildLevelSet;
+        if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
+        if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
+        field = rasteriseField(splats, o, &size);
+    }
+    report.rssMiB = currentMemoryMiB();
+    report.estimatedBytes = estimateSurfaceBytes(size);
+    report.fieldLeaves = field->tree().leafCount();
+    auto scope = timer.scope("tile merge");
+    if (!density) density = field->copyWithNewTree();
+    const std::size_t before = density->tree().leafCount();
+    copyBox(*field, *density, t.bbox(), true);
+    report.ownLeaves = density->tree().leafCount() - before;
+}
+
+/// Stage B of tile t: its triangles into `merged`, its level set leaves into `surface` (with the level set).
+void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, const Tile& t, int index,
+                const Coord& origin, const TileHalo& halo, StageTimer& timer, MergedMesh& merged,
+                openvdb::FloatGrid::Ptr& surface) {
+    openvdb::FloatGrid::Ptr field = density.copyWithNewTree();
+    copyBox(density, *field, t.bbox(halo.meshMarginVoxels), true);
+    TriangleMesh mesh;
+    {
+        auto scope = timer.scope("mesh");
+        mesh = meshIsoSurfaceInIndexSpace(*field, s.isoValue, s.adaptivity, origin);
+    }
+    if (mesh.triangles.empty()) return;
+    const std::vector<Vec3f> unsmoothed = mesh.vertices;
+    smoothMesh(mesh, s.meshSmoothing, timer);
+    if (s.buildLevelSet) {
+        auto scope = timer.scope("level set");
+        const openvdb::FloatGrid::Ptr ls = meshToSurfaceLevelSet(mesh, origin, *field, s.isoValue, s.halfWidthVoxels);
+        if (!surface) surface = ls->copyWithNewTree();
+        copyBox(*ls, *surface, t.bbox(), false);
+    }
+    auto scope = timer.scope("tile merge");
+    addOwnedTriangles(mesh, unsmoothed, t, index, origin, merged);
+}
+
+/// Stage C of tile t: `v` on the band leaves of its box and at its vertices.
+void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, int index,
+                    const TileHalo& halo, const MergedMesh& merged, const openvdb::FloatGrid* surface,
+                    StageTimer& timer, SurfaceResult& result, TileReport& report) {
+    ParticleFrame sub;
+    {
+        auto scope = timer.scope("tile particles");
+        sub = tileFrame(frame, t, s.voxelSize, halo.velocityWorld);
+    }
+    report.velocityParticles = sub.size();
+    std::vector<std::uint32_t> own;
+    for (std::uint32_t v = 0; v < merged.vertexTile.size(); ++v)
+        if (merged.vertexTile[v] == index) own.push_back(v);
+    openvdb::FloatGrid::Ptr band;
+    if (surface) {
+        band = surface->copyWithNewTree();
+        copyBox(*surface, *band, t.bbox(), false);
+    }
+    if (sub.empty() || (own.empty() && (!band || band->tree().leafCount() == 0))) return;
+    auto scope = timer.scope("velocity");
+    VelocitySampling sampling;
+    sampling.kernelRadius = s.kernelRadius;
+    sampling.voxelSize = s.voxelSize;
+    std::vector<Vec3f> vertices;
+    for (std::uint32_t v : own) vertices.push_back(result.mesh.vertices[v]);
+    SurfaceVelocity vel = interpolateVelocities(sub, sampling, band.get(), vertices, result.mesh.origin);
+    for (std::size_t i = 0; i < own.size(); ++i) result.mesh.velocities[own[i]] = vel.vertices[i];
+    if (vel.band) {
+        if (!result.grids->velocity) result.grids->velocity = vel.band->copyWithNewTree();
+        copyBox(*vel.band, *result.grids->velocity, t.bbox(), false);
+    }
+}
+
+}  // namespace
+
+TileHalo tileHalo(const ResolvedSettings& s) {
+    TileHalo h;
+    const double v = s.voxelSize;
+    if (s.method == SurfaceMethod::Isotropic)
+        h.fieldWorld = s.kernelRadius + 2 * v;  // kernels of radius h at the particles, no statistics
+    else
+        h.fieldWorld = std::fabs(s.lambda) * s.neighbourRadius + s.kernelRadius * stretchBound(s) +
+                       std::max(s.neighbourRadius, s.kernelRadius) + 2 * v;
+    VelocitySampling sampling;
+    sampling.kernelRadius = s.kernelRadius;
+    sampling.voxelSize = v;
+    h.velocityWorld = s.kernelRadius + 2 * std::sqrt(3.0) * velocityNodeSpacing(sampling) * v + 4 * v;
+    const MeshSmoothingSettings& m = s.meshSmoothing;
+    // Pre-smoothing passes, its normals, the weights (a neighbour's normal), 2n passes, the final
+    // normals, and whether a vertex is fixed (its fan): one ring each.
+    h.smoothingRings = m.iterations > 0 ? m.featurePreSmoothing + 2 * m.iterations + 4 : 2;
+    // The level set of a voxel reads triangles within halfWidth + 1 voxels (seeds, then shells),
+    // whose vertices lie within 2 more; then 2 cells of slack, rounded up to whole leaves.
+    const int margin = h.smoothingRings + int(std::ceil(s.halfWidthVoxels)) + 5;
+    h.meshMarginVoxels = (margin + kLeafDim - 1) / kLeafDim * kLeafDim;
+    return h;
+}
+
+SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
+                                      StageTimer& timer, std::vector<TileReport>* reports) {
+    if (s.method == SurfaceMethod::ZhuBridson)
+        throw UsageError("tiles: zhu-bridson is not tiled (its level set is one sphere per particle): mesh the frame whole");
+    if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume)
+        throw UsageError("tiles: voxel size " + std::to_string(s.voxelSize) +
+                         " world units is below the smallest voxel OpenVDB accepts (1.44e-5): mesh the frame whole");
+    if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer);
+    openvdb::initialize();
+    const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
+    const TileHalo halo = tileHalo(s);
+    SplatLattice lattice;
+    try {
+        lattice = fieldSplatLattice(frame.position, s);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(e.what());
+    }
+    std::vector<TileReport> rep(tiles.size());
+    using Clock = std::chrono::steady_clock;
+    SurfaceResult result;
+    result.particles = frame.size();
+    result.grids = std::make_shared<SurfaceGrids>();
+
+    // A. The colour field, tile by tile.
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const auto start = Clock::now();
+        rep[i].index = int(i);
+        for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
+        fieldOfTile(frame, s, tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
+        rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        if (rep[i].estimatedBytes > result.estimatedBytes) {
+            result.estimatedBytes = rep[i].estimatedBytes;
+            result.size.particles = rep[i].fieldParticles;
+        }
+    }
+    if (s.method == SurfaceMethod::Isotropic) result.nearSurfaceParticles = frame.size();
+    result.size.levelSet = s.buildLevelSet;
+    if (!result.grids->density) return reconstructSurface(ParticleFrame(), s, timer);
+    const openvdb::FloatGrid& density = *result.grids->density;
+    result.activeVoxels = density.activeVoxelCount();
+    result.leafNodes = density.tree().leafCount();
+
+    // B. Mesh, smoothing and level set, tile by tile, relative to the untiled origin.
+    const Coord origin = indexMeshOrigin(density);
+    MergedMesh merged;
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const auto start = Clock::now();
+        meshOfTile(density, s, tiles[i], int(i), origin, halo, timer, merged, result.grids->surface);
+        rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+    }
+    if (s.buildLevelSet) {
+        auto scope = timer.scope("level set");
+        if (!result.grids->surface)  // no surface: the empty level set of an empty mesh
+            result.grids->surface = meshToSurfaceLevelSet(TriangleMesh(), origin, density, s.isoValue, s.halfWidthVoxels);
+        openvdb::tools::signedFloodFill(result.grids->surface->tree());
+        openvdb::tools::pruneLevelSet(result.grids->surface->tree());
+    }
+    result.mesh = std::move(merged.mesh);
+    {
+        auto scope = timer.scope("mesh");
+        indexMeshToWorld(result.mesh, density.transform(), origin);
+    }
+
+    // C. Velocities, tile by tile.
+    if (s.buildVelocities && frame.velocity.size() == frame.size()) {
+        result.mesh.velocities.assign(result.mesh.vertices.size(), Vec3f::Zero());
+        for (std::size_t i = 0; i < tiles.size(); ++i) {
+            const auto start = Clock::now();
+            velocityOfTile(frame, s, tiles[i], int(i), halo, merged, result.grids->surface.get(), timer, result, rep[i]);
+            rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        }
+    }
+    if (reports) *reports = std::move(rep);
+    return result;
+}
+
+}  // namespace aniso
