@@ -206,10 +206,19 @@ double stretchBound(const ResolvedSettings& s) {
     return std::max({t, s.kn, 1.0});
 }
 
-/// Stage A of tile t: its colour field leaves into `density`; the counts into `report`.
-void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, const SplatLattice& lattice,
-                 const TileHalo& halo, StageTimer& timer, openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface,
-                 TileReport& report) {
+/// Bytes of the frame's arrays (they stay resident while the tiles run).
+double frameBytes(const ParticleFrame& f) {
+    return double(f.position.size()) * sizeof(Vec3d) + double(f.velocity.size()) * sizeof(Vec3f) +
+           double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
+}
+
+/// Stage A of tile t: its colour field leaves into `density`; the counts into `report`. The
+/// memory guard of the tile gets what the frame and the merged field leave of the limit.
+void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t,
+                 const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
+                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report) {
+    ResolvedSettings s = settings;
+    s.memoryLimitBytes -= frameBytes(frame) + (density ? double(density->memUsage()) : 0.0);
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");
@@ -406,6 +415,25 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     }
     if (reports) *reports = std::move(rep);
     return result;
+}
+
+SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
+                                             std::vector<TileReport>& reports, int maxTilesPerAxis) {
+    reports.clear();
+    try {
+        return reconstructSurface(frame, s, timer);
+    } catch (const MemoryLimitError&) {
+        if (s.method == SurfaceMethod::ZhuBridson || maxTilesPerAxis < 2) throw;
+        for (int k = 2;; ++k) {
+            try {
+                TileCounts counts;
+                counts.n = {k, k, k};
+                return reconstructSurfaceTiled(frame, s, counts, timer, &reports);
+            } catch (const MemoryLimitError&) {
+                if (k >= maxTilesPerAxis) throw;
+            }
+        }
+    }
 }
 
 }  // namespace aniso

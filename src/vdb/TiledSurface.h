@@ -76,4 +76,14 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
                                       const TileCounts& tiles, StageTimer& timer,
                                       std::vector<TileReport>* reports = nullptr);
 
+/// The frame whole (reconstructSurface) or, when the memory guard refuses it
+/// (MemoryLimitError: the estimate exceeds settings.memoryLimitBytes), tile by tile: k x k x k
+/// tiles for k = 2 .. maxTilesPerAxis, the first whose every tile fits (its estimate plus the
+/// frame's particles and the merged colour field, which stay resident). `reports` is left empty
+/// for a frame done whole. Rethrows the last MemoryLimitError when no tiling fits, and for
+/// zhu-bridson (not tiled).
+SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
+                                             StageTimer& timer, std::vector<TileReport>& reports,
+                                             int maxTilesPerAxis = 8);
+
 }  // namespace aniso

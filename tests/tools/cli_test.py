@@ -24,7 +24,7 @@ OPTIONS = [
     "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
     "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
-    "--max-voxels", "--memory-limit", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
+    "--max-voxels", "--memory-limit", "--tiles", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
     "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
 ]
 FRAME_FIELDS = [
@@ -170,6 +170,63 @@ def test_deterministic(c):
         with open(c.path(f"t{threads}.obj"), "rb") as f:
             outputs.append(f.read())
     check(outputs[0] == outputs[1] == outputs[2], "the OBJ depends on the thread count")
+
+
+def obj_sets(path):
+    """The vertices and the triangles (as vertex texts, rotated to start at the smallest) of an OBJ."""
+    vertices, faces = [], []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("v "):
+                vertices.append(line.split()[1:4])
+            elif line.startswith("f "):
+                faces.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
+    tris = []
+    for face in faces:
+        k = [tuple(vertices[i]) for i in face]
+        m = k.index(min(k))
+        tris.append(tuple(k[m:] + k[:m]))
+    return sorted(map(tuple, vertices)), sorted(tris)
+
+
+def test_tiles(c):
+    """--tiles NxMxK and tiling under --memory-limit: the .vdb byte for byte the untiled one, the
+    OBJ the same vertices and triangles, every tile in the stats."""
+    frame = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external",
+                         "hilbert_46843_particles.bgeo")
+    common = [frame, "--radius", "0.025", "-q"]
+    c.run(*common, "--vdb", "u.vdb", "--density", "--obj", "u.obj", "--stats", "u.json", expect=0)
+    for tiles in ("2x2x2",):
+        c.run(*common, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
+              "--stats", f"t{tiles}.json", expect=0)
+        with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
+            check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
+        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"t{tiles}.obj")),
+              f"--tiles {tiles}: the OBJ's vertices or triangles differ from the untiled one")
+        with open(c.path(f"t{tiles}.json")) as f:
+            record = json.load(f)["frames"][0]
+        n = eval(tiles.replace("x", "*"))
+        check(len(record["tiles"]) == n, f"--tiles {tiles}: {len(record.get('tiles', []))} tiles in the stats")
+        check(sum(t["own_particles"] for t in record["tiles"]) == record["particles"],
+              f"--tiles {tiles}: the tiles' own particles do not add up to the frame's")
+    # Under a memory limit below the untiled estimate but above a tile's: tiled, the same .vdb.
+    with open(c.path("u.json")) as f:
+        whole = json.load(f)["frames"][0]["estimated_memory_mib"]
+    with open(c.path("t2x2x2.json")) as f:
+        tile = max(t["estimated_memory_mib"] for t in json.load(f)["frames"][0]["tiles"])
+    check(tile < 0.9 * whole, f"a tile's estimate {tile} MiB is not below the whole frame's {whole} MiB")
+    limit = (tile + 0.9 * whole) / 2 / 1024
+    # (the .vdb's metadata holds the settings, the limit among them: compare the OBJ)
+    c.run(*common, "--obj", "m.obj", "--memory-limit", f"{limit:.4f}", "--stats", "m.json", expect=0)
+    check(obj_sets(c.path("u.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the tiled OBJ differs")
+    with open(c.path("m.json")) as f:
+        check(len(json.load(f)["frames"][0].get("tiles", [])) == 8, "--memory-limit: not done as 2x2x2 tiles")
+    c.run(*common, "--obj", "z.obj", "--memory-limit", f"{tile / 4 / 1024:.4f}", expect=4)
+    for bad, needle in (("2x2", "NxMxK"), ("0x1x1", "1..64"), ("2x2x2x", "NxMxK")):
+        proc = c.run(*common, "--obj", "b.obj", "--tiles", bad, expect=2)
+        check(needle in proc.stderr, f"--tiles {bad}: the message does not say {needle!r}")
+    proc = c.run(*common, "--obj", "b.obj", "--tiles", "2x1x1", "--method", "zhu-bridson", expect=2)
+    check("zhu-bridson" in proc.stderr, "--tiles with zhu-bridson: no message naming it")
 
 
 def test_frame_pattern(c):

@@ -254,7 +254,12 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
 
     const SurfaceResult result = [&] {
         try {
-            return reconstructSurface(frame, settings, record.timer);
+            if (mOptions.tiles != std::array<int, 3>{1, 1, 1}) {
+                TileCounts counts;
+                counts.n = mOptions.tiles;
+                return reconstructSurfaceTiled(frame, settings, counts, record.timer, &record.tiles);
+            }
+            return reconstructSurfaceWithinMemory(frame, settings, record.timer, record.tiles);
         } catch (const MemoryLimitError& e) {  // name the frame of a file read without --frame
             if (record.frame || frame.frame == ParticleFrame::kNoFrame) throw;
             throw MemoryLimitError("frame " + std::to_string(frame.frame) + ": not enough memory: " + e.what());
@@ -286,6 +291,7 @@ void FrameRunner::reportFrame(std::size_t k, const FrameRecord& record, double e
             line << record.particles << " particles";
             if (record.dropped) line << " (" << record.dropped << " invalid dropped)";
             line << ", " << record.triangles << " triangles, " << formatDuration(record.seconds);
+            if (!record.tiles.empty()) line << " (" << record.tiles.size() << " tiles)";
             break;
     }
     const std::size_t remaining = mReport.framesRequested - k;

@@ -5,6 +5,7 @@
 
 #include "core/StageTimer.h"
 #include "surface/SurfaceSettings.h"
+#include "vdb/TiledSurface.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -37,6 +38,7 @@ struct FrameRecord {
     double peakMemoryMiB = 0;
     double leafVisits = 0, allocatedVoxels = 0, kernelVoxels = 0;  ///< the counts of the memory estimate
     double estimatedMemoryMiB = 0;               ///< the memory model's estimate of the peak
+    std::vector<TileReport> tiles;               ///< one per tile of a frame done tile by tile; empty: whole
 };
 
 struct RunReport {

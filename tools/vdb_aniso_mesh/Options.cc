@@ -11,6 +11,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -66,11 +67,23 @@ Examples:
 
 /// Option values CLI11 stores as text; converted and checked after parsing.
 struct RawOptions {
-    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression;
+    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression, tiles;
     std::int64_t frame = 0;
 };
 
 std::string defaultText(const std::string& text) { return " Default: " + text + "."; }
+
+/// "NxMxK", each 1..64.
+std::array<int, 3> parseTiles(const std::string& text) {
+    std::array<int, 3> n{};
+    char rest = 0;
+    if (std::sscanf(text.c_str(), "%dx%dx%d%c", &n[0], &n[1], &n[2], &rest) != 3 ||
+        text.find_first_not_of("0123456789x") != std::string::npos)
+        throw UsageError("--tiles " + text + ": must be NxMxK (three whole numbers, e.g. 2x2x2)");
+    for (const int k : n)
+        if (k < 1 || k > 64) throw UsageError("--tiles " + text + ": each count must be in 1..64");
+    return n;
+}
 
 /// CLI11's layout with only the value name after an option (no "Excludes:", "Needs:" noise:
 /// the descriptions say it).
@@ -202,8 +215,13 @@ void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
         ->type_name("DEGREES");
 }
 
-void addRunOptions(CLI::App& app, Options& o) {
+void addRunOptions(CLI::App& app, Options& o, RawOptions& raw) {
     app.add_option("--threads", o.threads, "Worker threads, >= 0; 0: every core. Default: 0.")->type_name("N");
+    app.add_option("--tiles", raw.tiles,
+                   "Surface each frame as N x M x K tiles of whole leaves, one after the other (each\n"
+                   "from its particles plus a halo): the same outputs with less memory. Default: 1x1x1,\n"
+                   "and k x k x k (k = 2..8) when --memory-limit refuses a frame whole.")
+        ->type_name("NxMxK");
     auto* verbose = app.add_flag("-v,--verbose", o.verbose, "Print a table of seconds per stage for every frame.");
     app.add_flag("-q,--quiet", o.quiet, "Print errors only: no progress line, no summary (excludes -v).")
         ->excludes(verbose);
@@ -259,6 +277,7 @@ void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     if (!app.count("--memory-limit")) s.memoryLimitGiB = processMemoryLimitBytes() / kBytesPerGiB;
     if (app.count("--frames")) o.frames = parseFrameRange(raw.frames);
     if (app.count("--frame")) o.frames = {raw.frame};
+    if (app.count("--tiles")) o.tiles = parseTiles(raw.tiles);
 }
 
 /// `path` made absolute, with symbolic links resolved as far as the path exists.
@@ -339,7 +358,7 @@ std::optional<int> parseCommandLine(int argc, const char* const* argv, Options& 
     RawOptions raw;
     addInputOutputOptions(app, options, raw);
     addSurfaceOptions(app, options, raw);
-    addRunOptions(app, options);
+    addRunOptions(app, options, raw);
     try {
         app.parse(argc, argv);
     } catch (const CLI::Success& e) {  // --help, --version

@@ -4,6 +4,7 @@
 #include "surface/SurfaceSettings.h"
 #include "vdb/VdbWriter.h"
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -26,6 +27,9 @@ struct Options {
     bool continueOnError = false;
     bool dropInvalid = false;
     int threads = 0;  ///< 0: every core
+    /// --tiles NxMxK: the frame tile by tile (vdb/TiledSurface.h); {1, 1, 1}: whole, or tiled
+    /// only when the memory guard refuses it whole (--memory-limit).
+    std::array<int, 3> tiles{1, 1, 1};
     SurfaceSettings settings;
     /// Frames to do, in order. Empty: one frame without a number (Step#0 of INPUT).
     std::vector<std::int64_t> frames;

@@ -105,6 +105,24 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
     o.close();
 }
 
+/// One object per tile (vdb/TiledSurface.h: TileReport), on one line each.
+std::string tilesJson(const std::vector<TileReport>& tiles) {
+    std::ostringstream out;
+    out << "[";
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const TileReport& t = tiles[i];
+        out << (i ? ",\n" : "\n") << "      {\"index\": " << t.index << ", \"box_voxels\": [";
+        for (int k = 0; k < 6; ++k) out << (k ? ", " : "") << t.box[k];
+        out << "], \"field_particles\": " << t.fieldParticles << ", \"own_particles\": " << t.ownParticles
+            << ", \"velocity_particles\": " << t.velocityParticles << ", \"field_leaves\": " << t.fieldLeaves
+            << ", \"own_leaves\": " << t.ownLeaves << ", \"estimated_memory_mib\": "
+            << number(t.estimatedBytes / (1024.0 * 1024.0)) << ", \"rss_mib\": " << number(t.rssMiB)
+            << ", \"seconds\": " << number(t.seconds) << "}";
+    }
+    out << "\n    ]";
+    return out.str();
+}
+
 void writeFrame(std::ostringstream& out, const FrameRecord& r) {
     out << "    ";
     JsonObject o(out, 4);
@@ -120,6 +138,7 @@ void writeFrame(std::ostringstream& out, const FrameRecord& r) {
     o.num("total_seconds", r.seconds).num("peak_memory_mib", r.peakMemoryMiB);
     o.num("leaf_visits", r.leafVisits).num("allocated_voxels", r.allocatedVoxels).num("kernel_voxels", r.kernelVoxels);
     o.num("estimated_memory_mib", r.estimatedMemoryMiB);
+    if (!r.tiles.empty()) o.raw("tiles", tilesJson(r.tiles));
     o.close();
 }
 
