@@ -666,4 +666,17 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     return grid;
 }
 
+RasteriseOptions rasteriseOptions(const ResolvedSettings& s) {
+    RasteriseOptions o;
+    o.voxelSize = s.voxelSize;
+    o.maxVoxels = s.maxVoxels;
+    o.memoryLimitBytes = s.memoryLimitBytes;
+    o.levelSet = s.buildLevelSet;
+    // Wang: leaves deep inside (constant fill only, field well above iso) become tiles.
+    if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
+    // Wang: kernel rows skipped where the fill alone settles the voxels (above iso).
+    if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
+    return o;
+}
+
 }  // namespace aniso

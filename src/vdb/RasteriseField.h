@@ -39,6 +39,10 @@ struct RasteriseOptions {
     double skipSettledAbove = std::numeric_limits<double>::infinity();
 };
 
+/// The options of the pipeline's rasteriser for `settings` (voxel, guards, Wang's interior tiles
+/// and settled rows as settings.wang switches them).
+RasteriseOptions rasteriseOptions(const ResolvedSettings& settings);
+
 /// Rasterises the splats into a fog volume named "density" (background 0, active where phi > 0).
 /// With `size`, the counts of the memory estimate are stored there (leaf visits, allocated voxels).
 openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& splats, const RasteriseOptions& options,

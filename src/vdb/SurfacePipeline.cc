@@ -120,16 +120,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     result.nearSurfaceParticles = splats.nearSurface;
     {
         auto t = timer.scope("rasterise");
-        RasteriseOptions o;
-        o.voxelSize = s.voxelSize;
-        o.maxVoxels = s.maxVoxels;
-        o.memoryLimitBytes = s.memoryLimitBytes;
-        o.levelSet = s.buildLevelSet;
-        // Wang: leaves deep inside (constant fill only, field well above iso) become tiles.
-        if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
-        // Wang: kernel rows skipped where the fill alone settles the voxels (above iso).
-        if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
-        result.grids->density = rasteriseField(splats, o, &size);
+        result.grids->density = rasteriseField(splats, rasteriseOptions(s), &size);
     }
     result.size = size;
     result.estimatedBytes = estimateSurfaceBytes(size);

@@ -198,6 +198,36 @@ void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmo
     }
 }
 
+/// The triangles of `mesh` whose centroid (of the `unsmoothed` vertices) lies within `cells` cells
+/// of tile t, with their vertices and normals: all the level set of the box reads (a voxel's
+/// value comes from triangles within its half width + 1 voxels, their vertices within 2 more).
+TriangleMesh trianglesNear(const TriangleMesh& mesh, const std::vector<Vec3f>& unsmoothed, const Tile& t, int cells,
+                           const Coord& origin) {
+    Tile grown = t;
+    for (int a = 0; a < 3; ++a) {
+        if (grown.lo[a] > -kOpen) grown.lo[a] -= cells;
+        if (grown.hi[a] < kOpen) grown.hi[a] += cells;
+    }
+    TriangleMesh out;
+    std::vector<std::uint32_t> map(mesh.vertices.size(), UINT32_MAX);
+    for (const auto& tri : mesh.triangles) {
+        const Vec3f c = (unsmoothed[tri[0]] + unsmoothed[tri[1]] + unsmoothed[tri[2]]) / 3.0f;
+        if (!grown.contains(cellOf(c, origin))) continue;
+        std::array<std::uint32_t, 3> m;
+        for (int k = 0; k < 3; ++k) {
+            std::uint32_t& v = map[tri[k]];
+            if (v == UINT32_MAX) {
+                v = std::uint32_t(out.vertices.size());
+                out.vertices.push_back(mesh.vertices[tri[k]]);
+                out.normals.push_back(mesh.normals[tri[k]]);
+            }
+            m[k] = v;
+        }
+        out.triangles.push_back(m);
+    }
+    return out;
+}
+
 double stretchBound(const ResolvedSettings& s) {
     // kernelStretch (surface/AnisotropicKernel.cc): t = u / cbrt(u1 u2 u3), u in [1/kr, 1]: at most
     // kr^(2/3); with Yu & Turk's k_s scale k_s s1 u, s1 <= (2 l)^2 (the spread of points within l); kn for few neighbours.
@@ -240,14 +270,7 @@ void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, c
     openvdb::FloatGrid::Ptr field;
     {
         auto scope = timer.scope("rasterise");
-        RasteriseOptions o;
-        o.voxelSize = s.voxelSize;
-        o.maxVoxels = s.maxVoxels;
-        o.memoryLimitBytes = s.memoryLimitBytes;
-        o.levelSet = s.buildLevelSet;
-        if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
-        if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
-        field = rasteriseField(splats, o, &size);
+        field = rasteriseField(splats, rasteriseOptions(s), &size);
     }
     report.rssMiB = currentMemoryMiB();
     report.estimatedBytes = estimateSurfaceBytes(size);
@@ -275,7 +298,8 @@ void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, co
     smoothMesh(mesh, s.meshSmoothing, timer);
     if (s.buildLevelSet) {
         auto scope = timer.scope("level set");
-        const openvdb::FloatGrid::Ptr ls = meshToSurfaceLevelSet(mesh, origin, *field, s.isoValue, s.halfWidthVoxels);
+        const TriangleMesh near = trianglesNear(mesh, unsmoothed, t, int(std::ceil(s.halfWidthVoxels)) + 5, origin);
+        const openvdb::FloatGrid::Ptr ls = meshToSurfaceLevelSet(near, origin, *field, s.isoValue, s.halfWidthVoxels);
         if (!surface) surface = ls->copyWithNewTree();
         copyBox(*ls, *surface, t.bbox(), false);
     }
