@@ -136,3 +136,28 @@ TEST(CellStencil, CursorMatchesFreshSearch) {
     }
     EXPECT_EQ(stencil.cellCount(), 125u);  // just under 2 cells of radius: the 5 x 5 x 5 block
 }
+
+// On a given lattice (a tile of a frame): a subset of the particles, in the same relative order,
+// visits each particle's neighbours in the order the whole set's grid visits them.
+TEST(NeighbourGrid, GivenLatticeKeepsTheOrderOfASubset) {
+    const auto p = randomCloud(3000, 1.0, Vec3d(0.3, -0.2, 0.1), 7);
+    const NeighbourGrid whole(p, 0.05);
+    std::vector<Vec3d> sub;
+    std::vector<std::uint32_t> index;  // sub -> p
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+        if (p[i].x() > 0.5) sub.push_back(p[i]), index.push_back(i);
+    const NeighbourGrid tile(sub, whole.cellSize(), whole.origin());
+    const NeighbourGrid own(sub, whole.cellSize());  // its own lattice (its lowest particle)
+    bool ownDiffers = false;
+    for (std::uint32_t s = 0; s < sub.size(); ++s) {
+        if (sub[s].x() < 0.5 + 0.1) continue;  // every neighbour within 0.1 is in the subset
+        std::vector<std::uint32_t> a, b, c;
+        whole.forEachWithin(sub[s], 0.1, [&](std::uint32_t j, const Vec3d&) { a.push_back(j); });
+        tile.forEachWithin(sub[s], 0.1, [&](std::uint32_t j, const Vec3d&) { b.push_back(index[j]); });
+        own.forEachWithin(sub[s], 0.1, [&](std::uint32_t j, const Vec3d&) { c.push_back(index[j]); });
+        ASSERT_EQ(a, b) << "particle " << index[s];
+        ownDiffers = ownDiffers || a != c;
+    }
+    EXPECT_TRUE(ownDiffers) << "the subset's own lattice happened to be the whole set's: the test shows nothing";
+    EXPECT_THROW(NeighbourGrid(p, 0.05, whole.origin() + Vec3d(0.01, 0, 0)), std::invalid_argument);  // below it
+}
