@@ -192,12 +192,11 @@ def obj_sets(path):
 def test_tiles(c):
     """--tiles NxMxK and tiling under --memory-limit: the .vdb byte for byte the untiled one, the
     OBJ the same vertices and triangles, every tile in the stats."""
-    frame = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external",
-                         "hilbert_46843_particles.bgeo")
-    common = [frame, "--radius", "0.025", "-q"]
-    c.run(*common, "--vdb", "u.vdb", "--density", "--obj", "u.obj", "--stats", "u.json", expect=0)
-    for tiles in ("2x2x2",):
-        c.run(*common, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
+    data = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external")
+    small = [os.path.join(data, "dam_break_frame_9_6859_particles.bgeo"), "--radius", "0.025", "-q"]
+    c.run(*small, "--vdb", "u.vdb", "--density", "--obj", "u.obj", expect=0)
+    for tiles in ("2x1x1", "2x2x2"):
+        c.run(*small, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
               "--stats", f"t{tiles}.json", expect=0)
         with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
             check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
@@ -209,23 +208,22 @@ def test_tiles(c):
         check(len(record["tiles"]) == n, f"--tiles {tiles}: {len(record.get('tiles', []))} tiles in the stats")
         check(sum(t["own_particles"] for t in record["tiles"]) == record["particles"],
               f"--tiles {tiles}: the tiles' own particles do not add up to the frame's")
-    # Under a memory limit below the untiled estimate but above a tile's: tiled, the same .vdb.
-    with open(c.path("u.json")) as f:
+    # Under a memory limit of 0.8 x the whole frame's estimate (a frame big enough for tiles to
+    # be smaller: the 70 MB base dominates small ones): tiled, the same OBJ. (The .vdb's
+    # metadata holds the settings, the limit among them: the OBJ is compared.)
+    big = [os.path.join(data, "hilbert_46843_particles.bgeo"), "--radius", "0.025", "-q"]
+    c.run(*big, "--obj", "h.obj", "--stats", "h.json", expect=0)
+    with open(c.path("h.json")) as f:
         whole = json.load(f)["frames"][0]["estimated_memory_mib"]
-    with open(c.path("t2x2x2.json")) as f:
-        tile = max(t["estimated_memory_mib"] for t in json.load(f)["frames"][0]["tiles"])
-    check(tile < 0.9 * whole, f"a tile's estimate {tile} MiB is not below the whole frame's {whole} MiB")
-    limit = (tile + 0.9 * whole) / 2 / 1024
-    # (the .vdb's metadata holds the settings, the limit among them: compare the OBJ)
-    c.run(*common, "--obj", "m.obj", "--memory-limit", f"{limit:.4f}", "--stats", "m.json", expect=0)
-    check(obj_sets(c.path("u.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the tiled OBJ differs")
+    c.run(*big, "--obj", "m.obj", "--memory-limit", f"{0.8 * whole / 1024:.4f}", "--stats", "m.json", expect=0)
+    check(obj_sets(c.path("h.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the tiled OBJ differs")
     with open(c.path("m.json")) as f:
-        check(len(json.load(f)["frames"][0].get("tiles", [])) == 8, "--memory-limit: not done as 2x2x2 tiles")
-    c.run(*common, "--obj", "z.obj", "--memory-limit", f"{tile / 4 / 1024:.4f}", expect=4)
+        check(len(json.load(f)["frames"][0].get("tiles", [])) >= 8, "--memory-limit: not done as tiles")
+    c.run(*small, "--obj", "z.obj", "--memory-limit", "0.05", expect=4)  # below the base: no tiling fits
     for bad, needle in (("2x2", "NxMxK"), ("0x1x1", "1..64"), ("2x2x2x", "NxMxK")):
-        proc = c.run(*common, "--obj", "b.obj", "--tiles", bad, expect=2)
+        proc = c.run(*small, "--obj", "b.obj", "--tiles", bad, expect=2)
         check(needle in proc.stderr, f"--tiles {bad}: the message does not say {needle!r}")
-    proc = c.run(*common, "--obj", "b.obj", "--tiles", "2x1x1", "--method", "zhu-bridson", expect=2)
+    proc = c.run(*small, "--obj", "b.obj", "--tiles", "2x1x1", "--method", "zhu-bridson", expect=2)
     check("zhu-bridson" in proc.stderr, "--tiles with zhu-bridson: no message naming it")
 
 
