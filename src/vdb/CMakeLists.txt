@@ -7,6 +7,7 @@ add_library(aniso_vdb STATIC
   MeshLevelSet.cc
   ZhuBridson.cc
   SurfacePipeline.cc
+  TiledSurface.cc
   VdbWriter.cc
   DensityFog.cc
   VelocityField.cc)

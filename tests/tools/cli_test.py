@@ -25,7 +25,7 @@ OPTIONS = [
     "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
     "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
-    "--max-voxels", "--memory-limit", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
+    "--max-voxels", "--memory-limit", "--tiles", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
     "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
     "--progress-format", "--check",
 ]
@@ -172,6 +172,61 @@ def test_deterministic(c):
         with open(c.path(f"t{threads}.obj"), "rb") as f:
             outputs.append(f.read())
     check(outputs[0] == outputs[1] == outputs[2], "the OBJ depends on the thread count")
+
+
+def obj_sets(path):
+    """The vertices and the triangles (as vertex texts, rotated to start at the smallest) of an OBJ."""
+    vertices, faces = [], []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("v "):
+                vertices.append(line.split()[1:4])
+            elif line.startswith("f "):
+                faces.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
+    tris = []
+    for face in faces:
+        k = [tuple(vertices[i]) for i in face]
+        m = k.index(min(k))
+        tris.append(tuple(k[m:] + k[:m]))
+    return sorted(map(tuple, vertices)), sorted(tris)
+
+
+def test_tiles(c):
+    """--tiles NxMxK and tiling under --memory-limit: the .vdb byte for byte the untiled one, the
+    OBJ the same vertices and triangles, every tile in the stats."""
+    data = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external")
+    small = [os.path.join(data, "dam_break_frame_9_6859_particles.bgeo"), "--radius", "0.025", "-q"]
+    c.run(*small, "--vdb", "u.vdb", "--density", "--obj", "u.obj", expect=0)
+    for tiles in ("2x1x1", "2x2x2"):
+        c.run(*small, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
+              "--stats", f"t{tiles}.json", expect=0)
+        with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
+            check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
+        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"t{tiles}.obj")),
+              f"--tiles {tiles}: the OBJ's vertices or triangles differ from the untiled one")
+        with open(c.path(f"t{tiles}.json")) as f:
+            record = json.load(f)["frames"][0]
+        n = eval(tiles.replace("x", "*"))
+        check(len(record["tiles"]) == n, f"--tiles {tiles}: {len(record.get('tiles', []))} tiles in the stats")
+        check(sum(t["own_particles"] for t in record["tiles"]) == record["particles"],
+              f"--tiles {tiles}: the tiles' own particles do not add up to the frame's")
+    # Under a memory limit of 0.8 x the whole frame's estimate (a frame big enough for tiles to
+    # be smaller: the 70 MB base dominates small ones): tiled, the same OBJ. (The .vdb's
+    # metadata holds the settings, the limit among them: the OBJ is compared.)
+    big = [os.path.join(data, "hilbert_46843_particles.bgeo"), "--radius", "0.025", "-q"]
+    c.run(*big, "--obj", "h.obj", "--stats", "h.json", expect=0)
+    with open(c.path("h.json")) as f:
+        whole = json.load(f)["frames"][0]["estimated_memory_mib"]
+    c.run(*big, "--obj", "m.obj", "--memory-limit", f"{0.8 * whole / 1024:.4f}", "--stats", "m.json", expect=0)
+    check(obj_sets(c.path("h.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the tiled OBJ differs")
+    with open(c.path("m.json")) as f:
+        check(len(json.load(f)["frames"][0].get("tiles", [])) >= 8, "--memory-limit: not done as tiles")
+    c.run(*small, "--obj", "z.obj", "--memory-limit", "0.05", expect=4)  # below the base: no tiling fits
+    for bad, needle in (("2x2", "NxMxK"), ("0x1x1", "1..64"), ("2x2x2x", "NxMxK")):
+        proc = c.run(*small, "--obj", "b.obj", "--tiles", bad, expect=2)
+        check(needle in proc.stderr, f"--tiles {bad}: the message does not say {needle!r}")
+    proc = c.run(*small, "--obj", "b.obj", "--tiles", "2x1x1", "--method", "zhu-bridson", expect=2)
+    check("zhu-bridson" in proc.stderr, "--tiles with zhu-bridson: no message naming it")
 
 
 def test_frame_pattern(c):
