@@ -447,7 +447,10 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
     try {
         return reconstructSurface(frame, s, timer);
     } catch (const MemoryLimitError&) {
-        if (s.method == SurfaceMethod::ZhuBridson || maxTilesPerAxis < 2) throw;
+        // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
+        const bool tileable = s.method != SurfaceMethod::ZhuBridson &&
+                              s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume;
+        if (!tileable || maxTilesPerAxis < 2) throw;
         for (int k = 2;; ++k) {
             try {
                 TileCounts counts;

@@ -88,7 +88,10 @@ start=$SECONDS
 rc=0
 # scancel / time limit / preemption signal every process of the task: the mesher stops and
 # exits 5; bash runs this trap after it returned, so the last line below is still written.
-trap 'echo "slurm_mesh_array: SIGTERM (scancel, time limit or preemption)" >&2' TERM
+# A task SLURM itself ended is not requeued by us (scancel means stop; SLURM requeues preempted
+# tasks itself where its preemption mode says so; a time limit would hit again).
+signalled=0
+trap 'signalled=1; echo "slurm_mesh_array: SIGTERM (scancel, time limit or preemption)" >&2' TERM
 ${step[@]+"${step[@]}"} "$exe" "${args[@]}" --frame "$frame" || rc=$?
 case $rc in
   0) what="ok" ;; 1) what="internal error" ;; 2) what="bad command line or settings" ;;
@@ -98,7 +101,11 @@ case $rc in
 esac
 echo "slurm_mesh_array: frame $frame exit $rc ($what) after $(( SECONDS - start )) s"
 case $rc in
-  4|5) retry_or_give_up "$rc" ;;
+  4|5) if [ "$signalled" = 1 ]; then
+         echo "slurm_mesh_array: frame $frame: ended by SLURM (SIGTERM): not requeued"
+       else
+         retry_or_give_up "$rc"
+       fi ;;
   0) ;;
   1|2|3) echo "slurm_mesh_array: frame $frame: not retried (exit $rc fails the same way again)" ;;
   *) echo "slurm_mesh_array: frame $frame: not retried (exit $rc: scancel, the time limit or a crash)" ;;
