@@ -329,3 +329,25 @@ TEST(HardPipeline, MemoryLimitRefusesBeforeTheLeaves) {
         EXPECT_NE(m.find("memory limit of " + formatGiB(rs.memoryLimitBytes)), std::string::npos) << m;
     }
 }
+
+// A mesh-only run (no level set) frees the colour field before the smoothing, its memory peak
+// (ResolvedSettings::keepColourField = false, as vdb_aniso_mesh sets it without --vdb): the
+// result has no field and exactly the mesh of a run that keeps it.
+TEST(HardPipeline, MeshOnlyRunFreesTheFieldAndKeepsTheMesh) {
+    const ParticleFrame f = shapes::paperSphere(kR);
+    SurfaceSettings s;
+    ResolvedSettings rs = resolveSettings(s, kR);
+    rs.buildLevelSet = false;
+    StageTimer t;
+    rs.keepColourField = true;
+    const SurfaceResult kept = reconstructSurface(f, rs, t);
+    rs.keepColourField = false;
+    const SurfaceResult freed = reconstructSurface(f, rs, t);
+    ASSERT_TRUE(kept.grids->density);
+    EXPECT_FALSE(freed.grids->density);
+    ASSERT_GT(kept.mesh.triangles.size(), 1000u);
+    EXPECT_EQ(kept.mesh.triangles, freed.mesh.triangles);
+    EXPECT_EQ(kept.mesh.vertices, freed.mesh.vertices);
+    EXPECT_EQ(kept.mesh.normals, freed.mesh.normals);
+    EXPECT_EQ(kept.activeVoxels, freed.activeVoxels);
+}

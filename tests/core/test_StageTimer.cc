@@ -1,0 +1,52 @@
+// StageTimer: seconds add up per stage, and every stage records the process's peak resident
+// memory at its end (the high-water mark: never lower for a later stage, the largest kept).
+#include "core/ResourceUsage.h"
+#include "core/StageTimer.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <memory>
+
+using namespace aniso;
+
+TEST(StageTimer, EachStageRecordsThePeakAtItsEndAndItNeverFalls) {
+    StageTimer t;
+    { auto s = t.scope("small"); }
+    {
+        auto s = t.scope("big");
+        // Enough touched bytes to lift the high-water mark 64 MiB above what it was (whatever an
+        // earlier test in this process reached and freed).
+        const double lift = peakMemoryMiB() - currentMemoryMiB() + 64.0;
+        const std::size_t bytes = std::size_t(lift * 1024 * 1024);
+        std::unique_ptr<char[]> block(new char[bytes]);
+        std::memset(block.get(), 1, bytes);
+        EXPECT_EQ(block[bytes - 1], 1);
+    }
+    { auto s = t.scope("after"); }
+    ASSERT_EQ(t.stages().size(), 3u);
+    const double small = t.peakMiB("small"), big = t.peakMiB("big"), after = t.peakMiB("after");
+    EXPECT_GT(small, 0.0);
+    EXPECT_GE(big - small, 60.0) << "the 64 MiB stage raised the peak by " << big - small << " MiB";
+    EXPECT_GE(after, big);  // a high-water mark: the block is freed, the peak stays
+    EXPECT_LE(after, peakMemoryMiB());
+    EXPECT_EQ(t.peakMiB("unknown"), 0.0);
+}
+
+TEST(StageTimer, RepeatedStagesAddSecondsAndKeepTheLargestPeak) {
+    StageTimer t;
+    t.add("a", 1.0, 10.0);
+    t.add("b", 2.0, 30.0);
+    t.add("a", 0.5, 20.0);
+    EXPECT_DOUBLE_EQ(t.seconds("a"), 1.5);
+    EXPECT_DOUBLE_EQ(t.peakMiB("a"), 20.0);
+    StageTimer u;
+    u.add("b", 1.0, 5.0);
+    u.add("c", 1.0, 7.0);
+    t.merge(u);
+    EXPECT_DOUBLE_EQ(t.seconds("b"), 3.0);
+    EXPECT_DOUBLE_EQ(t.peakMiB("b"), 30.0);
+    EXPECT_DOUBLE_EQ(t.peakMiB("c"), 7.0);
+    EXPECT_DOUBLE_EQ(t.total(), 5.5);
+    EXPECT_NE(t.table().find("MiB peak"), std::string::npos);
+}
