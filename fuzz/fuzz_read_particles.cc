@@ -7,6 +7,7 @@
 #include "cache/ParticleValidation.h"
 #include "core/Errors.h"
 #include "formats/ParticleFileReader.h"
+#include "../tools/common/ReadIsolation.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -24,6 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     try {
         aniso::ReadOptions options;
         options.isolationTimeout = 20;
+        options.isolateHdf5 = aniso::tool::isolatedReadsFromEnvironment();
         aniso::ParticleFrame frame = aniso::readParticleFile(path, options);
         aniso::validateFrame(frame, path, true);
     } catch (const aniso::InputError&) {

@@ -28,3 +28,15 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME repo.self_contained
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/self_contained.py ${PROJECT_SOURCE_DIR})
 endif()
+
+# The installed library: tests/consumer (an out-of-tree CMake project) is configured against
+# `cmake --install` of this build in a fresh prefix, built and run (issue 15, point 2). Not in
+# the sanitizer build (the installed libraries would need the sanitizer runtime in the consumer).
+if(NOT ANISO_SANITIZE AND TARGET aniso_job)
+  add_test(NAME library.consumer
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work "-DGENERATOR=${CMAKE_GENERATOR}"
+      -DCXX_COMPILER=${CMAKE_CXX_COMPILER} "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+  set_tests_properties(library.consumer PROPERTIES TIMEOUT 600 LABELS library)
+endif()

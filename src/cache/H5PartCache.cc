@@ -8,7 +8,7 @@
 // OutputError("<path>: <problem>") on write; HDF5's own error printing is switched off.
 #include "cache/H5PartCache.h"
 
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "cache/Hdf5FileImage.h"
 #include "cache/Hdf5Lock.h"
 #include "core/Errors.h"

@@ -40,11 +40,6 @@ Hdf5Lock::~Hdf5Lock() {
 
 bool inIsolatedChild() { return gIsolatedChild; }
 
-bool isolatedReadsEnabled() {
-    const char* v = std::getenv("ANISO_READ_ISOLATION");
-    return !(v && std::strcmp(v, "0") == 0);
-}
-
 IsolatedResult runIsolated(const std::function<void()>& fn, double timeoutSeconds) {
     IsolatedResult result;
     pid_t pid;

@@ -46,8 +46,4 @@ IsolatedResult runIsolated(const std::function<void()>& fn, double timeoutSecond
 /// True in a child process of runIsolated().
 bool inIsolatedChild();
 
-/// False when the environment variable ANISO_READ_ISOLATION is "0" (debugging, fuzzing the
-/// readers in-process).
-bool isolatedReadsEnabled();
-
 }  // namespace aniso

@@ -1,10 +1,14 @@
-# aniso_core: particle frames, errors, neighbour search, timing. No OpenVDB, no HDF5.
-add_library(aniso_core STATIC
+# aniso_core: particle frames, errors, frame checks, neighbour search, timing. No OpenVDB, no HDF5.
+aniso_add_library(aniso_core core
   NeighbourGrid.cc
   CellStencil.cc
   StageTimer.cc
   ResourceUsage.cc
   MemoryBudget.cc
-  FileProblem.cc)
-target_include_directories(aniso_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  FileProblem.cc
+  ParticleValidation.cc
+  Interruption.cc)
+target_include_directories(aniso_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+  $<INSTALL_INTERFACE:${ANISO_INSTALL_INCLUDEDIR}>)
 target_link_libraries(aniso_core PUBLIC Eigen3::Eigen TBB::tbb Threads::Threads)

@@ -44,7 +44,8 @@ struct MemoryLimitError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-/// A run stopped on request (maps to kExitInterrupted).
+/// A run stopped on request (maps to kExitInterrupted): a signal, or a host's interrupter
+/// (core/Interruption.h) between stages or inside a long loop; nothing of the frame is written.
 struct Interrupted : std::runtime_error {
     using std::runtime_error::runtime_error;
 };

@@ -9,7 +9,9 @@ StageTimer::Scope::Scope(StageTimer& timer, std::string name)
 
 StageTimer::Scope::~Scope() {
     const auto end = std::chrono::steady_clock::now();
-    mTimer.add(mName, std::chrono::duration<double>(end - mStart).count());
+    const double seconds = std::chrono::duration<double>(end - mStart).count();
+    mTimer.add(mName, seconds);
+    if (mTimer.mListener) mTimer.mListener(mName, seconds);
 }
 
 void StageTimer::add(const std::string& name, double seconds) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +25,13 @@ public:
     };
 
     Scope scope(std::string name) { return Scope(*this, std::move(name)); }
+    /// Called as each scope ends, with its stage and seconds (progress and timing callbacks).
+    using Listener = std::function<void(const std::string& stage, double seconds)>;
+    /// Sets the listener (empty: none); returns the one before.
+    Listener setListener(Listener listener) {
+        std::swap(listener, mListener);
+        return listener;
+    }
     /// Adds seconds to a stage (stages with the same name add up, in first-seen order).
     void add(const std::string& name, double seconds);
     /// Adds every stage of another timer.
@@ -36,6 +44,7 @@ public:
 
 private:
     std::vector<std::pair<std::string, double>> mStages;
+    Listener mListener;
 };
 
 }  // namespace aniso

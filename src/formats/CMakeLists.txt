@@ -1,12 +1,11 @@
 # aniso_formats: readers for particle caches other tools write (classic BGEO, legacy VTK,
 # PySPH HDF5), format detection by content, and dispatch to our H5Part cache reader.
-add_library(aniso_formats STATIC
+aniso_add_library(aniso_formats formats
   ParticleFileReader.cc
   BgeoReader.cc
   VtkLegacyReader.cc
   PySphReader.cc
   ReaderArrays.cc)
-target_include_directories(aniso_formats PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(aniso_formats
-  PUBLIC aniso_cache aniso_core ZLIB::ZLIB
-  PRIVATE hdf5::hdf5_cpp hdf5::hdf5)
+  PUBLIC aniso_cache aniso_core
+  PRIVATE ZLIB::ZLIB hdf5::hdf5_cpp hdf5::hdf5)

@@ -155,7 +155,7 @@ std::string signalName(int sig) {
 }  // namespace
 
 ParticleFrame readParticleFile(const std::string& path, const ReadOptions& options) {
-    if (options.isolateHdf5 && !inIsolatedChild() && isolatedReadsEnabled() && looksLikeHdf5(path)) {
+    if (options.isolateHdf5 && !inIsolatedChild() && looksLikeHdf5(path)) {
         ReadOptions inner = options;
         inner.isolateHdf5 = false;
         const IsolatedResult r = runIsolated([&] { (void)readParticleFile(path, inner); }, options.isolationTimeout);

@@ -30,8 +30,8 @@ struct ReadOptions {
     std::string pysphArray;
     /// HDF5 files (H5Part, PySPH) are read first in a forked child process, so that a corrupt
     /// file that crashes the HDF5 library gives an InputError instead of killing this process
-    /// (cache/Hdf5Lock.h). Costs one fork and a second read. Off also when the environment
-    /// variable ANISO_READ_ISOLATION is "0".
+    /// (cache/Hdf5Lock.h). Costs one fork and a second read. (The programs turn it off when the
+    /// environment variable ANISO_READ_ISOLATION is "0": tools/common/ReadIsolation.h.)
     bool isolateHdf5 = true;
     /// Longest time the child may take, seconds; then it is killed and the read is an InputError
     /// (HDF5 can also loop in H5HG_read on a corrupt file). A sound 50M-particle frame reads in

@@ -1,5 +1,5 @@
 # aniso_sph_lib: the weakly compressible SPH simulator (scene files, solver, caches, resume).
-add_library(aniso_sph_lib STATIC
+aniso_add_library(aniso_sph_lib sph
   Json.cc
   SceneConfig.cc
   BoundaryParticles.cc
@@ -10,5 +10,4 @@ add_library(aniso_sph_lib STATIC
   FrameWriter.cc
   Simulation.cc
   SceneSize.cc)
-target_include_directories(aniso_sph_lib PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(aniso_sph_lib PUBLIC aniso_core aniso_cache Eigen3::Eigen TBB::tbb)

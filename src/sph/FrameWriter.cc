@@ -1,6 +1,6 @@
 #include "sph/FrameWriter.h"
 
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "core/Errors.h"
 
 #include <cmath>

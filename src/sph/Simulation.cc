@@ -1,6 +1,6 @@
 #include "sph/Simulation.h"
 
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "cache/FramePattern.h"
 #include "cache/H5PartCache.h"
 #include "core/Errors.h"

@@ -1,6 +1,6 @@
-# aniso_surface: the math of the method (stages 1-4 inputs), settings, mesh smoothing and output.
-# No OpenVDB here, so its tests build in seconds.
-add_library(aniso_surface STATIC
+# aniso_surface: the math of the method (stages 1-4 inputs), settings, mesh smoothing. No file
+# I/O, no HDF5, no OpenVDB here, so its tests build in seconds.
+aniso_add_library(aniso_surface surface
   SurfaceSettings.cc
   SurfaceMemory.cc
   NeighbourhoodStats.cc
@@ -8,10 +8,8 @@ add_library(aniso_surface STATIC
   AnisotropicKernel.cc
   Classification.cc
   FieldSplats.cc
-  MeshSmoothing.cc
-  ObjWriter.cc
-  PlyWriter.cc)
-target_link_libraries(aniso_surface PUBLIC aniso_core aniso_cache)
+  MeshSmoothing.cc)
+target_link_libraries(aniso_surface PUBLIC aniso_core)
 
 # The inner loops of the statistics stage also in AVX2 (surface/SumsKernel.h), chosen at run
 # time on processors that have it: only that file is compiled with -mavx2.

@@ -49,7 +49,8 @@ Splat constantSplat(const Vec3d& centre, double radius, double value) {
 
 }  // namespace
 
-FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
+                             const InterruptQuery* interrupt) {
     FieldSplats out;
     const std::size_t n = frame.size();
     if (n == 0) return out;
@@ -82,12 +83,14 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         auto t = timer.scope("neighbours");
         grid = NeighbourGrid(frame.position, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius));
     }
+    throwIfInterrupted(interrupt, "neighbours");
     // 2. Statistics and eigen-analysis.
     std::vector<NeighbourhoodStats> stats;
     {
         auto t = timer.scope("statistics");
         stats = computeNeighbourhoodStats(volumes, grid, o);
     }
+    throwIfInterrupted(interrupt, "statistics");
     // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).
     std::vector<std::uint8_t> near(n, 1);
     if (s.method == SurfaceMethod::Wang) {

@@ -7,6 +7,7 @@
 // splats (docs/method.md, stage 4). This file has no OpenVDB, so it is testable alone.
 #pragma once
 
+#include "core/Interruption.h"
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
 #include "surface/SurfaceSettings.h"
@@ -37,8 +38,10 @@ struct FieldSplats {
 std::vector<double> particleVolumes(const ParticleFrame& frame, const ResolvedSettings& settings);
 
 /// Runs the neighbour search, statistics, kernels and classification of settings.method
-/// (not ZhuBridson) and returns the splats. Stages are timed in `timer`.
-FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);
+/// (not ZhuBridson) and returns the splats. Stages are timed in `timer`; `interrupt` (optional)
+/// is asked between them (throws Interrupted).
+FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer,
+                             const InterruptQuery* interrupt = nullptr);
 
 /// The field at a point by brute force over all splats: the naive reference of the rasteriser.
 double evaluateField(const FieldSplats& splats, const Vec3d& x);

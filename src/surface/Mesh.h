@@ -1,4 +1,4 @@
-// A triangle mesh in world units, as produced by the mesher and written to OBJ.
+// A triangle mesh in world units, as produced by the mesher (written by io/MeshWriter.h).
 // Vertices are float32 relative to a local origin (double): however far from the world origin
 // the fluid lies, they keep float32's 2^-24 of the mesh's own extent.
 #pragma once
@@ -7,8 +7,6 @@
 
 #include <array>
 #include <cstdint>
-#include <limits>
-#include <string>
 #include <vector>
 
 namespace aniso {
@@ -26,19 +24,5 @@ struct TriangleMesh {
     /// Vertex i in world units (double): origin + vertices[i].
     Eigen::Vector3d worldVertex(std::size_t i) const { return origin + vertices[i].cast<double>(); }
 };
-
-/// Writes Wavefront OBJ (v, vn, f v//vn), atomically (temporary name, then rename). Vertices are
-/// the shortest text that reads back as the same number: of the float vertex for a mesh whose
-/// origin is zero, of the double worldVertex otherwise (exact to the computation far out).
-/// An empty mesh writes a valid empty OBJ with a comment. Throws OutputError.
-void writeObj(const TriangleMesh& mesh, const std::string& path);
-
-/// Writes binary little-endian PLY: vertex x y z nx ny nz (and vx vy vz when the mesh has
-/// velocities, world units per second), face vertex_indices (uchar count, uint indices),
-/// atomically. x y z are float32 (world vertices rounded to float), or double when that rounding
-/// could exceed `maxVertexError` world units (a mesh far from the origin); the rest float32.
-/// Throws OutputError.
-void writePly(const TriangleMesh& mesh, const std::string& path,
-              double maxVertexError = std::numeric_limits<double>::infinity());
 
 }  // namespace aniso

@@ -506,7 +506,7 @@ void computeVertexNormals(TriangleMesh& mesh) {
                   [&](std::size_t v, const Vec3f& n) { mesh.normals[v] = n; });
 }
 
-void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
+void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const InterruptQuery* interrupt) {
     validate(s);
     const std::size_t nv = mesh.vertices.size();
     if (s.iterations == 0 || nv == 0 || mesh.triangles.empty()) {
@@ -533,10 +533,12 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
             [&](std::size_t v, const Vec3f& n) { normals[v] = n; });
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
+    throwIfInterrupted(interrupt, "smooth mesh");
 
     // 2. p(K) = 2 r - r^2: delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
     //    whose source is L(u) = -L(delta).
     const Field& delta = chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, work);
+    throwIfInterrupted(interrupt, "smooth mesh");
     const Field& twice = chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, work);
     Field& y = x;  // the smoothed positions (x + twice: the same floats as mesh.vertices + twice)
     forEach(nv, [&](std::size_t v) {
@@ -548,9 +550,10 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
                   [&](std::size_t v, const Vec3f& n) { mesh.normals[toMesh[v]] = n; });
 }
 
-void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer) {
+void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer,
+                const InterruptQuery* interrupt) {
     auto t = timer.scope("smooth mesh");
-    smoothMesh(mesh, settings);
+    smoothMesh(mesh, settings, interrupt);
 }
 
 }  // namespace aniso

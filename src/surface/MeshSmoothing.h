@@ -34,6 +34,7 @@
 // and differences of positions only). No OpenVDB here.
 #pragma once
 
+#include "core/Interruption.h"
 #include "core/StageTimer.h"
 #include "surface/Mesh.h"
 
@@ -109,10 +110,12 @@ void computeVertexNormals(TriangleMesh& mesh);
 /// Velocities are left as they are. Bit-identical results for any thread count. With
 /// settings.iterations == 0 or a mesh without triangles the vertices do not move (normals are
 /// computed if the mesh has none: meshIsoSurface leaves them to this stage).
-/// Throws std::invalid_argument for settings outside their ranges.
-void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings);
+/// Throws std::invalid_argument for settings outside their ranges; Interrupted when `interrupt`
+/// (optional, asked between the filter's passes) says stop, the mesh then half smoothed.
+void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, const InterruptQuery* interrupt = nullptr);
 
 /// The same, timed as the stage "smooth mesh" in `timer` (also when the smoothing is off).
-void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer);
+void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& settings, StageTimer& timer,
+                const InterruptQuery* interrupt = nullptr);
 
 }  // namespace aniso

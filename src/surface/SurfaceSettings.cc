@@ -31,32 +31,27 @@ std::string formatNumber(double value) {
     return std::string(buffer, result.ptr);
 }
 
-std::string optionText(const char* option, const std::string& value) {
-    return std::string(option) + " " + value;
+// Range checks, naming the field. Written as !(in range) so that NaN fails every check.
+[[noreturn]] void refuse(const char* setting, const std::string& value, const std::string& problem) {
+    throw SettingError(setting, "", " " + value + ": " + problem);
 }
-
-// Range checks. Written as !(in range) so that NaN fails every check.
-void requirePositive(const char* option, double value) {
-    if (!(value > 0) || !std::isfinite(value))
-        throw UsageError(optionText(option, formatNumber(value)) + ": must be > 0");
+void requirePositive(const char* setting, double value) {
+    if (!(value > 0) || !std::isfinite(value)) refuse(setting, formatNumber(value), "must be > 0");
 }
-void requireAtLeast(const char* option, double value, double low) {
-    if (!(value >= low) || !std::isfinite(value))
-        throw UsageError(optionText(option, formatNumber(value)) + ": must be >= " + formatNumber(low));
+void requireAtLeast(const char* setting, double value, double low) {
+    if (!(value >= low) || !std::isfinite(value)) refuse(setting, formatNumber(value), "must be >= " + formatNumber(low));
 }
-void requireClosed(const char* option, double value, double low, double high) {
+void requireClosed(const char* setting, double value, double low, double high) {
     if (!(value >= low && value <= high))
-        throw UsageError(optionText(option, formatNumber(value)) + ": must be in [" + formatNumber(low) + ", " +
-                         formatNumber(high) + "]");
+        refuse(setting, formatNumber(value), "must be in [" + formatNumber(low) + ", " + formatNumber(high) + "]");
 }
-void requireOpen(const char* option, double value, double low, double high) {
+void requireOpen(const char* setting, double value, double low, double high) {
     if (!(value > low && value < high))
-        throw UsageError(optionText(option, formatNumber(value)) + ": must be in (" + formatNumber(low) + ", " +
-                         formatNumber(high) + ")");
+        refuse(setting, formatNumber(value), "must be in (" + formatNumber(low) + ", " + formatNumber(high) + ")");
 }
-void requirePositiveLength(const char* option, const Length& length) {
+void requirePositiveLength(const char* setting, const Length& length) {
     if (!(length.value > 0) || !std::isfinite(length.value))
-        throw UsageError(optionText(option, length.str()) + ": must be > 0 (world units, or radii with a trailing 'r')");
+        refuse(setting, length.str(), "must be > 0 (world units, or radii with a trailing 'r')");
 }
 
 }  // namespace
@@ -103,26 +98,25 @@ double defaultIsoValue(SurfaceMethod m) {
 }
 
 void validateSettings(const SurfaceSettings& s) {
-    if (!std::isnan(s.particleRadius)) requirePositive("--radius", s.particleRadius);
-    requirePositiveLength("--voxel-size", s.voxelSize);
-    requirePositiveLength("--kernel-radius", s.kernelRadius);
-    requirePositiveLength("--neighbour-radius", s.neighbourRadius);
-    if (!std::isnan(s.isoValue)) requireOpen("--iso", s.isoValue, 0.0, 1.0);
-    requireAtLeast("--kr", s.kr, 1.0);
-    requirePositive("--kn", s.kn);
-    if (s.nEps < 0) throw UsageError(optionText("--neps", std::to_string(s.nEps)) + ": must be >= 0");
-    requireClosed("--lambda", s.lambda, 0.0, 1.0);
-    requireAtLeast("--eta", s.eta, 1.0);
-    requirePositive("--ks", s.ks);
-    requireClosed("--adaptivity", s.adaptivity, 0.0, 1.0);
-    requireAtLeast("--half-width", s.halfWidthVoxels, 1.0);
-    requirePositive("--max-voxels", s.maxVoxels);
+    if (!std::isnan(s.particleRadius)) requirePositive("particleRadius", s.particleRadius);
+    requirePositiveLength("voxelSize", s.voxelSize);
+    requirePositiveLength("kernelRadius", s.kernelRadius);
+    requirePositiveLength("neighbourRadius", s.neighbourRadius);
+    if (!std::isnan(s.isoValue)) requireOpen("isoValue", s.isoValue, 0.0, 1.0);
+    requireAtLeast("kr", s.kr, 1.0);
+    requirePositive("kn", s.kn);
+    if (s.nEps < 0) refuse("nEps", std::to_string(s.nEps), "must be >= 0");
+    requireClosed("lambda", s.lambda, 0.0, 1.0);
+    requireAtLeast("eta", s.eta, 1.0);
+    requirePositive("ks", s.ks);
+    requireClosed("adaptivity", s.adaptivity, 0.0, 1.0);
+    requireAtLeast("halfWidthVoxels", s.halfWidthVoxels, 1.0);
+    requirePositive("maxVoxels", s.maxVoxels);
     if (!(s.memoryLimitGiB > 0))  // infinite is allowed: no limit
-        throw UsageError(optionText("--memory-limit", formatNumber(s.memoryLimitGiB)) + ": must be > 0 (GiB)");
+        refuse("memoryLimitGiB", formatNumber(s.memoryLimitGiB), "must be > 0 (GiB)");
     if (s.meshSmoothingIterations < 0 || s.meshSmoothingIterations > 1000)
-        throw UsageError(optionText("--mesh-smoothing-iters", std::to_string(s.meshSmoothingIterations)) +
-                         ": must be in [0, 1000]");
-    requireClosed("--mesh-smoothing-feature-angle", s.meshSmoothingFeatureAngle, 0.0, 180.0);
+        refuse("meshSmoothingIterations", std::to_string(s.meshSmoothingIterations), "must be in [0, 1000]");
+    requireClosed("meshSmoothingFeatureAngle", s.meshSmoothingFeatureAngle, 0.0, 180.0);
 }
 
 ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, bool cacheRadiusStored) {
@@ -131,10 +125,13 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, b
     double r = s.particleRadius;
     if (std::isnan(r)) {
         if (!cacheHasRadius)
-            throw UsageError(std::string("no particle radius: ") +
-                             (std::isnan(cacheRadius) && !cacheRadiusStored ? "the cache has no particle_radius attribute"
-                                                      : "the cache's particle_radius is " + formatNumber(cacheRadius)) +
-                             "; give --radius in world units");
+            throw SettingError("particleRadius",
+                               std::string("no particle radius: ") +
+                                   (std::isnan(cacheRadius) && !cacheRadiusStored
+                                        ? "the cache has no particle_radius attribute"
+                                        : "the cache's particle_radius is " + formatNumber(cacheRadius)) +
+                                   "; give ",
+                               " in world units");
         r = cacheRadius;
     }
 
@@ -160,14 +157,13 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, b
     out.memoryLimitBytes = s.memoryLimitGiB * kBytesPerGiB;
 
     // A tiny radius times a tiny multiple can underflow to 0; a huge one overflow.
-    const auto checkResolved = [](const char* option, const Length& given, double world) {
+    const auto checkResolved = [](const char* setting, const Length& given, double world) {
         if (!(world > 0) || !std::isfinite(world))
-            throw UsageError(optionText(option, given.str()) + ": resolves to " + formatNumber(world) +
-                             " world units; must be > 0 and finite");
+            refuse(setting, given.str(), "resolves to " + formatNumber(world) + " world units; must be > 0 and finite");
     };
-    checkResolved("--voxel-size", s.voxelSize, out.voxelSize);
-    checkResolved("--kernel-radius", s.kernelRadius, out.kernelRadius);
-    checkResolved("--neighbour-radius", s.neighbourRadius, out.neighbourRadius);
+    checkResolved("voxelSize", s.voxelSize, out.voxelSize);
+    checkResolved("kernelRadius", s.kernelRadius, out.kernelRadius);
+    checkResolved("neighbourRadius", s.neighbourRadius, out.neighbourRadius);
 
     // Mesh smoothing: the filter works in mesh edges (voxels); scaled so that it damps the same
     // wavelengths in particle radii at any voxel size (eigenvalues of the umbrella operator go

@@ -3,6 +3,7 @@
 // particle radius r; resolveSettings() is the one place that converts them.
 #pragma once
 
+#include "core/Errors.h"
 #include "surface/MeshSmoothing.h"
 
 #include <limits>
@@ -145,11 +146,25 @@ inline constexpr double kMeshSmoothingVoxelRadii = 0.5;
 /// The iso value used when SurfaceSettings::isoValue is NaN: 0.5 isotropic, 0.3 yu-turk / wang.
 double defaultIsoValue(SurfaceMethod method);
 
-/// Checks every range above; throws UsageError naming the parameter, its value and its range.
+/// A setting out of range or missing. what() names it by its SurfaceSettings field
+/// ("kr 0.5: must be >= 1", "no particle radius: ...; set particleRadius (world units)"); a
+/// program names it its own way with `named` (the CLI: "--kr 0.5: must be >= 1").
+struct SettingError : UsageError {
+    /// The message is before + setting + after.
+    SettingError(std::string setting, std::string before, std::string after)
+        : UsageError(before + setting + after), setting(std::move(setting)), before(std::move(before)),
+          after(std::move(after)) {}
+    /// The message with `name` in place of the field's name.
+    std::string named(const std::string& name) const { return before + name + after; }
+    std::string setting;  ///< the SurfaceSettings field, e.g. "kr", "voxelSize"
+    std::string before, after;
+};
+
+/// Checks every range above; throws SettingError naming the field, its value and its range.
 void validateSettings(const SurfaceSettings& settings);
 
 /// Converts lengths to world units with r = settings.particleRadius if given, else
-/// `cacheRadius`. Throws UsageError when neither is a positive finite number; the message
+/// `cacheRadius`. Throws SettingError (particleRadius) when neither is a positive finite number; the message
 /// says whether the cache has no radius or a stored one that is not a radius (NaN included:
 /// `cacheRadiusStored`).
 ResolvedSettings resolveSettings(const SurfaceSettings& settings, double cacheRadius, bool cacheRadiusStored = false);

@@ -1,11 +1,12 @@
 # aniso_vdb: the OpenVDB stages (rasterise, mesh, level set, .vdb output) and the pipeline.
 # OpenVDB headers are slow to compile (~50 s a TU on 2 cores): they stay in these few files.
-add_library(aniso_vdb STATIC
+aniso_add_library(aniso_vdb vdb
   RasteriseField.cc
   MeshField.cc
   MeshLevelSet.cc
   ZhuBridson.cc
   SurfacePipeline.cc
+  ReconstructSurface.cc
   VdbWriter.cc
   VelocityField.cc)
-target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_cache aniso_core OpenVDB::openvdb)
+target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_io aniso_core OpenVDB::openvdb)

@@ -206,7 +206,7 @@ bool nearestOfNeighbours(const CpLeaf* const around[27], const Coord& l, const V
 }  // namespace
 
 openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Coord& origin, const openvdb::FloatGrid& side,
-                                              double isoValue, double halfWidthVoxels) {
+                                              double isoValue, double halfWidthVoxels, const InterruptQuery* interrupt) {
     const double voxel = side.voxelSize()[0];
     const float w = float(voxel * halfWidthVoxels);
     auto tree = std::make_shared<openvdb::FloatTree>(w);
@@ -231,6 +231,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     std::vector<std::unique_ptr<CpLeaf>> cpLeaves(leafCount);
     std::vector<std::unique_ptr<FloatLeaf>> seedLeaves(leafCount);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
+        throwIfInterrupted(interrupt, "level set");  // the leaves are owned: nothing leaks
         auto sideAcc = side.getConstAccessor();
         std::vector<double> best(FloatLeaf::SIZE);
         std::vector<std::int64_t> bestTriangle(FloatLeaf::SIZE);
@@ -325,6 +326,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     std::vector<std::vector<std::pair<openvdb::Index, openvdb::Vec3s>>> found(cpLeafCount);
     const double reachSquared = halfWidthVoxels * halfWidthVoxels;  // farther: off the band anyway
     for (int shell = 0; shell < shells; ++shell) {
+        throwIfInterrupted(interrupt, "level set");
         for (std::size_t n = 0; n < cpLeafCount; ++n) {
             visit[n] = 0;
             for (const std::size_t other : neighbours[n])

@@ -2,6 +2,7 @@
 // set whose zero is the (smoothed) output mesh.
 #pragma once
 
+#include "core/Interruption.h"
 #include "surface/Mesh.h"
 
 #include <openvdb/openvdb.h>
@@ -28,9 +29,10 @@ namespace aniso {
 ///     the closest point on an edge or corner), for the rest (and ambiguous seeds) from `side`:
 ///     inside where side > isoValue for a fog volume, side < isoValue for a level set (the
 ///     field the mesh came from; the smoothing moves the surface well under a voxel from it).
-/// An empty mesh gives an empty level set (background +w).
+/// An empty mesh gives an empty level set (background +w). `interrupt` (optional) is asked per
+/// range of leaves of the seeds and per shell: throws Interrupted.
 openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& indexMesh, const openvdb::Coord& origin,
                                               const openvdb::FloatGrid& side, double isoValue,
-                                              double halfWidthVoxels);
+                                              double halfWidthVoxels, const InterruptQuery* interrupt = nullptr);
 
 }  // namespace aniso

@@ -10,6 +10,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -291,11 +292,10 @@ void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, do
 }
 #endif
 
-/// SSE2 where the target has it; ANISO_RASTER_SIMD=scalar in the environment picks the scalar
-/// version (the tests compare them: the same bits).
-AddSplatFn selectAddSplat() {
-    const char* env = std::getenv("ANISO_RASTER_SIMD");
-    if (env && std::string(env) == "scalar") return addSplatScalar;
+/// SSE2 where the target has it and `simd` is set, else the scalar version (the tests compare
+/// them: the same bits).
+AddSplatFn selectAddSplat(bool simd) {
+    if (!simd) return addSplatScalar;
 #if defined(__SSE2__)
     return addSplatSse2;
 #else
@@ -596,8 +596,21 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     std::vector<LeafT*> leaves(leafCount, nullptr);
     std::vector<float> tiles(leafCount, 0.0f);           // > 0: the leaf is a deep-interior tile
     std::vector<std::uint8_t> hasKernels(leafCount, 0);  // 1: the leaf waits for pass 3
-    const AddSplatFn addSplat = selectAddSplat();
+    const AddSplatFn addSplat = selectAddSplat(o.simdRows);
+    // Interruption: a range of leaves asks the host and, told to stop, skips its work (and so do
+    // the ranges after it); the leaves made so far are freed before Interrupted is thrown.
+    std::atomic<bool> stop{false};
+    const auto stopping = [&] {
+        if (!stop.load(std::memory_order_relaxed) && o.interrupt && *o.interrupt && (*o.interrupt)()) stop = true;
+        return stop.load(std::memory_order_relaxed);
+    };
+    const auto throwIfStopped = [&] {
+        if (!stop) return;
+        for (LeafT* leaf : leaves) delete leaf;
+        throw Interrupted("interrupted during rasterise");
+    };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        if (stopping()) return;
         float buf[LeafT::SIZE];
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
             const openvdb::Coord& origin = bins.origin[L];
@@ -623,6 +636,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             leaves[L] = leaf;
         }
     });
+    throwIfStopped();
     // 5. Pass 2 (reads pass 1's values only): the settled rows of every leaf with kernels.
     std::vector<std::uint64_t> skip(leafCount, 0);
     if (std::isfinite(o.skipSettledAbove)) {
@@ -634,6 +648,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     // 6. Pass 3: the kernel splats, in index order, on the rows not settled; a leaf settled
     //    whole becomes a tile of its centre value (above iso, like the deep-interior tiles).
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        if (stopping()) return;
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
             if (!hasKernels[L]) continue;
             LeafT* leaf = leaves[L];
@@ -657,6 +672,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
         }
     });
 
+    throwIfStopped();
     // 7. Insert the leaves in key order (serial: the tree is not thread-safe to grow).
     auto& tree = grid->tree();
     for (std::size_t L = 0; L < leafCount; ++L) {

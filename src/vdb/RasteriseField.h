@@ -6,6 +6,7 @@
 // Only leaves inside some splat's support exist: memory follows the fluid.
 #pragma once
 
+#include "core/Interruption.h"
 #include "surface/FieldSplats.h"
 #include "surface/SurfaceMemory.h"
 
@@ -37,6 +38,12 @@ struct RasteriseOptions {
     /// Costs one look at the leaf's own values per leaf with kernels, and the 26 neighbours'
     /// where rows may be settled. +inf: off.
     double skipSettledAbove = std::numeric_limits<double>::infinity();
+    /// The rows of 8 voxels in SSE2 where the target has it (else scalar): the same arithmetic,
+    /// the same bits (tested); false picks the scalar rows.
+    bool simdRows = true;
+    /// Asked per few leaves in the passes over the leaves (optional): throws Interrupted, the
+    /// leaves made so far freed.
+    const InterruptQuery* interrupt = nullptr;
 };
 
 /// Rasterises the splats into a fog volume named "density" (background 0, active where phi > 0).

@@ -26,17 +26,21 @@ void initialiseOpenVdb() {
 /// Meshes `field` in its index space, smooths the mesh, builds the level set of the smoothed mesh
 /// (with s.buildLevelSet; signs far from it from `field`), and moves the mesh to world units.
 void meshSmoothAndLevelSet(const openvdb::FloatGrid& field, double isoValue, const ResolvedSettings& s,
-                           SurfaceResult& result, StageTimer& timer) {
+                           SurfaceResult& result, StageTimer& timer, const InterruptQuery* interrupt) {
     const openvdb::Coord origin = indexMeshOrigin(field);
     {
         auto t = timer.scope("mesh");
         result.mesh = meshIsoSurfaceInIndexSpace(field, isoValue, s.adaptivity, origin);
     }
-    smoothMesh(result.mesh, s.meshSmoothing, timer);  // and the normals
+    throwIfInterrupted(interrupt, "mesh");
+    smoothMesh(result.mesh, s.meshSmoothing, timer, interrupt);  // and the normals
+    throwIfInterrupted(interrupt, "smooth mesh");
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
-        result.grids->surface = meshToSurfaceLevelSet(result.mesh, origin, field, isoValue, s.halfWidthVoxels);
+        result.grids->surface =
+            meshToSurfaceLevelSet(result.mesh, origin, field, isoValue, s.halfWidthVoxels, interrupt);
     }
+    throwIfInterrupted(interrupt, "level set");
     auto t = timer.scope("mesh");
     indexMeshToWorld(result.mesh, field.transform(), origin);
 }
@@ -65,7 +69,8 @@ ResolvedSettings scaledSettings(ResolvedSettings s, double k) {
 
 }  // namespace
 
-SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
+                                 const InterruptQuery* interrupt) {
     if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume) {
         // Below OpenVDB's smallest voxel: mesh in units of the particle radius and scale back.
         if (s.buildLevelSet)
@@ -78,7 +83,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         for (auto& p : unit.position) p /= k;
         for (auto& v : unit.velocity) v /= float(k);
         if (!unit.mass.empty()) for (auto& m : unit.mass) m = float(double(m) / (k * k * k));
-        SurfaceResult result = reconstructSurface(unit, scaledSettings(s, k), timer);
+        SurfaceResult result = reconstructSurface(unit, scaledSettings(s, k), timer, interrupt);
         result.mesh.origin *= k;
         for (auto& v : result.mesh.vertices) v = (v.cast<double>() * k).cast<float>();
         for (auto& v : result.mesh.velocities) v *= float(k);
@@ -107,16 +112,19 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
             o.halfWidthVoxels = s.halfWidthVoxels;
             result.grids->surface = zhuBridsonLevelSet(frame, o);
         }
+        throwIfInterrupted(interrupt, "rasterise");
         result.nearSurfaceParticles = frame.size();
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
         const openvdb::FloatGrid::Ptr unsmoothed = result.grids->surface;
-        meshSmoothAndLevelSet(*unsmoothed, 0.0, s, result, timer);
+        meshSmoothAndLevelSet(*unsmoothed, 0.0, s, result, timer, interrupt);
         addVelocities(frame, s, result, timer);
+        throwIfInterrupted(interrupt, "velocity");
         return result;
     }
 
-    const FieldSplats splats = buildFieldSplats(frame, s, timer);
+    const FieldSplats splats = buildFieldSplats(frame, s, timer, interrupt);
+    throwIfInterrupted(interrupt, "kernels");
     result.nearSurfaceParticles = splats.nearSurface;
     {
         auto t = timer.scope("rasterise");
@@ -129,14 +137,17 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         if (s.method == SurfaceMethod::Wang && s.wang.interiorTiles) o.interiorTileAbove = 1.5 * s.isoValue;
         // Wang: kernel rows skipped where the fill alone settles the voxels (above iso).
         if (s.method == SurfaceMethod::Wang && s.wang.skipSettled) o.skipSettledAbove = s.isoValue;
+        o.interrupt = interrupt;
         result.grids->density = rasteriseField(splats, o, &size);
     }
     result.size = size;
     result.estimatedBytes = estimateSurfaceBytes(size);
     result.activeVoxels = result.grids->density->activeVoxelCount();
     result.leafNodes = result.grids->density->tree().leafCount();
-    meshSmoothAndLevelSet(*result.grids->density, s.isoValue, s, result, timer);
+    throwIfInterrupted(interrupt, "rasterise");
+    meshSmoothAndLevelSet(*result.grids->density, s.isoValue, s, result, timer, interrupt);
     addVelocities(frame, s, result, timer);
+    throwIfInterrupted(interrupt, "velocity");
     return result;
 }
 

@@ -17,6 +17,7 @@
 //                        (after the smoothing: sampled at the smoothed vertices)
 #pragma once
 
+#include "core/Interruption.h"
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
 #include "surface/Mesh.h"
@@ -49,8 +50,11 @@ struct SurfaceResult {
 /// An empty frame gives an empty result.
 /// Throws MemoryLimitError, before the big allocations, when the estimated peak memory exceeds
 /// settings.memoryLimitBytes or the allocated voxels settings.maxVoxels; UsageError when the frame
-/// exceeds the 32-bit index range of VDB at this voxel size.
-SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer);
+/// exceeds the 32-bit index range of VDB at this voxel size; Interrupted when `interrupt`
+/// (optional: asked between the stages and inside the rasteriser, level set and smoothing) says
+/// stop. Arrays of any float type, callbacks, OpenVDB interrupters: vdb/ReconstructSurface.h.
+SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer,
+                                 const InterruptQuery* interrupt = nullptr);
 
 
 }  // namespace aniso

@@ -1,4 +1,4 @@
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "core/Errors.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"

@@ -2,11 +2,11 @@
 # ParaView/VisIt layout rules with tools/h5part_check.py (when h5py is available).
 aniso_add_test(test_cache
   SOURCES test_H5PartCache.cc test_FramePattern.cc test_ParticleValidation.cc test_AtomicFile.cc test_Hdf5FileImage.cc
-  LIBS aniso_cache)
+  LIBS aniso_cache hdf5::hdf5_cpp hdf5::hdf5)  # RawH5.h: HDF5 itself
 
 # Sample files (good and bad) for the Python checker.
 add_executable(h5part_write_sample h5part_write_sample.cc)
-target_link_libraries(h5part_write_sample PRIVATE aniso_cache)
+target_link_libraries(h5part_write_sample PRIVATE aniso_cache hdf5::hdf5_cpp hdf5::hdf5)
 
 find_package(Python3 COMPONENTS Interpreter)
 set(ANISO_H5PY_FOUND FALSE)

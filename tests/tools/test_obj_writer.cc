@@ -1,5 +1,5 @@
 // ObjWriter.cc: OBJ text read back, empty meshes, atomic replacement, deterministic bytes.
-#include "surface/Mesh.h"
+#include "io/MeshWriter.h"
 
 #include "core/Errors.h"
 

@@ -83,17 +83,17 @@ TEST(SettingsValidate, DefaultsAreValid) { EXPECT_NO_THROW(validateSettings(Surf
 TEST(SettingsValidate, MessageNamesParameterValueAndRange) {
     SurfaceSettings s;
     s.eta = 0.9;
-    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "--eta 0.9: must be >= 1");
+    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "eta 0.9: must be >= 1");
     s = {};
     s.isoValue = 1;
-    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "--iso 1: must be in (0, 1)");
+    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "isoValue 1: must be in (0, 1)");
     s = {};
     s.lambda = 1.5;
-    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "--lambda 1.5: must be in [0, 1]");
+    EXPECT_EQ(usageMessage([&] { validateSettings(s); }), "lambda 1.5: must be in [0, 1]");
     s = {};
     s.voxelSize = Length{0, true};
     const std::string voxel = usageMessage([&] { validateSettings(s); });
-    EXPECT_EQ(voxel.rfind("--voxel-size 0r: must be > 0", 0), 0u) << voxel;
+    EXPECT_EQ(voxel.rfind("voxelSize 0r: must be > 0", 0), 0u) << voxel;
 }
 
 TEST(SettingsValidate, EveryRangeIsChecked) {
@@ -102,29 +102,29 @@ TEST(SettingsValidate, EveryRangeIsChecked) {
         std::function<void(SurfaceSettings&)> set;
     };
     const Case cases[] = {
-        {"--radius", [](SurfaceSettings& s) { s.particleRadius = -0.01; }},
-        {"--radius", [](SurfaceSettings& s) { s.particleRadius = 0; }},
-        {"--radius", [](SurfaceSettings& s) { s.particleRadius = std::numeric_limits<double>::infinity(); }},
-        {"--voxel-size", [](SurfaceSettings& s) { s.voxelSize = Length{0, false}; }},
-        {"--kernel-radius", [](SurfaceSettings& s) { s.kernelRadius = Length{0, true}; }},
-        {"--neighbour-radius", [](SurfaceSettings& s) { s.neighbourRadius = Length{-1, true}; }},
-        {"--iso", [](SurfaceSettings& s) { s.isoValue = 0; }},
-        {"--iso", [](SurfaceSettings& s) { s.isoValue = -0.5; }},
-        {"--kr", [](SurfaceSettings& s) { s.kr = 0.99; }},
-        {"--kn", [](SurfaceSettings& s) { s.kn = 0; }},
-        {"--neps", [](SurfaceSettings& s) { s.nEps = -1; }},
-        {"--lambda", [](SurfaceSettings& s) { s.lambda = -0.1; }},
-        {"--lambda", [](SurfaceSettings& s) { s.lambda = kNaN; }},
-        {"--eta", [](SurfaceSettings& s) { s.eta = kNaN; }},
-        {"--ks", [](SurfaceSettings& s) { s.ks = -1400; }},
-        {"--adaptivity", [](SurfaceSettings& s) { s.adaptivity = 1.01; }},
-        {"--half-width", [](SurfaceSettings& s) { s.halfWidthVoxels = 0.5; }},
-        {"--max-voxels", [](SurfaceSettings& s) { s.maxVoxels = 0; }},
-        {"--mesh-smoothing-iters", [](SurfaceSettings& s) { s.meshSmoothingIterations = -1; }},
-        {"--mesh-smoothing-iters", [](SurfaceSettings& s) { s.meshSmoothingIterations = 1001; }},
-        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = -1; }},
-        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = kNaN; }},
-        {"--mesh-smoothing-feature-angle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = 180.5; }},
+        {"particleRadius", [](SurfaceSettings& s) { s.particleRadius = -0.01; }},
+        {"particleRadius", [](SurfaceSettings& s) { s.particleRadius = 0; }},
+        {"particleRadius", [](SurfaceSettings& s) { s.particleRadius = std::numeric_limits<double>::infinity(); }},
+        {"voxelSize", [](SurfaceSettings& s) { s.voxelSize = Length{0, false}; }},
+        {"kernelRadius", [](SurfaceSettings& s) { s.kernelRadius = Length{0, true}; }},
+        {"neighbourRadius", [](SurfaceSettings& s) { s.neighbourRadius = Length{-1, true}; }},
+        {"isoValue", [](SurfaceSettings& s) { s.isoValue = 0; }},
+        {"isoValue", [](SurfaceSettings& s) { s.isoValue = -0.5; }},
+        {"kr", [](SurfaceSettings& s) { s.kr = 0.99; }},
+        {"kn", [](SurfaceSettings& s) { s.kn = 0; }},
+        {"nEps", [](SurfaceSettings& s) { s.nEps = -1; }},
+        {"lambda", [](SurfaceSettings& s) { s.lambda = -0.1; }},
+        {"lambda", [](SurfaceSettings& s) { s.lambda = kNaN; }},
+        {"eta", [](SurfaceSettings& s) { s.eta = kNaN; }},
+        {"ks", [](SurfaceSettings& s) { s.ks = -1400; }},
+        {"adaptivity", [](SurfaceSettings& s) { s.adaptivity = 1.01; }},
+        {"halfWidthVoxels", [](SurfaceSettings& s) { s.halfWidthVoxels = 0.5; }},
+        {"maxVoxels", [](SurfaceSettings& s) { s.maxVoxels = 0; }},
+        {"meshSmoothingIterations", [](SurfaceSettings& s) { s.meshSmoothingIterations = -1; }},
+        {"meshSmoothingIterations", [](SurfaceSettings& s) { s.meshSmoothingIterations = 1001; }},
+        {"meshSmoothingFeatureAngle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = -1; }},
+        {"meshSmoothingFeatureAngle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = kNaN; }},
+        {"meshSmoothingFeatureAngle", [](SurfaceSettings& s) { s.meshSmoothingFeatureAngle = 180.5; }},
     };
     for (const Case& c : cases) {
         SurfaceSettings s;
@@ -132,6 +132,14 @@ TEST(SettingsValidate, EveryRangeIsChecked) {
         const std::string message = usageMessage([&] { validateSettings(s); });
         EXPECT_EQ(message.rfind(std::string(c.option) + " ", 0), 0u) << c.option << ": '" << message << "'";
         EXPECT_NE(message.find("must be"), std::string::npos) << message;
+        // The library names the settings field, never a program's flag (issue 15).
+        EXPECT_EQ(message.find("--"), std::string::npos) << message;
+        try {
+            validateSettings(s);
+        } catch (const SettingError& e) {
+            EXPECT_EQ(e.setting, c.option);
+            EXPECT_EQ(e.named("--x"), "--x" + message.substr(e.setting.size()));
+        }
     }
 }
 
@@ -200,7 +208,7 @@ TEST(SettingsResolve, MissingRadiusIsAUsageError) {
     const SurfaceSettings s;
     for (double cache : {kNaN, 0.0, -0.02, std::numeric_limits<double>::infinity()}) {
         const std::string message = usageMessage([&] { resolveSettings(s, cache); });
-        EXPECT_NE(message.find("--radius"), std::string::npos) << cache << ": " << message;
+        EXPECT_NE(message.find("particleRadius"), std::string::npos) << cache << ": " << message;
     }
 }
 
@@ -209,7 +217,7 @@ TEST(SettingsResolve, StoredNaNRadiusIsNamedAsStored) {
     const SurfaceSettings s;
     const std::string stored = usageMessage([&] { resolveSettings(s, kNaN, true); });
     EXPECT_NE(stored.find("the cache's particle_radius is nan"), std::string::npos) << stored;
-    EXPECT_NE(stored.find("--radius"), std::string::npos) << stored;
+    EXPECT_NE(stored.find("particleRadius"), std::string::npos) << stored;
     const std::string absent = usageMessage([&] { resolveSettings(s, kNaN, false); });
     EXPECT_NE(absent.find("no particle_radius attribute"), std::string::npos) << absent;
 }

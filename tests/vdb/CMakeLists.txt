@@ -6,3 +6,7 @@ target_include_directories(test_vdb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 
 aniso_add_test(test_external_frames SOURCES test_ExternalFrames.cc LIBS aniso_vdb aniso_formats)
 target_include_directories(test_external_frames PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+
+# The library's entry points (vdb/ReconstructSurface.h, job/MeshFrame.h): no OpenVDB tools here.
+aniso_add_test(test_reconstruct SOURCES test_ReconstructSurface.cc LIBS aniso_job)
+target_include_directories(test_reconstruct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)

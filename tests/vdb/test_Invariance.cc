@@ -2,6 +2,7 @@
 #include "support/Lattice.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
+#include "io/MeshWriter.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>

@@ -141,7 +141,7 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
 }
 
 // The rasteriser's row code exists in scalar and SSE2 versions (SSE2 on x86-64; scalar by
-// ANISO_RASTER_SIMD): the same arithmetic, so the same bits, for kernels and constant splats.
+// RasteriseOptions::simdRows false): the same arithmetic, so the same bits, for kernels and constant splats.
 TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     openvdb::initialize();
     const double r = 0.025;
@@ -152,11 +152,11 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     ASSERT_GT(splats.interior, 0u);
     ASSERT_GT(splats.nearSurface, 0u);
     std::vector<openvdb::FloatGrid::Ptr> grids;
-    for (const char* simd : {"scalar", ""}) {
-        ::setenv("ANISO_RASTER_SIMD", simd, 1);
-        grids.push_back(rasteriseField(splats, {s.voxelSize, s.maxVoxels}));
+    for (const bool simd : {false, true}) {
+        RasteriseOptions o{s.voxelSize, s.maxVoxels};
+        o.simdRows = simd;
+        grids.push_back(rasteriseField(splats, o));
     }
-    ::unsetenv("ANISO_RASTER_SIMD");
     for (std::size_t g = 1; g < grids.size(); ++g) {
         ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
         auto acc = grids[g]->getConstAccessor();

@@ -5,6 +5,7 @@
 #include "surface/CubicSpline.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
+#include "io/MeshWriter.h"
 #include "vdb/VelocityField.h"
 
 #include <Eigen/Geometry>

@@ -6,6 +6,7 @@
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
 #include "formats/ParticleFileReader.h"
+#include "../common/ReadIsolation.h"
 
 #include <CLI/CLI.hpp>
 
@@ -103,6 +104,7 @@ int main(int argc, char** argv) {
         ReadOptions options;
         options.frame = frameNumber;
         options.pysphArray = pysphArray;
+        options.isolateHdf5 = tool::isolatedReadsFromEnvironment();
         ParticleFrame frame = readParticleFile(input, options);  // throws InputError for Unknown
         validateFrame(frame, input, /*dropInvalid=*/false);
 

@@ -7,8 +7,7 @@ add_executable(vdb_aniso_mesh
   StatsJson.cc
   Interrupt.cc
   ../common/MemoryLimit.cc)
-# aniso_formats is named too: the readers are used here directly (readParticleFile).
-target_link_libraries(vdb_aniso_mesh PRIVATE aniso_vdb aniso_formats)
+target_link_libraries(vdb_aniso_mesh PRIVATE aniso_job)
 if(TARGET CLI11::CLI11)
   target_link_libraries(vdb_aniso_mesh PRIVATE CLI11::CLI11)
 endif()

@@ -4,15 +4,13 @@
 #include "OutputCheck.h"
 #include "StatsJson.h"
 
-#include "cache/AtomicFile.h"
+#include "../common/ReadIsolation.h"
+
 #include "cache/FramePattern.h"
-#include "cache/ParticleValidation.h"
 #include "core/Errors.h"
-#include "core/FileProblem.h"
 #include "core/ResourceUsage.h"
-#include "formats/ParticleFileReader.h"
-#include "surface/Mesh.h"
-#include "vdb/SurfacePipeline.h"
+#include "io/AtomicFile.h"
+#include "job/MeshFrame.h"
 
 #include <chrono>
 #include <cmath>
@@ -63,39 +61,10 @@ std::string withContext(const std::string& message, const FrameRecord& record, b
     return out;
 }
 
-/// PLY x y z are written as double when float32 would round the world vertices by more than this
-/// many particle radii (a mesh far from the origin); the OBJ's text is exact anyway.
-constexpr double kMaxPlyVertexErrorInRadii = 0.01;
-
 /// What to do about a frame refused for its memory (exit 4).
 constexpr const char* kMemoryAdvice =
     "; use a larger --voxel-size, run on a machine with more memory or raise --memory-limit "
     "(default: the cgroup limit or the physical memory)";
-
-/// The mesh's vertices are float32 relative to a local origin near the fluid's centre (or to the
-/// world origin when the fluid reaches within twice its extent of it: MeshField.cc), so however
-/// far out the fluid is, they are 2^-24 of at most twice its extent apart. Throws InputError when
-/// that spacing exceeds kMaxFloatUlpInRadii particle radii (a fluid spread over ~1e5 radii).
-void checkMeshPrecision(const ParticleFrame& frame, double radius, const std::string& input) {
-    if (frame.empty() || !(radius > 0) || !std::isfinite(radius)) return;
-    Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (const Vec3d& p : frame.position) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-    }
-    const double extent = (hi - lo).maxCoeff(), farthest = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
-    const double local = std::min(farthest, 2 * extent);
-    if (!(local > 0)) return;
-    const double ulp = std::ldexp(1.0, std::ilogb(local) - 23);
-    if (ulp <= kMaxFloatUlpInRadii * radius) return;
-    char text[256];
-    std::snprintf(text, sizeof text,
-                  "the fluid spans %.3g world units: the mesh's float32 vertices (relative to its centre) are "
-                  "%.3g apart at that size, %.3g particle radii (limit %.3g r); mesh its pieces separately",
-                  extent, ulp, ulp / radius, kMaxFloatUlpInRadii);
-    throw InputError(input + (frame.frame == ParticleFrame::kNoFrame ? "" : ": frame " + std::to_string(frame.frame)) +
-                     ": " + text);
-}
 
 struct FramePaths {
     std::string input, vdb, obj, ply;
@@ -134,14 +103,8 @@ public:
 
 private:
     FramePaths pathsOf(const std::optional<std::int64_t>& frame) const;
+    /// The frame's job (job/MeshFrame.h), its figures into `record`.
     void doFrame(FrameRecord& record, const FramePaths& paths);
-    ParticleFrame read(FrameRecord& record, const FramePaths& paths);
-    ResolvedSettings resolve(const ParticleFrame& frame);
-    void write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result,
-               const ResolvedSettings& settings);
-    void checkInterrupt() const {
-        if (interruptRequested()) throw Interrupted("interrupted by signal " + std::to_string(interruptSignal()));
-    }
     void reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const;
     void reportSummary() const;
     /// Creates the folder of `path` and, once per folder and run, removes the temporaries that
@@ -181,85 +144,60 @@ FramePaths FrameRunner::pathsOf(const std::optional<std::int64_t>& frame) const 
             expandFramePattern(mOptions.objPath, *frame), expandFramePattern(mOptions.plyPath, *frame)};
 }
 
-ParticleFrame FrameRunner::read(FrameRecord& record, const FramePaths& paths) {
-    auto scope = record.timer.scope("read");
-    if (const std::string problem = missingFileProblem(paths.input); !problem.empty())
-        throw InputError(withContext(problem, record));
-    ReadOptions readOptions;
-    if (record.frame && !hasFramePattern(mOptions.input)) readOptions.frame = *record.frame;
-    return readParticleFile(paths.input, readOptions);
-}
-
-ResolvedSettings FrameRunner::resolve(const ParticleFrame& frame) {
-    double cacheRadius = frame.particle_radius;
-    // An empty frame without a radius still writes valid (empty) grids: borrow the last radius
-    // (or 1), and do not report those settings as the run's.
-    const bool borrowed = frame.empty() && !frame.hasRadius() && std::isnan(mOptions.settings.particleRadius);
-    if (borrowed) cacheRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
-    ResolvedSettings resolved = resolveSettings(mOptions.settings, cacheRadius, frame.particle_radius_stored);
-    resolved.buildLevelSet = !mOptions.vdbPath.empty();  // only the .vdb holds the level set
-    resolved.buildVelocities = !mOptions.vdbPath.empty() || !mOptions.plyPath.empty();  // OBJ has no v
-    if (borrowed) return resolved;
-    mLastRadius = resolved.particleRadius;
-    if (!mReport.resolved) mReport.resolved = resolved;
-    return resolved;
-}
-
-void FrameRunner::write(FrameRecord& record, const FramePaths& paths, const SurfaceResult& result,
-                        const ResolvedSettings& settings) {
-    if (!paths.vdb.empty()) {
-        auto scope = record.timer.scope("write vdb");
-        prepareFolderOf(paths.vdb);
-        VdbWriteOptions o;
-        o.withDensity = mOptions.density;
-        o.halfFloat = mOptions.vdbHalf;
-        o.compression = mOptions.vdbCompression;
-        o.metadata = {{"creator", std::string("vdb_aniso_mesh " ANISO_VERSION)},
-                      {"aniso_method", std::string(methodName(settings.method))},
-                      {"aniso_particle_radius", settings.particleRadius},
-                      {"aniso_voxel_size", settings.voxelSize},
-                      {"aniso_iso", settings.isoValue},
-                      {"aniso_settings", settingsJson(mOptions.settings, settings)}};
-        if (record.frame) o.metadata.emplace_back("frame", std::int64_t(*record.frame));
-        writeVdb(result, paths.vdb, o);
-    }
-    if (!paths.obj.empty()) {
-        auto scope = record.timer.scope("write obj");
-        prepareFolderOf(paths.obj);
-        writeObj(result.mesh, paths.obj);
-    }
-    if (!paths.ply.empty()) {
-        auto scope = record.timer.scope("write ply");
-        prepareFolderOf(paths.ply);
-        writePly(result.mesh, paths.ply, kMaxPlyVertexErrorInRadii * record.particleRadius);
-    }
-}
-
 void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
-    ParticleFrame frame = read(record, paths);
-    {
-        auto scope = record.timer.scope("validate");
-        record.dropped = validateFrame(frame, paths.input, mOptions.dropInvalid);
-    }
-    record.particles = frame.size();
-    const ResolvedSettings settings = resolve(frame);
-    checkPositionPrecision(frame, settings.particleRadius, paths.input);  // float32 far from the origin
-    if (!paths.obj.empty() || !paths.ply.empty())  // mesh vertices: float32 relative to a local origin
-        checkMeshPrecision(frame, settings.particleRadius, paths.input);
-    record.particleRadius = settings.particleRadius;
-    record.voxelSize = settings.voxelSize;
-    if (frame.empty() && !quiet())
-        std::cerr << "vdb_aniso_mesh: " << frameLabel(record) << ": no particles: writing empty outputs\n";
-    checkInterrupt();
+    MeshFrameJob job;
+    job.input = paths.input;
+    if (record.frame && !hasFramePattern(mOptions.input)) job.frame = *record.frame;
+    job.frameNumber = record.frame;
+    job.vdbPath = paths.vdb;
+    job.objPath = paths.obj;
+    job.plyPath = paths.ply;
+    job.vdb.withDensity = mOptions.density;
+    job.vdb.halfFloat = mOptions.vdbHalf;
+    job.vdb.compression = mOptions.vdbCompression;
+    job.vdbMetadata = [this, &record](const ResolvedSettings& settings) {
+        std::vector<std::pair<std::string, VdbMetadataValue>> m = {
+            {"creator", std::string("vdb_aniso_mesh " ANISO_VERSION)},
+            {"aniso_method", std::string(methodName(settings.method))},
+            {"aniso_particle_radius", settings.particleRadius},
+            {"aniso_voxel_size", settings.voxelSize},
+            {"aniso_iso", settings.isoValue},
+            {"aniso_settings", settingsJson(mOptions.settings, settings)}};
+        if (record.frame) m.emplace_back("frame", std::int64_t(*record.frame));
+        return m;
+    };
+    job.dropInvalid = mOptions.dropInvalid;
+    // An empty frame without a radius still writes valid (empty) outputs: it borrows the last
+    // radius (or 1), and those settings are not reported as the run's.
+    job.emptyFrameRadius = std::isnan(mLastRadius) ? 1.0 : mLastRadius;
+    job.isolateHdf5Reads = isolatedReadsFromEnvironment();
 
-    const SurfaceResult result = [&] {
-        try {
-            return reconstructSurface(frame, settings, record.timer);
-        } catch (const MemoryLimitError& e) {  // name the frame of a file read without --frame
-            if (record.frame || frame.frame == ParticleFrame::kNoFrame) throw;
-            throw MemoryLimitError("frame " + std::to_string(frame.frame) + ": not enough memory: " + e.what());
+    SignalInterrupter interrupter;
+    MeshFrameHooks hooks;
+    hooks.reconstruct.timer = &record.timer;
+    hooks.reconstruct.interrupter = &interrupter;
+    hooks.beforeWrite = [this](const std::string& path) { prepareFolderOf(path); };
+    hooks.progressed = [&](MeshFrameHooks::Step step, const MeshFrameResult& sofar) {
+        switch (step) {
+            case MeshFrameHooks::Step::Read:
+                record.dropped = sofar.dropped;
+                record.particles = sofar.particles;
+                break;
+            case MeshFrameHooks::Step::Resolved:
+                if (sofar.radiusBorrowed) break;
+                mLastRadius = sofar.settings.particleRadius;
+                if (!mReport.resolved) mReport.resolved = sofar.settings;
+                break;
+            case MeshFrameHooks::Step::Checked:
+                record.particleRadius = sofar.settings.particleRadius;
+                record.voxelSize = sofar.settings.voxelSize;
+                if (sofar.particles == 0 && !quiet())
+                    std::cerr << "vdb_aniso_mesh: " << frameLabel(record) << ": no particles: writing empty outputs\n";
+                break;
         }
-    }();
+    };
+    const MeshFrameResult r = meshFrame(job, mOptions.settings, hooks);
+    const SurfaceResult& result = r.surface;
     record.nearSurfaceParticles = result.nearSurfaceParticles;
     record.activeVoxels = result.activeVoxels;
     record.leafNodes = result.leafNodes;
@@ -269,9 +207,6 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.estimatedMemoryMiB = result.estimatedBytes / (1024.0 * 1024.0);
     record.vertices = result.mesh.vertices.size();
     record.triangles = result.mesh.triangles.size();
-    checkInterrupt();
-
-    write(record, paths, result, settings);
 }
 
 void FrameRunner::reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const {
@@ -359,14 +294,14 @@ int FrameRunner::run() {
                 record.status = FrameStatus::Done;
             } catch (const Interrupted& e) {
                 record.status = FrameStatus::Interrupted;
-                record.error = e.what();
+                record.error = "interrupted by signal " + std::to_string(interruptSignal()) + " (" + e.what() + ")";
             } catch (const InputError& e) {
                 record.status = FrameStatus::Failed;
                 record.error = withContext(e.what(), record);
                 if (!mOptions.continueOnError) stop(start, kExitInput);
             } catch (const UsageError& e) {
                 record.status = FrameStatus::Failed;
-                record.error = withContext(e.what(), record);
+                record.error = withContext(usageMessage(e), record);
                 stop(start, kExitUsage);
             } catch (const OutputError& e) {
                 record.status = FrameStatus::Failed;

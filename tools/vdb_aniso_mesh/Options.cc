@@ -319,6 +319,35 @@ void checkPaths(const Options& o) {
 
 }  // namespace
 
+std::string optionOfSetting(const std::string& setting) {
+    static const std::map<std::string, std::string> kOptions = {
+        {"particleRadius", "--radius"},
+        {"voxelSize", "--voxel-size"},
+        {"kernelRadius", "--kernel-radius"},
+        {"neighbourRadius", "--neighbour-radius"},
+        {"isoValue", "--iso"},
+        {"kr", "--kr"},
+        {"kn", "--kn"},
+        {"nEps", "--neps"},
+        {"lambda", "--lambda"},
+        {"eta", "--eta"},
+        {"ks", "--ks"},
+        {"adaptivity", "--adaptivity"},
+        {"halfWidthVoxels", "--half-width"},
+        {"maxVoxels", "--max-voxels"},
+        {"memoryLimitGiB", "--memory-limit"},
+        {"meshSmoothingIterations", "--mesh-smoothing-iters"},
+        {"meshSmoothingFeatureAngle", "--mesh-smoothing-feature-angle"},
+    };
+    const auto it = kOptions.find(setting);
+    return it == kOptions.end() ? setting : it->second;
+}
+
+std::string usageMessage(const UsageError& e) {
+    if (const auto* setting = dynamic_cast<const SettingError*>(&e)) return setting->named(optionOfSetting(setting->setting));
+    return e.what();
+}
+
 std::string formatNumber(double value) {
     char buffer[64];
     return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);

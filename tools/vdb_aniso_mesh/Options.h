@@ -1,6 +1,7 @@
 // Command line of vdb_aniso_mesh: what to read, what to write, and the surfacing settings.
 #pragma once
 
+#include "core/Errors.h"
 #include "surface/SurfaceSettings.h"
 #include "vdb/VdbWriter.h"
 
@@ -39,6 +40,11 @@ std::optional<int> parseCommandLine(int argc, const char* const* argv, Options& 
 
 const char* kernelScaleName(KernelScale scale);  ///< "volume", "ks"
 const char* eigenSolverName(EigenSolver solver);  ///< "iterative", "direct"
+/// The message of `e`, a SettingError's with the option's flag in place of the settings field
+/// ("kr 0.5: must be >= 1" -> "--kr 0.5: must be >= 1").
+std::string usageMessage(const UsageError& e);
+/// The flag of a SurfaceSettings field ("kr" -> "--kr"); the field's name when it has none.
+std::string optionOfSetting(const std::string& setting);
 /// Shortest text that reads back as the same double.
 std::string formatNumber(double value);
 

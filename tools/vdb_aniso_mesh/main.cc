@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     try {
         return run(argc, argv);
     } catch (const UsageError& e) {
-        return fail(kExitUsage, e.what());
+        return fail(kExitUsage, tool::usageMessage(e).c_str());
     } catch (const InputError& e) {
         return fail(kExitInput, e.what());
     } catch (const OutputError& e) {

@@ -1,5 +1,5 @@
 // Checks of a frame before any stage runs: array lengths and finite per-particle values.
-#include "cache/ParticleValidation.h"
+#include "core/ParticleValidation.h"
 
 #include "core/Errors.h"
 

@@ -3,9 +3,9 @@
 // that reads back as the same float, or for a mesh with a local origin as the same double
 // origin + vertex: exact far from the world origin); unit normals are written with 5 decimals (error <= 5e-6,
 // under 1e-5 radians: a third of the formatting time of a round-trip float).
-#include "surface/Mesh.h"
+#include "io/MeshWriter.h"
 
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "core/Errors.h"
 
 #include <tbb/parallel_for.h>

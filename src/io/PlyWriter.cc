@@ -1,6 +1,6 @@
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "core/Errors.h"
-#include "surface/Mesh.h"
+#include "io/MeshWriter.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,24 @@
+# aniso_add_library(NAME EXPORT_NAME SOURCES...): one library layer of src/. Position-independent
+# (so it links into a host's shared plug-in), shared unless BUILD_SHARED_LIBS is OFF, versioned
+# (libNAME.so.MAJOR.MINOR), exported as VdbAnisoMesh::EXPORT_NAME and installed with the headers
+# of its folder under include/vdb_aniso_mesh/<folder>/, so that `#include "core/Errors.h"` reads
+# the same in the tree and in an installed copy.
+function(aniso_add_library name export_name)
+  add_library(${name} ${ARGN})
+  add_library(VdbAnisoMesh::${export_name} ALIAS ${name})
+  set_target_properties(${name} PROPERTIES
+    POSITION_INDEPENDENT_CODE ON
+    EXPORT_NAME ${export_name}
+    VERSION ${PROJECT_VERSION}
+    SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  # No interposition of the library's own functions: calls within a layer stay direct (and
+  # inlinable), as in the static build.
+  target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-semantic-interposition>)
+  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  install(TARGETS ${name} EXPORT VdbAnisoMeshTargets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${ANISO_INSTALL_INCLUDEDIR}/${folder}
+    FILES_MATCHING PATTERN "*.h")
+endfunction()

@@ -1,0 +1,78 @@
+// Atomic output: every file a program of the project writes appears whole or not at all.
+//
+// A regular file is written to a temporary beside its target and renamed over it once its
+// bytes are on disk, so a killed task, a full disk or a file-size limit leaves either the old
+// file or the complete new one under the final name, never a cut one. Other targets are
+// written in place, since renaming a regular file over them would replace the node:
+//   - a character or block device, a FIFO (`--obj /dev/null`, a named pipe);
+//   - a descriptor of this process (`/dev/stdout`, `/dev/fd/N`, `/proc/self/fd/N`), appended to.
+// A symbolic link is followed: its target is replaced (or created) and the link kept.
+//
+// Temporary names are `.<name>.tmp.<host>.<pid namespace>.<pid>.<16 random hex digits>`,
+// created with O_CREAT | O_EXCL: two tasks never share one, even with the same PID (containers,
+// two hosts on one NFS scratch). removeStaleTemporaries() removes those of dead tasks.
+//
+//   AtomicFile out("mesh/fluid.0042.obj");
+//   out.write(bytes.data(), bytes.size());    // throws OutputError naming the file: disk full...
+//   out.commit();                             // fsync, rename; without it the destructor cleans up
+#pragma once
+
+#include <cstddef>
+#include <ctime>
+#include <string>
+
+namespace aniso {
+
+class AtomicFile {
+public:
+    /// Opens the place to write `finalPath`: a new temporary beside the (symlink-resolved)
+    /// target, or the target itself when it is a device, FIFO or process descriptor. Throws
+    /// OutputError (folder missing or not writable, the target a folder, a symlink loop).
+    explicit AtomicFile(std::string finalPath);
+    /// Closes the file and removes the temporary unless commit() succeeded.
+    ~AtomicFile();
+    AtomicFile(const AtomicFile&) = delete;
+    AtomicFile& operator=(const AtomicFile&) = delete;
+
+    /// The path as given.
+    const std::string& finalPath() const { return mFinalPath; }
+    /// The file being written, for libraries that open files by name (HDF5, std::ofstream):
+    /// the temporary, or the target itself when direct(). It exists (empty) from construction.
+    const std::string& tempPath() const { return mTempPath; }
+    /// True when the target is written in place (device, FIFO, process descriptor): no
+    /// temporary, no rename, and nothing to undo if the write fails.
+    bool direct() const { return mDirect; }
+    /// The open descriptor of tempPath() (write only).
+    int fd() const { return mFd; }
+
+    /// Writes all `size` bytes at the current offset, retrying short writes. Throws OutputError
+    /// `<final path>: cannot write: <reason>` (no space left on device, file too large (the
+    /// RLIMIT_FSIZE of the task, with SIGXFSZ ignored), disk quota exceeded, ...).
+    void write(const void* data, std::size_t size);
+    /// Flushes to disk (fsync), closes and renames the temporary over the target, then syncs
+    /// the folder; direct targets are only closed. Throws OutputError; the target is then untouched.
+    void commit();
+
+private:
+    std::string mFinalPath;
+    std::string mTargetPath;  ///< mFinalPath with symbolic links resolved
+    std::string mTempPath;
+    int mFd = -1;
+    bool mDirect = false;
+    bool mCommitted = false;
+};
+
+/// Whether AtomicFile writes `path` in place (a device, FIFO or descriptor of this process)
+/// rather than through a temporary and a rename. Several outputs may share such a path.
+bool isWrittenInPlace(const std::string& path);
+
+/// Creates the parent folder of `path` if missing (like mkdir -p). Throws OutputError.
+void ensureParentDirectory(const std::string& path);
+
+/// Removes, in `folder`, the temporaries of AtomicFile left by tasks that died: those named for
+/// this host and PID namespace whose PID is no longer alive and whose last change is before
+/// `startedBefore` (seconds since the epoch; pass the start of the run). Never a live task's,
+/// never another host's. Returns how many were removed; a folder that cannot be read removes none.
+std::size_t removeStaleTemporaries(const std::string& folder, std::time_t startedBefore);
+
+}  // namespace aniso

@@ -1,0 +1,6 @@
+# aniso_io: output files without HDF5: atomic writes (every output of the project), OBJ and PLY.
+aniso_add_library(aniso_io io
+  AtomicFile.cc
+  ObjWriter.cc
+  PlyWriter.cc)
+target_link_libraries(aniso_io PUBLIC aniso_surface aniso_core)

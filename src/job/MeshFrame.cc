@@ -1,0 +1,128 @@
+#include "job/MeshFrame.h"
+
+#include "core/Errors.h"
+#include "core/FileProblem.h"
+#include "core/ParticleValidation.h"
+#include "formats/ParticleFileReader.h"
+#include "io/MeshWriter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace aniso {
+
+namespace {
+
+/// "<input>: frame <n>" (the frame where the file names one), for messages.
+std::string where(const ParticleFrame& frame, const std::string& input) {
+    return input + (frame.frame == ParticleFrame::kNoFrame ? "" : ": frame " + std::to_string(frame.frame));
+}
+
+/// The mesh's vertices are float32 relative to a local origin near the fluid's centre (or to the
+/// world origin when the fluid reaches within twice its extent of it: MeshField.cc), so however
+/// far out the fluid is, they are 2^-24 of at most twice its extent apart. Throws InputError when
+/// that spacing exceeds kMaxFloatUlpInRadii particle radii (a fluid spread over ~1e5 radii).
+void checkMeshPrecision(const ParticleFrame& frame, double radius, const std::string& input) {
+    if (frame.empty() || !(radius > 0) || !std::isfinite(radius)) return;
+    Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const Vec3d& p : frame.position) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    const double extent = (hi - lo).maxCoeff(), farthest = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+    const double local = std::min(farthest, 2 * extent);
+    if (!(local > 0)) return;
+    const double ulp = std::ldexp(1.0, std::ilogb(local) - 23);
+    if (ulp <= kMaxFloatUlpInRadii * radius) return;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "the fluid spans %.3g world units: the mesh's float32 vertices (relative to its centre) are "
+                  "%.3g apart at that size, %.3g particle radii (limit %.3g r); mesh its pieces separately",
+                  extent, ulp, ulp / radius, kMaxFloatUlpInRadii);
+    throw InputError(where(frame, input) + ": " + text);
+}
+
+ParticleFrame read(const MeshFrameJob& job, StageTimer& timer) {
+    auto scope = timer.scope("read");
+    if (const std::string problem = missingFileProblem(job.input); !problem.empty()) {
+        const std::optional<std::int64_t> number = job.frameNumber ? job.frameNumber : job.frame;
+        throw InputError(job.input + ": " + (number ? "frame " + std::to_string(*number) + ": " : "") + problem);
+    }
+    ReadOptions options;
+    if (job.frame) options.frame = *job.frame;
+    options.isolateHdf5 = job.isolateHdf5Reads;
+    return readParticleFile(job.input, options);
+}
+
+void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, StageTimer& timer) {
+    const auto before = [&](const std::string& path) {
+        if (hooks.beforeWrite) hooks.beforeWrite(path);
+    };
+    if (!job.vdbPath.empty()) {
+        auto scope = timer.scope("write vdb");
+        before(job.vdbPath);
+        VdbWriteOptions o = job.vdb;
+        if (job.vdbMetadata)
+            for (auto& entry : job.vdbMetadata(r.settings)) o.metadata.push_back(std::move(entry));
+        writeVdb(r.surface, job.vdbPath, o);
+    }
+    if (!job.objPath.empty()) {
+        auto scope = timer.scope("write obj");
+        before(job.objPath);
+        writeObj(r.surface.mesh, job.objPath);
+    }
+    if (!job.plyPath.empty()) {
+        auto scope = timer.scope("write ply");
+        before(job.plyPath);
+        writePly(r.surface.mesh, job.plyPath, job.maxPlyVertexErrorInRadii * r.settings.particleRadius);
+    }
+}
+
+}  // namespace
+
+MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given, const MeshFrameHooks& hooks) {
+    StageTimer ownTimer;
+    StageTimer& timer = hooks.reconstruct.timer ? *hooks.reconstruct.timer : ownTimer;
+    MeshFrameResult r;
+    ParticleFrame frame = read(job, timer);
+    {
+        auto scope = timer.scope("validate");
+        r.dropped = validateFrame(frame, job.input, job.dropInvalid);
+    }
+    r.particles = frame.size();
+    const auto progressed = [&](MeshFrameHooks::Step step) {
+        if (hooks.progressed) hooks.progressed(step, r);
+    };
+    progressed(MeshFrameHooks::Step::Read);
+    // An empty frame without a radius still writes valid (empty) outputs with a borrowed radius.
+    double cacheRadius = frame.particle_radius;
+    r.radiusBorrowed = frame.empty() && !frame.hasRadius() && std::isnan(given.particleRadius);
+    if (r.radiusBorrowed) cacheRadius = job.emptyFrameRadius;
+    r.settings = resolveSettings(given, cacheRadius, frame.particle_radius_stored);
+    r.settings.buildLevelSet = !job.vdbPath.empty();                          // only the .vdb holds the level set
+    r.settings.buildVelocities = !job.vdbPath.empty() || !job.plyPath.empty();  // OBJ has no v
+    progressed(MeshFrameHooks::Step::Resolved);
+    checkPositionPrecision(frame, r.settings.particleRadius, job.input);  // float32 far from the origin
+    if (!job.objPath.empty() || !job.plyPath.empty())  // mesh vertices: float32 relative to a local origin
+        checkMeshPrecision(frame, r.settings.particleRadius, job.input);
+    progressed(MeshFrameHooks::Step::Checked);
+
+    ReconstructOptions options = hooks.reconstruct;
+    options.timer = &timer;
+    options.buildLevelSet = r.settings.buildLevelSet;
+    options.buildVelocities = r.settings.buildVelocities;
+    if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before reconstruct");
+    try {
+        r.surface = reconstructSurface(frame, r.settings, options);
+    } catch (const MemoryLimitError& e) {  // name the frame of a file read without a frame number
+        if (job.frame || frame.frame == ParticleFrame::kNoFrame) throw;
+        throw MemoryLimitError("frame " + std::to_string(frame.frame) + ": not enough memory: " + e.what());
+    }
+    if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before writing");
+    write(job, hooks, r, timer);
+    return r;
+}
+
+}  // namespace aniso

@@ -1,0 +1,70 @@
+// One frame's job, file in, files out: read, check, resolve the settings, check the precision,
+// reconstruct, write. vdb_aniso_mesh runs it for each frame (its frame loop keeps the
+// iteration, --skip-existing and the reporting); a host can run it for a frame of its own.
+#pragma once
+
+#include "core/ParticleFrame.h"
+#include "surface/SurfaceSettings.h"
+#include "vdb/ReconstructSurface.h"
+#include "vdb/VdbWriter.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace aniso {
+
+/// What to read and what to write for one frame.
+struct MeshFrameJob {
+    std::string input;                  ///< a particle file of any supported format
+    std::optional<std::int64_t> frame;  ///< which frame of a multi-step file (else its first)
+    /// The frame's number in messages about a missing input (a file per frame); default `frame`.
+    std::optional<std::int64_t> frameNumber;
+    std::string vdbPath, objPath, plyPath;  ///< outputs; empty: not written (at least one)
+    /// The .vdb: density, half floats, compression and metadata; `vdbMetadata` (optional) adds
+    /// metadata that depend on the resolved settings.
+    VdbWriteOptions vdb;
+    std::function<std::vector<std::pair<std::string, VdbMetadataValue>>(const ResolvedSettings&)> vdbMetadata;
+    bool dropInvalid = false;  ///< drop particles with NaN / Inf values instead of failing
+    /// The radius of an empty frame that stores none (its outputs are empty anyway), world units.
+    double emptyFrameRadius = 1.0;
+    /// PLY x y z are written as double when float32 would round a vertex by more than this many
+    /// particle radii (a mesh far from the origin).
+    double maxPlyVertexErrorInRadii = 0.01;
+    bool isolateHdf5Reads = true;  ///< ReadOptions::isolateHdf5 (a fork per HDF5 read)
+};
+
+struct MeshFrameResult;
+
+/// Callbacks of the job (all optional): the reconstruction's (interrupter, progress, timing; its
+/// timer also gets "read", "validate", "write vdb", "write obj", "write ply"), and one called
+/// with each output's path before it is written (a program creates its folder there).
+struct MeshFrameHooks {
+    ReconstructOptions reconstruct;
+    std::function<void(const std::string& path)> beforeWrite;
+    /// Called as the result fills, before the surface (a program's report of a frame that fails
+    /// later still has what was known): after the read and validation (particles, dropped), after
+    /// resolving the settings (settings, radiusBorrowed) and after the precision checks.
+    enum class Step { Read, Resolved, Checked };
+    std::function<void(Step step, const MeshFrameResult& sofar)> progressed;
+};
+
+struct MeshFrameResult {
+    std::size_t particles = 0;  ///< after dropping invalid ones
+    std::size_t dropped = 0;
+    ResolvedSettings settings;  ///< as the frame used them
+    bool radiusBorrowed = false;  ///< an empty frame without a radius: emptyFrameRadius was used
+    SurfaceResult surface;
+};
+
+/// Does the job. Throws InputError (missing, unreadable or invalid input; names the file and
+/// the frame), SettingError / UsageError, MemoryLimitError (names the frame), OutputError
+/// (names the output file), Interrupted (nothing written after it).
+MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& settings, const MeshFrameHooks& hooks = {});
+
+}  // namespace aniso
