@@ -1,7 +1,6 @@
 // Meshes a synthetic sphere through the installed library and checks the mesh against the
-// sphere: every vertex near radius R + r (the surface of lattice particles lies about a
-// particle radius outside their centres), a closed mesh (Euler characteristic 2). Exit 0 when
-// it holds, 1 otherwise.
+// sphere: every vertex within 0.75 r of the radius R_v of the ball with the particles' volume
+// (n cells of (2r)^3), a closed mesh (Euler characteristic 2). Exit 0 when it holds, 1 otherwise.
 #include "vdb/ReconstructSurface.h"
 
 #include <cmath>
@@ -37,10 +36,12 @@ int main() {
             ++edges[{std::min(a, b), std::max(a, b)}];
         }
     const long euler = long(mesh.vertices.size()) - long(edges.size()) + long(mesh.triangles.size());
-    std::printf("consumer: %zu particles, %zu vertices, %zu triangles, |x| in [%.4f, %.4f] (R + r = %.4f), "
+    std::printf("consumer: %zu particles, %zu vertices, %zu triangles, |x| in [%.4f, %.4f] (R = %.4f), "
                 "Euler characteristic %ld\n",
-                xyz.size() / 3, mesh.vertices.size(), mesh.triangles.size(), lo, hi, R + r, euler);
-    const bool ok = mesh.triangles.size() > 1000 && lo > R && hi < R + 2 * r && euler == 2;
+                xyz.size() / 3, mesh.vertices.size(), mesh.triangles.size(), lo, hi, R, euler);
+    const double Rv = std::cbrt(3.0 * double(xyz.size() / 3) * 8 * r * r * r / (4 * M_PI));
+    std::printf("consumer: the ball of the particles' volume has radius %.4f\n", Rv);
+    const bool ok = mesh.triangles.size() > 1000 && lo > Rv - 0.75 * r && hi < Rv + 0.75 * r && euler == 2;
     std::puts(ok ? "consumer: OK" : "consumer: FAILED");
     return ok ? 0 : 1;
 }
