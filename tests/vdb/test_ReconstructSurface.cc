@@ -7,6 +7,7 @@
 #include "vdb/ReconstructSurface.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <atomic>
 #include <filesystem>
@@ -201,8 +202,10 @@ TEST(ReconstructSurface, ProgressAndTimingFollowTheStages) {
 
 // An interrupter that says stop on its k-th question stops the run with Interrupted, for every k
 // up to the number of questions an uninterrupted run asks; more questions than stages: the long
-// loops ask too.
+// loops ask too. On one thread, so that the number of questions (one per range of leaves) is
+// the same in every run.
 TEST(ReconstructSurface, InterrupterStopsAtEveryQuestion) {
+    const tbb::global_control oneThread(tbb::global_control::max_allowed_parallelism, 1);
     const double r = 0.025;
     const ParticleFrame f = ballFrame(r);
     const std::vector<double> x = doublesOf(f.position);
