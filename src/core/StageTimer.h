@@ -4,6 +4,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,6 +30,13 @@ public:
     /// Adds seconds to a stage (stages with the same name add up, in first-seen order) and
     /// records peakMiB (the process's high-water mark at the stage's end; the largest is kept).
     void add(const std::string& name, double seconds, double peakMiB = 0.0);
+    /// Called as each scope ends, with its stage and seconds (progress and timing callbacks).
+    using Listener = std::function<void(const std::string& stage, double seconds)>;
+    /// Sets the listener (empty: none); returns the one before.
+    Listener setListener(Listener listener) {
+        std::swap(listener, mListener);
+        return listener;
+    }
     /// Adds every stage of another timer.
     void merge(const StageTimer& other);
     double seconds(const std::string& name) const;  ///< 0 for an unknown stage
@@ -42,6 +50,7 @@ public:
 private:
     std::vector<std::pair<std::string, double>> mStages;
     std::vector<double> mPeakMiB;  ///< parallel to mStages
+    Listener mListener;
 };
 
 }  // namespace aniso

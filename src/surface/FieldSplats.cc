@@ -83,7 +83,7 @@ SplatLattice fieldSplatLattice(const std::vector<Vec3d>& positions, const Resolv
 }
 
 FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
-                             const SplatLattice* lattice) {
+                             const SplatLattice* lattice, const InterruptQuery* interrupt) {
     FieldSplats out;
     const std::size_t n = frame.size();
     if (n == 0) return out;
@@ -112,12 +112,14 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         auto t = timer.scope("neighbours");
         grid = splatGrid(frame, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius), lattice);
     }
+    throwIfInterrupted(interrupt, "neighbours");
     // 2. Statistics and eigen-analysis.
     std::vector<NeighbourhoodStats> stats;
     {
         auto t = timer.scope("statistics");
         stats = computeNeighbourhoodStats(volumes, grid, o);
     }
+    throwIfInterrupted(interrupt, "statistics");
     // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).
     std::vector<std::uint8_t> near(n, 1);
     if (s.method == SurfaceMethod::Wang) {

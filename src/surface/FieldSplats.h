@@ -7,6 +7,7 @@
 // splats (docs/method.md, stage 4). This file has no OpenVDB, so it is testable alone.
 #pragma once
 
+#include "core/Interruption.h"
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
 #include "surface/SurfaceSettings.h"
@@ -50,9 +51,10 @@ SplatLattice fieldSplatLattice(const std::vector<Vec3d>& positions, const Resolv
 /// (not ZhuBridson) and returns the splats. Stages are timed in `timer`.
 /// With `lattice`, the neighbour grid uses it (a tile of a frame, vdb/TiledSurface.h: the
 /// whole frame's lattice, so that every sum over neighbours runs in the untiled order and the
-/// splats are those of the untiled frame, in the same relative order).
+/// splats are those of the untiled frame, in the same relative order). `interrupt` (optional)
+/// is asked between the stages (throws Interrupted).
 FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer,
-                             const SplatLattice* lattice = nullptr);
+                             const SplatLattice* lattice = nullptr, const InterruptQuery* interrupt = nullptr);
 
 /// The field at a point by brute force over all splats: the naive reference of the rasteriser.
 double evaluateField(const FieldSplats& splats, const Vec3d& x);

@@ -168,7 +168,7 @@ bool nearestOfNeighbours(const CpLeaf* const around[27], const Coord& l, const V
 }  // namespace
 
 openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Coord& origin, const openvdb::FloatGrid& side,
-                                              double isoValue, double halfWidthVoxels) {
+                                              double isoValue, double halfWidthVoxels, const InterruptQuery* interrupt) {
     const double voxel = side.voxelSize()[0];
     const float w = float(voxel * halfWidthVoxels);
     auto tree = std::make_shared<openvdb::FloatTree>(w);
@@ -193,6 +193,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
         std::uint32_t triangle;
     };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
+        throwIfInterrupted(interrupt, "level set");  // the leaves are owned: nothing leaks
         auto sideAcc = side.getConstAccessor();
         std::vector<Nearest> best(FloatLeaf::SIZE);
         for (std::size_t g = r.begin(); g != r.end(); ++g) {
@@ -270,6 +271,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     // what their neighbours offered them before.
     auto frontier = std::make_unique<openvdb::MaskTree>(cpTree, false, openvdb::TopologyCopy());
     for (int shell = 0; shell < shells; ++shell) {
+        throwIfInterrupted(interrupt, "level set");
         openvdb::MaskTree open(*frontier);
         openvdb::tools::dilateActiveValues(open, 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
         for (auto it = open.cbeginLeaf(); it; ++it) cpTree.touchLeaf(it->origin());

@@ -28,7 +28,7 @@ void initialiseOpenVdb() {
 /// `field` is released after the meshing unless the level set needs it (the caller holds another
 /// reference when it keeps the field).
 void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, double isoValue, const ResolvedSettings& s,
-                           SurfaceResult& result, StageTimer& timer) {
+                           SurfaceResult& result, StageTimer& timer, const InterruptQuery* interrupt) {
     const openvdb::Coord origin = indexMeshOrigin(*field);
     const openvdb::math::Transform::Ptr transform = field->transformPtr();
     {
@@ -36,11 +36,15 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, double isoValue, const
         result.mesh = meshIsoSurfaceInIndexSpace(*field, isoValue, s.adaptivity, origin);
     }
     if (!s.buildLevelSet) field.reset();
-    smoothMesh(result.mesh, s.meshSmoothing, timer);  // and the normals
+    throwIfInterrupted(interrupt, "mesh");
+    smoothMesh(result.mesh, s.meshSmoothing, timer, interrupt);  // and the normals
+    throwIfInterrupted(interrupt, "smooth mesh");
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
-        result.grids->surface = meshToSurfaceLevelSet(result.mesh, origin, *field, isoValue, s.halfWidthVoxels);
+        result.grids->surface =
+            meshToSurfaceLevelSet(result.mesh, origin, *field, isoValue, s.halfWidthVoxels, interrupt);
     }
+    throwIfInterrupted(interrupt, "level set");
     auto t = timer.scope("mesh");
     indexMeshToWorld(result.mesh, *transform, origin);
 }
@@ -69,7 +73,8 @@ ResolvedSettings scaledSettings(ResolvedSettings s, double k) {
 
 }  // namespace
 
-SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer) {
+SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
+                                 const InterruptQuery* interrupt) {
     if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume) {
         // Below OpenVDB's smallest voxel: mesh in units of the particle radius and scale back.
         if (s.buildLevelSet)
@@ -82,7 +87,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         for (auto& p : unit.position) p /= k;
         for (auto& v : unit.velocity) v /= float(k);
         if (!unit.mass.empty()) for (auto& m : unit.mass) m = float(double(m) / (k * k * k));
-        SurfaceResult result = reconstructSurface(unit, scaledSettings(s, k), timer);
+        SurfaceResult result = reconstructSurface(unit, scaledSettings(s, k), timer, interrupt);
         result.mesh.origin *= k;
         for (auto& v : result.mesh.vertices) v = (v.cast<double>() * k).cast<float>();
         for (auto& v : result.mesh.velocities) v *= float(k);
@@ -111,32 +116,39 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
             o.halfWidthVoxels = s.halfWidthVoxels;
             result.grids->surface = zhuBridsonLevelSet(frame, o);
         }
+        throwIfInterrupted(interrupt, "rasterise");
         result.nearSurfaceParticles = frame.size();
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
         const openvdb::FloatGrid::Ptr unsmoothed = result.grids->surface;
-        meshSmoothAndLevelSet(unsmoothed, 0.0, s, result, timer);
+        meshSmoothAndLevelSet(unsmoothed, 0.0, s, result, timer, interrupt);
         addVelocities(frame, s, result, timer);
+        throwIfInterrupted(interrupt, "velocity");
         return result;
     }
 
     {
         // The splats (kernels, centres, fill) are freed once the field is rasterised: the mesh,
         // the smoothing and the level set do not need them, and the meshing is the frame's peak.
-        const FieldSplats splats = buildFieldSplats(frame, s, timer);
+        const FieldSplats splats = buildFieldSplats(frame, s, timer, nullptr, interrupt);
+        throwIfInterrupted(interrupt, "kernels");
         result.nearSurfaceParticles = splats.nearSurface;
         auto t = timer.scope("rasterise");
-        result.grids->density = rasteriseField(splats, rasteriseOptions(s), &size);
+        RasteriseOptions o = rasteriseOptions(s);
+        o.interrupt = interrupt;
+        result.grids->density = rasteriseField(splats, o, &size);
     }
     result.size = size;
     result.estimatedBytes = estimateSurfaceBytes(size);
     result.activeVoxels = result.grids->density->activeVoxelCount();
     result.leafNodes = result.grids->density->tree().leafCount();
+    throwIfInterrupted(interrupt, "rasterise");
     // A mesh-only run needs no field after the meshing: it is freed before the smoothing.
     openvdb::FloatGrid::Ptr field =
         s.keepColourField || s.buildLevelSet ? result.grids->density : std::move(result.grids->density);
-    meshSmoothAndLevelSet(std::move(field), s.isoValue, s, result, timer);
+    meshSmoothAndLevelSet(std::move(field), s.isoValue, s, result, timer, interrupt);
     addVelocities(frame, s, result, timer);
+    throwIfInterrupted(interrupt, "velocity");
     return result;
 }
 

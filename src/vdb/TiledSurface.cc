@@ -366,13 +366,14 @@ TileHalo tileHalo(const ResolvedSettings& s) {
 }
 
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
-                                      StageTimer& timer, std::vector<TileReport>* reports) {
+                                      StageTimer& timer, std::vector<TileReport>* reports,
+                                      const InterruptQuery* interrupt) {
     if (s.method == SurfaceMethod::ZhuBridson)
         throw UsageError("tiles: zhu-bridson is not tiled (its level set is one sphere per particle): mesh the frame whole");
     if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume)
         throw UsageError("tiles: voxel size " + std::to_string(s.voxelSize) +
                          " world units is below the smallest voxel OpenVDB accepts (1.44e-5): mesh the frame whole");
-    if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer);
+    if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
     openvdb::initialize();
     const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
     const TileHalo halo = tileHalo(s);
@@ -390,6 +391,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 
     // A. The colour field, tile by tile.
     for (std::size_t i = 0; i < tiles.size(); ++i) {
+        throwIfInterrupted(interrupt, "tile");
         const auto start = Clock::now();
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
@@ -411,6 +413,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     const Coord origin = indexMeshOrigin(density);
     MergedMesh merged;
     for (std::size_t i = 0; i < tiles.size(); ++i) {
+        throwIfInterrupted(interrupt, "tile");
         const auto start = Clock::now();
         meshOfTile(density, s, tiles[i], int(i), origin, halo, timer, merged, result.grids->surface);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
@@ -432,6 +435,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     if (s.buildVelocities && frame.velocity.size() == frame.size()) {
         result.mesh.velocities.assign(result.mesh.vertices.size(), Vec3f::Zero());
         for (std::size_t i = 0; i < tiles.size(); ++i) {
+            throwIfInterrupted(interrupt, "tile");
             const auto start = Clock::now();
             velocityOfTile(frame, s, tiles[i], int(i), halo, merged, result.grids->surface.get(), timer, result, rep[i]);
             rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
@@ -442,10 +446,11 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 }
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
-                                             std::vector<TileReport>& reports, int maxTilesPerAxis) {
+                                             std::vector<TileReport>& reports, int maxTilesPerAxis,
+                                             const InterruptQuery* interrupt) {
     reports.clear();
     try {
-        return reconstructSurface(frame, s, timer);
+        return reconstructSurface(frame, s, timer, interrupt);
     } catch (const MemoryLimitError&) {
         // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
         const bool tileable = s.method != SurfaceMethod::ZhuBridson &&
@@ -455,7 +460,7 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
             try {
                 TileCounts counts;
                 counts.n = {k, k, k};
-                return reconstructSurfaceTiled(frame, s, counts, timer, &reports);
+                return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt);
             } catch (const MemoryLimitError&) {
                 if (k >= maxTilesPerAxis) throw;
             }

@@ -69,12 +69,14 @@ struct TileReport {
 
 /// reconstructSurface(frame, settings, timer) computed tile by tile (see the file comment):
 /// the same grids and mesh. The memory guard (settings.memoryLimitBytes) applies per tile.
-/// With `reports`, one TileReport per tile. Throws UsageError for zhu-bridson (one level set
+/// With `reports`, one TileReport per tile; `interrupt` (optional) is asked between the tiles
+/// and inside their stages (throws Interrupted). Throws UsageError for zhu-bridson (one level set
 /// per particle sphere, not tiled) and for voxels below OpenVDB's smallest, and what
 /// reconstructSurface throws.
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& settings,
                                       const TileCounts& tiles, StageTimer& timer,
-                                      std::vector<TileReport>* reports = nullptr);
+                                      std::vector<TileReport>* reports = nullptr,
+                                      const InterruptQuery* interrupt = nullptr);
 
 /// The frame whole (reconstructSurface) or, when the memory guard refuses it
 /// (MemoryLimitError: the estimate exceeds settings.memoryLimitBytes), tile by tile: k x k x k
@@ -84,6 +86,6 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 /// zhu-bridson (not tiled).
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
-                                             int maxTilesPerAxis = 8);
+                                             int maxTilesPerAxis = 8, const InterruptQuery* interrupt = nullptr);
 
 }  // namespace aniso

@@ -1,8 +1,8 @@
-// The .usda writer's own rules (surface/UsdaWriter.h); that the files are valid USD is tested
+// The .usda writer's own rules (io/UsdaWriter.h); that the files are valid USD is tested
 // with Pixar's usd-core in tests/usd/usd_test.py.
 #include "../cache/TestDir.h"
 #include "core/Errors.h"
-#include "surface/UsdaWriter.h"
+#include "io/UsdaWriter.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // PlyWriter.cc: the bytes of the parallel, chunked writer against a plain serial formatter of the
 // PLY layout, for 1 and 2 threads, float and double positions, with and without normals and
 // velocities, and more vertices and faces than one chunk.
-#include "surface/Mesh.h"
+#include "io/MeshWriter.h"
 
 #include "core/Errors.h"
 

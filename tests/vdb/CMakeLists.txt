@@ -26,3 +26,6 @@ if(Python3_Interpreter_FOUND AND TARGET aniso_convert AND TARGET vdb_aniso_mesh)
 endif()
 aniso_add_test(test_tiled_surface SOURCES test_TiledSurface.cc LIBS aniso_vdb aniso_formats)
 target_include_directories(test_tiled_surface PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# The library's entry points (vdb/ReconstructSurface.h, job/MeshFrame.h): no OpenVDB tools here.
+aniso_add_test(test_reconstruct SOURCES test_ReconstructSurface.cc LIBS aniso_job)
+target_include_directories(test_reconstruct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -7,6 +7,7 @@
 #include "core/Errors.h"
 #include "formats/ParticleFileReader.h"
 #include "vdb/VdbPointsReader.h"
+#include "../common/ReadIsolation.h"
 
 #include <CLI/CLI.hpp>
 
@@ -119,6 +120,7 @@ int main(int argc, char** argv) {
         options.frame = frameNumber;
         options.pysphArray = pysphArray;
         options.vdbPointsGrid = vdbPointsGrid;
+        options.isolateHdf5 = tool::isolatedReadsFromEnvironment();
         ParticleFrame frame = readParticleFile(input, options);  // throws InputError for Unknown
         validateFrame(frame, input, /*dropInvalid=*/false);
 

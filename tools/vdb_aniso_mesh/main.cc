@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
     try {
         return run(argc, argv, options);
     } catch (const UsageError& e) {
-        return fail(kExitUsage, e.what(), format);
+        return fail(kExitUsage, tool::usageMessage(e).c_str(), format);
     } catch (const InputError& e) {
         return fail(kExitInput, e.what(), format);
     } catch (const OutputError& e) {

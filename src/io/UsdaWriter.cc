@@ -1,6 +1,6 @@
-#include "surface/UsdaWriter.h"
+#include "io/UsdaWriter.h"
 
-#include "cache/AtomicFile.h"
+#include "io/AtomicFile.h"
 #include "core/Errors.h"
 
 #include <charconv>

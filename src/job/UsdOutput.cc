@@ -1,8 +1,8 @@
-#include "UsdOutput.h"
+#include "job/UsdOutput.h"
 
-#include "surface/UsdaWriter.h"
+#include "io/UsdaWriter.h"
 
-namespace aniso::tool {
+namespace aniso {
 
 namespace {
 
@@ -24,8 +24,8 @@ void writeFrameUsd(const SurfaceResult& result, const VdbWriteOptions& vdbOption
     o.upAxis = out.upAxis;
     o.timeCode = out.timeCode;
     o.framesPerSecond = out.framesPerSecond;
-    o.doc = "vdb_aniso_mesh " ANISO_VERSION;
-    if (out.timeCode) o.doc += ": frame " + std::to_string(std::int64_t(*out.timeCode));
+    o.doc = out.doc;
+    if (out.timeCode) o.doc += (o.doc.empty() ? "frame " : ": frame ") + std::to_string(std::int64_t(*out.timeCode));
     if (!out.vdbPath.empty()) {
         o.vdbAssetPath = usdAssetPath(out.path, out.vdbPath);
         for (const VdbGridInfo& grid : vdbGrids(result, vdbOptions)) o.fields.push_back(usdField(grid));
@@ -33,4 +33,4 @@ void writeFrameUsd(const SurfaceResult& result, const VdbWriteOptions& vdbOption
     writeUsda(result.mesh, out.path, o);
 }
 
-}  // namespace aniso::tool
+}  // namespace aniso
