@@ -2,6 +2,7 @@
 # I/O, no HDF5, no OpenVDB here, so its tests build in seconds.
 aniso_add_library(aniso_surface surface
   SurfaceSettings.cc
+  SettingsTable.cc
   SurfaceMemory.cc
   NeighbourhoodStats.cc
   NeighbourSums.cc

@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 #include "core/MemoryBudget.h"
+#include "surface/SettingsTable.h"
 
 #include <algorithm>
 #include <charconv>
@@ -24,34 +25,8 @@ constexpr MethodEntry kMethods[] = {
     {SurfaceMethod::Wang, "wang"},
 };
 
-/// Shortest text that reads back as the same double ("0.5", "1e-05", "2000000000").
-std::string formatNumber(double value) {
-    char buffer[64];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-    return std::string(buffer, result.ptr);
-}
-
-// Range checks, naming the field. Written as !(in range) so that NaN fails every check.
 [[noreturn]] void refuse(const char* setting, const std::string& value, const std::string& problem) {
     throw SettingError(setting, "", " " + value + ": " + problem);
-}
-void requirePositive(const char* setting, double value) {
-    if (!(value > 0) || !std::isfinite(value)) refuse(setting, formatNumber(value), "must be > 0");
-}
-void requireAtLeast(const char* setting, double value, double low) {
-    if (!(value >= low) || !std::isfinite(value)) refuse(setting, formatNumber(value), "must be >= " + formatNumber(low));
-}
-void requireClosed(const char* setting, double value, double low, double high) {
-    if (!(value >= low && value <= high))
-        refuse(setting, formatNumber(value), "must be in [" + formatNumber(low) + ", " + formatNumber(high) + "]");
-}
-void requireOpen(const char* setting, double value, double low, double high) {
-    if (!(value > low && value < high))
-        refuse(setting, formatNumber(value), "must be in (" + formatNumber(low) + ", " + formatNumber(high) + ")");
-}
-void requirePositiveLength(const char* setting, const Length& length) {
-    if (!(length.value > 0) || !std::isfinite(length.value))
-        refuse(setting, length.str(), "must be > 0 (world units, or radii with a trailing 'r')");
 }
 
 }  // namespace
@@ -98,25 +73,7 @@ double defaultIsoValue(SurfaceMethod m) {
 }
 
 void validateSettings(const SurfaceSettings& s) {
-    if (!std::isnan(s.particleRadius)) requirePositive("particleRadius", s.particleRadius);
-    requirePositiveLength("voxelSize", s.voxelSize);
-    requirePositiveLength("kernelRadius", s.kernelRadius);
-    requirePositiveLength("neighbourRadius", s.neighbourRadius);
-    if (!std::isnan(s.isoValue)) requireOpen("isoValue", s.isoValue, 0.0, 1.0);
-    requireAtLeast("kr", s.kr, 1.0);
-    requirePositive("kn", s.kn);
-    if (s.nEps < 0) refuse("nEps", std::to_string(s.nEps), "must be >= 0");
-    requireClosed("lambda", s.lambda, 0.0, 1.0);
-    requireAtLeast("eta", s.eta, 1.0);
-    requirePositive("ks", s.ks);
-    requireClosed("adaptivity", s.adaptivity, 0.0, 1.0);
-    requireAtLeast("halfWidthVoxels", s.halfWidthVoxels, 1.0);
-    requirePositive("maxVoxels", s.maxVoxels);
-    if (!(s.memoryLimitGiB > 0))  // infinite is allowed: no limit
-        refuse("memoryLimitGiB", formatNumber(s.memoryLimitGiB), "must be > 0 (GiB)");
-    if (s.meshSmoothingIterations < 0 || s.meshSmoothingIterations > 1000)
-        refuse("meshSmoothingIterations", std::to_string(s.meshSmoothingIterations), "must be in [0, 1000]");
-    requireClosed("meshSmoothingFeatureAngle", s.meshSmoothingFeatureAngle, 0.0, 180.0);
+    for (const SettingDescriptor& setting : settingsTable()) validateSetting(setting, s);  // ranges: SettingsTable.cc
 }
 
 ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, bool cacheRadiusStored) {

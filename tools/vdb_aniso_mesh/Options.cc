@@ -4,6 +4,7 @@
 #include "cache/FramePattern.h"
 #include "core/Errors.h"
 #include "core/MemoryBudget.h"
+#include "surface/SettingsTable.h"
 #include "surface/SurfaceMemory.h"
 #include "../common/MemoryLimit.h"
 
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 
 namespace aniso::tool {
 
@@ -66,7 +68,8 @@ Examples:
 
 /// Option values CLI11 stores as text; converted and checked after parsing.
 struct RawOptions {
-    std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression;
+    std::map<std::string, std::string> settingTexts;  ///< lengths and names, by SurfaceSettings field
+    std::string frames, vdbCompression;
     std::int64_t frame = 0;
 };
 
@@ -113,93 +116,98 @@ void addInputOutputOptions(CLI::App& app, Options& o, RawOptions& raw) {
         ->type_name("FILE.json");
 }
 
+/// The command line's name of each setting of the table (surface/SettingsTable.h), in its
+/// order, with what only the program says: its exit codes, its memory model, its default limit.
+struct SettingFlag {
+    const char* field;
+    const char* flag;
+    const char* valueName;
+    const char* note = "";         ///< appended to the table's help
+    const char* defaultText = "";  ///< the program's default where it differs from SurfaceSettings{}
+};
+const SettingFlag kSettingFlags[] = {
+    {"method", "--method", "NAME"},
+    {"particleRadius", "--radius", "LENGTH"},
+    {"voxelSize", "--voxel-size", "LENGTH"},
+    {"kernelRadius", "--kernel-radius", "LENGTH"},
+    {"neighbourRadius", "--neighbour-radius", "LENGTH"},
+    {"isoValue", "--iso", "VALUE"},
+    {"kr", "--kr", "RATIO"},
+    {"kn", "--kn", "SCALE"},
+    {"nEps", "--neps", "COUNT"},
+    {"lambda", "--lambda", "WEIGHT"},
+    {"eta", "--eta", "RATIO"},
+    {"scale", "--kernel-scale", "volume|ks"},
+    {"ks", "--ks", "SCALE"},
+    {"eigenSolver", "--eigen", "iterative|direct"},
+    {"adaptivity", "--adaptivity", "VALUE"},
+    {"halfWidthVoxels", "--half-width", "VOXELS"},
+    {"maxVoxels", "--max-voxels", "COUNT", "Exit 4 when refused; see --memory-limit."},
+    {"memoryLimitGiB", "--memory-limit", "GiB", "Exit 4 when refused.",
+     "the memory the process may use, the smaller of its cgroup limit (memory.max, v2; memory.limit_in_bytes, "
+     "v1) and the physical memory"},
+    {"meshSmoothingIterations", "--mesh-smoothing-iters", "N"},
+    {"meshSmoothingFeatureAngle", "--mesh-smoothing-feature-angle", "DEGREES"},
+};
+
+const SettingFlag* flagOfSetting(const std::string& field) {
+    for (const SettingFlag& f : kSettingFlags)
+        if (field == f.field) return &f;
+    return nullptr;
+}
+
+/// The memory model's figures (bench/memory_model.md), for --memory-limit's help.
+std::string memoryModelText() {
+    return "The estimate, measured (bench/memory_model.md): " + formatNumber(kBaseBytes / 1e6) + " MB + " +
+           formatNumber(kBytesPerParticle) + " bytes a particle + " + formatNumber(kBytesPerKernelVoxel) +
+           " bytes a voxel of the leaves (8^3 voxels) some kernel touches (with a .vdb: " +
+           formatNumber(kBytesPerParticle + kBytesPerParticleLevelSet) + " and " +
+           formatNumber(kBytesPerKernelVoxel + kBytesPerKernelVoxelLevelSet) +
+           "; leaves inside the fluid, tiles, cost nothing), or " + formatNumber(kBytesPerLeafVisit) +
+           " bytes a (leaf, particle) pair of the rasteriser where that is more.";
+}
+
+/// `text` broken at spaces into lines of at most `width` characters when it is longer than
+/// `longest` (CLI11 does not wrap).
+std::string wrapped(const std::string& text, std::size_t width = 100, std::size_t longest = 140) {
+    if (text.size() <= longest) return text;
+    std::string out, line;
+    std::size_t start = 0;
+    while (start < text.size()) {
+        std::size_t end = text.find(' ', start);
+        if (end == std::string::npos) end = text.size();
+        const std::string word = text.substr(start, end - start);
+        if (!line.empty() && line.size() + 1 + word.size() > width) {
+            out += line + "\n";
+            line.clear();
+        }
+        line += (line.empty() ? "" : " ") + word;
+        start = end + 1;
+    }
+    return out + line;
+}
+
+/// One option a row of the settings table (surface/SettingsTable.h): numbers parsed by CLI11
+/// into the settings, lengths and names kept as text for applyRawOptions.
 void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
-    const SurfaceSettings d;
-    SurfaceSettings& s = o.settings;
-    app.add_option("--method", raw.method,
-                   "Surfacing method: isotropic, zhu-bridson, yu-turk or wang." + defaultText(methodName(d.method)))
-        ->type_name("NAME");
-    app.add_option("--radius", s.particleRadius,
-                   "Particle radius r, world units, > 0. Default: the cache's particle_radius.")
-        ->type_name("LENGTH");
-    app.add_option("--voxel-size", raw.voxelSize, "Voxel edge, > 0." + defaultText(d.voxelSize.str()))
-        ->type_name("LENGTH");
-    app.add_option("--kernel-radius", raw.kernelRadius,
-                   "h: support radius of the isotropic kernel, > 0." + defaultText(d.kernelRadius.str()))
-        ->type_name("LENGTH");
-    app.add_option("--neighbour-radius", raw.neighbourRadius,
-                   "l: neighbourhood radius for smoothing and covariance, > 0; cost grows as l^3." +
-                       defaultText(d.neighbourRadius.str()))
-        ->type_name("LENGTH");
-    app.add_option("--iso", s.isoValue,
-                   "c: iso value of the colour field, in (0, 1); lower is fatter. Default: " +
-                       formatNumber(defaultIsoValue(SurfaceMethod::Isotropic)) + " for isotropic and zhu-bridson, " +
-                       formatNumber(defaultIsoValue(SurfaceMethod::Wang)) + " for yu-turk and wang.")
-        ->type_name("VALUE");
-    app.add_option("--kr", s.kr, "k_r: largest ratio of kernel axes, >= 1." + defaultText(formatNumber(d.kr)))
-        ->type_name("RATIO");
-    app.add_option("--kn", s.kn,
-                   "k_n: isotropic kernel scale of particles with few neighbours, > 0." + defaultText(formatNumber(d.kn)))
-        ->type_name("SCALE");
-    app.add_option("--neps", s.nEps,
-                   "N_eps: fewer neighbours than this gives an isotropic kernel, >= 0." +
-                       defaultText(std::to_string(d.nEps)))
-        ->type_name("COUNT");
-    app.add_option("--lambda", s.lambda,
-                   "lambda: smoothing weight of particle centres, in [0, 1]." + defaultText(formatNumber(d.lambda)))
-        ->type_name("WEIGHT");
-    app.add_option("--eta", s.eta,
-                   "eta: eigenvalue ratio s1/s3 above which a particle is near-surface (wang), >= 1." +
-                       defaultText(formatNumber(d.eta)))
-        ->type_name("RATIO");
-    app.add_option("--kernel-scale", raw.kernelScale,
-                   "Kernel scale: volume (det T = 1) or ks (Yu & Turk's constant k_s)." +
-                       defaultText(kernelScaleName(d.scale)))
-        ->type_name("volume|ks");
-    app.add_option("--ks", s.ks, "k_s: Yu & Turk's kernel scale, with --kernel-scale ks, > 0." +
-                                     defaultText(formatNumber(d.ks)))
-        ->type_name("SCALE");
-    app.add_option("--eigen", raw.eigen,
-                   "Eigen solver: iterative (robust) or direct (closed form, faster)." +
-                       defaultText(eigenSolverName(d.eigenSolver)))
-        ->type_name("iterative|direct");
-    app.add_option("--adaptivity", s.adaptivity,
-                   "Mesh adaptivity, in [0, 1]; 0: uniform triangles, higher: fewer." +
-                       defaultText(formatNumber(d.adaptivity)))
-        ->type_name("VALUE");
-    app.add_option("--half-width", s.halfWidthVoxels,
-                   "Narrow-band half width of the level set, voxels, >= 1." + defaultText(formatNumber(d.halfWidthVoxels)))
-        ->type_name("VOXELS");
-    app.add_option("--max-voxels", s.maxVoxels,
-                   "Refuse (exit 4) a frame whose colour field would allocate more voxels than this\n"
-                   "(the voxels of every leaf some particle touches), > 0; see --memory-limit." +
-                       defaultText(formatNumber(d.maxVoxels)))
-        ->type_name("COUNT");
-    app.add_option("--memory-limit", s.memoryLimitGiB,
-                   "Refuse (exit 4), before the big allocations, a frame whose estimated peak memory\n"
-                   "exceeds this, GiB, > 0. The estimate, measured (bench/memory_model.md): " +
-                       formatNumber(kBaseBytes / 1e6) + " MB\n+ " + formatNumber(kBytesPerParticle) +
-                       " bytes a particle + " + formatNumber(kBytesPerKernelVoxel) +
-                       " bytes a voxel of the leaves (8^3 voxels) some kernel\ntouches (with a .vdb: " +
-                       formatNumber(kBytesPerParticle + kBytesPerParticleLevelSet) + " and " +
-                       formatNumber(kBytesPerKernelVoxel + kBytesPerKernelVoxelLevelSet) +
-                       "; leaves inside the fluid, tiles, cost nothing),\nor " + formatNumber(kBytesPerLeafVisit) +
-                       " bytes a (leaf, particle) pair of the rasteriser where that is more.\n"
-                       "Default: the memory the process may use, the smaller of its cgroup limit\n"
-                       "(memory.max, v2; memory.limit_in_bytes, v1) and the physical memory.")
-        ->type_name("GiB");
-    app.add_option("--mesh-smoothing-iters", s.meshSmoothingIterations,
-                   "Smoothing of the mesh (OBJ/PLY; non-shrinking), and with it of the .vdb's level set\n"
-                   "'surface' (built from the smoothed mesh: its zero; the 'density' fog is not smoothed):\n"
-                   "iterations at voxel 0.5r, scaled as 1/voxel (the same smoothing in radii), in\n"
-                   "[0, 1000]; 0: off; cost linear in vertices x iterations." +
-                       defaultText(std::to_string(d.meshSmoothingIterations)))
-        ->type_name("N");
-    app.add_option("--mesh-smoothing-feature-angle", s.meshSmoothingFeatureAngle,
-                   "Normal angle between neighbouring vertices, degrees, in [0, 180], from which the mesh\n"
-                   "smoothing spares an edge (sharp features); 0: smooth everything alike." +
-                       defaultText(formatNumber(d.meshSmoothingFeatureAngle)))
-        ->type_name("DEGREES");
+    for (const SettingDescriptor& d : settingsTable()) {
+        const SettingFlag* f = flagOfSetting(d.field);
+        if (!f) throw std::logic_error(std::string("setting ") + d.field + " has no command-line flag");
+        std::string help = settingHelp(d);
+        if (*f->defaultText) help = help.substr(0, help.rfind(" Default: ")) + " Default: " + f->defaultText + ".";
+        if (d.real == &SurfaceSettings::memoryLimitGiB)
+            help.insert(help.rfind(" Default: "), " " + memoryModelText());
+        if (*f->note) help.insert(help.rfind(" Default: "), std::string(" ") + f->note);
+        help = wrapped(help);
+        CLI::Option* option = nullptr;
+        switch (d.type) {
+            case SettingType::Real: option = app.add_option(f->flag, o.settings.*d.real, help); break;
+            case SettingType::Integer: option = app.add_option(f->flag, o.settings.*d.integer, help); break;
+            case SettingType::Length:
+            case SettingType::Choice: option = app.add_option(f->flag, raw.settingTexts[d.field], help); break;
+        }
+        option->type_name(f->valueName);
+    }
 }
 
 void addRunOptions(CLI::App& app, Options& o) {
@@ -216,43 +224,21 @@ void addRunOptions(CLI::App& app, Options& o) {
     app.set_version_flag("--version", std::string("vdb_aniso_mesh ") + ANISO_VERSION, "Print the version and exit.");
 }
 
-KernelScale parseKernelScale(const std::string& text) {
-    if (text == "volume") return KernelScale::VolumePreserving;
-    if (text == "ks") return KernelScale::YuTurkKs;
-    throw UsageError("--kernel-scale " + text + ": expected volume or ks");
-}
-
-EigenSolver parseEigenSolver(const std::string& text) {
-    if (text == "iterative") return EigenSolver::Iterative;
-    if (text == "direct") return EigenSolver::Direct;
-    throw UsageError("--eigen " + text + ": expected iterative or direct");
-}
-
-Length parseLengthOption(const char* option, const std::string& text, Length fallback) {
-    if (text.empty()) return fallback;
-    try {
-        return Length::parse(text);
-    } catch (const UsageError& e) {
-        throw UsageError(std::string(option) + ": " + e.what());
-    }
-}
-
 void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     SurfaceSettings& s = o.settings;
-    if (!raw.method.empty()) s.method = parseMethod(raw.method);
-    if (!raw.kernelScale.empty()) s.scale = parseKernelScale(raw.kernelScale);
-    if (!raw.eigen.empty()) s.eigenSolver = parseEigenSolver(raw.eigen);
     if (raw.vdbCompression == "blosc") o.vdbCompression = VdbCompression::Blosc;
     else if (raw.vdbCompression == "zip") o.vdbCompression = VdbCompression::Zip;
     else if (raw.vdbCompression == "none") o.vdbCompression = VdbCompression::None;
     else if (!raw.vdbCompression.empty())
         throw UsageError("--vdb-compression " + raw.vdbCompression + ": must be blosc, zip or none");
-    s.voxelSize = parseLengthOption("--voxel-size", raw.voxelSize, s.voxelSize);
-    s.kernelRadius = parseLengthOption("--kernel-radius", raw.kernelRadius, s.kernelRadius);
-    s.neighbourRadius = parseLengthOption("--neighbour-radius", raw.neighbourRadius, s.neighbourRadius);
-    // NaN means "not given" in SurfaceSettings: refuse it as an explicit value.
-    if (app.count("--radius") && std::isnan(s.particleRadius)) throw UsageError("--radius nan: must be > 0");
-    if (app.count("--iso") && std::isnan(s.isoValue)) throw UsageError("--iso nan: must be in (0, 1)");
+    for (const SettingDescriptor& d : settingsTable()) {
+        const auto text = raw.settingTexts.find(d.field);
+        if (text != raw.settingTexts.end() && app.count(flagOfSetting(d.field)->flag))
+            setSettingFromText(d, s, text->second);
+        // NaN means "not given" in SurfaceSettings: refuse it as an explicit value.
+        if (d.type == SettingType::Real && app.count(flagOfSetting(d.field)->flag) && std::isnan(s.*d.real))
+            throw SettingError(d.field, "", " nan: must be " + d.range.text());
+    }
     validateSettings(s);
     if (o.threads < 0) throw UsageError("--threads " + std::to_string(o.threads) + ": must be >= 0");
 
@@ -320,27 +306,8 @@ void checkPaths(const Options& o) {
 }  // namespace
 
 std::string optionOfSetting(const std::string& setting) {
-    static const std::map<std::string, std::string> kOptions = {
-        {"particleRadius", "--radius"},
-        {"voxelSize", "--voxel-size"},
-        {"kernelRadius", "--kernel-radius"},
-        {"neighbourRadius", "--neighbour-radius"},
-        {"isoValue", "--iso"},
-        {"kr", "--kr"},
-        {"kn", "--kn"},
-        {"nEps", "--neps"},
-        {"lambda", "--lambda"},
-        {"eta", "--eta"},
-        {"ks", "--ks"},
-        {"adaptivity", "--adaptivity"},
-        {"halfWidthVoxels", "--half-width"},
-        {"maxVoxels", "--max-voxels"},
-        {"memoryLimitGiB", "--memory-limit"},
-        {"meshSmoothingIterations", "--mesh-smoothing-iters"},
-        {"meshSmoothingFeatureAngle", "--mesh-smoothing-feature-angle"},
-    };
-    const auto it = kOptions.find(setting);
-    return it == kOptions.end() ? setting : it->second;
+    const SettingFlag* flag = flagOfSetting(setting);
+    return flag ? flag->flag : setting;
 }
 
 std::string usageMessage(const UsageError& e) {
@@ -348,16 +315,15 @@ std::string usageMessage(const UsageError& e) {
     return e.what();
 }
 
-std::string formatNumber(double value) {
-    char buffer[64];
-    return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
-}
+std::string formatNumber(double value) { return aniso::formatNumber(value); }
 
 const char* kernelScaleName(KernelScale scale) {
-    return scale == KernelScale::VolumePreserving ? "volume" : "ks";
+    return findSetting("scale")->choices.names.at(static_cast<std::size_t>(scale));
 }
 
-const char* eigenSolverName(EigenSolver solver) { return solver == EigenSolver::Iterative ? "iterative" : "direct"; }
+const char* eigenSolverName(EigenSolver solver) {
+    return findSetting("eigenSolver")->choices.names.at(static_cast<std::size_t>(solver));
+}
 
 std::optional<int> parseCommandLine(int argc, const char* const* argv, Options& options) {
     CLI::App app(kDescription, "vdb_aniso_mesh");
