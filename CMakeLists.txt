@@ -57,6 +57,9 @@ foreach(module ${ANISO_MODULES})
   endif()
 endforeach()
 add_subdirectory(tools)
+if(TARGET aniso_vdb)
+  add_subdirectory(python)  # the Python module (pybind11), when pybind11 and Python's headers are found
+endif()
 
 # The CMake package: find_package(VdbAnisoMesh CONFIG) in an installed tree (tests/consumer).
 include(CMakePackageConfigHelpers)
