@@ -11,7 +11,7 @@ function(aniso_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module ${ANISO_MODULES} tools hardcases preview farm houdini bench)
+foreach(module ${ANISO_MODULES} tools hardcases preview farm houdini bench python)
   # Folders that drive the programs need vdb_aniso_mesh.
   if(module MATCHES "^(tools|preview|farm|houdini|bench)$" AND NOT "vdb_aniso_mesh" IN_LIST ANISO_TOOLS)
     continue()

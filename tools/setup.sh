@@ -16,6 +16,7 @@ APT_PACKAGES=(
   libhdf5-dev hdf5-tools
   libcli11-dev libgtest-dev libbenchmark-dev
   python3 python3-pip
+  pybind11-dev python3-dev                                 # the Python module (python/)
   slurm-wlm slurm-client                                   # the farm test's one-node cluster
 )
 missing=()
@@ -32,14 +33,26 @@ fi
 # Python for the bench, plot and check scripts: h5py, numpy, matplotlib for the python3 on PATH.
 # openjd-cli: the Open Job Description runner the farm test validates and runs the template with;
 # pysplashsurf: splashsurf, the peer of the accuracy benchmark.
-if ! python3 -c "import h5py, numpy, matplotlib" 2>/dev/null || ! command -v openjd > /dev/null \
+if ! python3 -c "import h5py, numpy, matplotlib, pytest" 2>/dev/null || ! command -v openjd > /dev/null \
    || ! command -v pysplashsurf > /dev/null; then
   echo "setup: installing h5py numpy matplotlib openjd-cli pysplashsurf for $(command -v python3)"
-  python3 -m pip install --quiet h5py numpy matplotlib openjd-cli pysplashsurf 2>/dev/null \
-    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib openjd-cli pysplashsurf
+  python3 -m pip install --quiet h5py numpy matplotlib pytest openjd-cli pysplashsurf 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages h5py numpy matplotlib pytest openjd-cli pysplashsurf
 fi
 
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release > "$BUILD_DIR.configure.log" 2>&1 \
   || { cat "$BUILD_DIR.configure.log"; exit 1; }
 cmake --build "$BUILD_DIR" -j "$(nproc)"
 echo "setup: built into $BUILD_DIR/"
+
+# The Python module (built for the python3 on PATH): a .pth file in that interpreter's
+# site-packages puts $BUILD_DIR/python on its path, so `import vdb_aniso_mesh` works anywhere.
+if ls "$BUILD_DIR"/python/vdb_aniso_mesh*.so > /dev/null 2>&1; then
+  module_dir=$(cd "$BUILD_DIR/python" && pwd)
+  site=$(python3 -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+  if { [ -d "$site" ] || mkdir -p "$site"; } 2>/dev/null && echo "$module_dir" > "$site/vdb_aniso_mesh.pth" 2>/dev/null; then
+    echo "setup: python3 imports vdb_aniso_mesh from $module_dir ($site/vdb_aniso_mesh.pth)"
+  else
+    echo "setup: to import vdb_aniso_mesh: export PYTHONPATH=$module_dir"
+  fi
+fi
