@@ -36,6 +36,34 @@ class OperationFailed(Exception):
     pass
 
 
+class OperationInterrupted(Exception):
+    pass
+
+
+class InterruptableOperation:
+    """`with hou.InterruptableOperation(name, open_interrupt_dialog=True) as op:` then
+    op.updateProgress(fraction) raises OperationInterrupted once the user pressed Esc (here: once
+    INTERRUPT_AFTER updates were made; None: never)."""
+    INTERRUPT_AFTER = None
+    updates = []
+
+    def __init__(self, operation_name, long_operation_name=None, open_interrupt_dialog=False):
+        self.name = operation_name
+
+    def __enter__(self):
+        InterruptableOperation.updates = []
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def updateProgress(self, percentage=-1.0):  # noqa: N802
+        assert percentage == -1.0 or 0.0 <= percentage <= 1.0, f"progress {percentage} outside [0, 1]"
+        InterruptableOperation.updates.append(percentage)
+        if self.INTERRUPT_AFTER is not None and len(self.updates) > self.INTERRUPT_AFTER:
+            raise OperationInterrupted("interrupted by the user")
+
+
 # The storage hou.Geometry.addAttrib gives an int attribute (it has no storage argument; which one
 # Houdini picks is not documented where we looked): the tests run with both, 32-bit and 64-bit.
 INT_STORAGE = numericData.Int32
@@ -62,6 +90,7 @@ class Geometry:
 
     def clear(self):
         self.n = 0
+        self.polygons = []  # point-number tuples, as createPolygons got them
         self.attribs = {"P": (attribData.Float, 3, np.zeros((0, 3)))}
         self.storage = {"P": numericData.Float32}
         self.globals = {}
@@ -95,6 +124,14 @@ class Geometry:
         for name, (data, size, values) in list(self.attribs.items()):
             default = positions if name == "P" else np.zeros((len(positions), size) if size > 1 else len(positions))
             self.attribs[name] = (data, size, np.concatenate([np.asarray(values)[:old], default]))
+
+    def createPolygons(self, points, is_closed=True):  # noqa: N802
+        """points: a sequence of sequences of point numbers (Houdini 19+ also takes hou.Point)."""
+        polygons = [tuple(int(i) for i in poly) for poly in points]
+        assert all(0 <= i < self.n for poly in polygons for i in poly), "point number out of range"
+        assert is_closed
+        self.polygons.extend(polygons)
+        return polygons
 
     def addAttrib(self, kind, name, default):  # noqa: N802
         if kind == attribType.Global:
@@ -220,6 +257,69 @@ class ParmTuple:
         pass
 
 
+class ParmTemplate:
+    """hou.FloatParmTemplate / IntParmTemplate / StringParmTemplate: name, label, components,
+    default_value (a tuple), and the keyword arguments the SOP builder passes."""
+    ALLOWED = {"min", "max", "min_is_strict", "max_is_strict", "menu_items", "menu_labels", "help"}
+
+    def __init__(self, name, label, num_components, default_value=(), **kwargs):
+        assert re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name), f"invalid parameter name {name!r}"
+        assert num_components == 1 and len(default_value) == 1, "one component, one default"
+        unknown = set(kwargs) - self.ALLOWED
+        assert not unknown, f"unknown keyword arguments {unknown}"
+        self._name, self._label, self._default, self.kwargs, self._help = name, label, default_value, kwargs, ""
+
+    def name(self):
+        return self._name
+
+    def label(self):
+        return self._label
+
+    def defaultValue(self):  # noqa: N802
+        return self._default
+
+    def setHelp(self, text):  # noqa: N802
+        self._help = text
+
+    def help(self):
+        return self._help
+
+
+class FloatParmTemplate(ParmTemplate):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        assert all(isinstance(v, float) for v in self._default)
+
+
+class IntParmTemplate(ParmTemplate):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        assert all(isinstance(v, int) for v in self._default)
+
+
+class StringParmTemplate(ParmTemplate):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        assert all(isinstance(v, str) for v in self._default)
+        items = kwargs.get("menu_items", ())
+        assert not items or self._default[0] in items, "default not among the menu items"
+
+
+class ParmTemplateGroup:
+    def __init__(self, templates=()):
+        self._entries = list(templates)
+
+    def entries(self):
+        return tuple(self._entries)
+
+    def find(self, name):
+        return next((t for t in self._entries if t.name() == name), None)
+
+    def append(self, template):
+        assert self.find(template.name()) is None, f"parameter {template.name()} already there"
+        self._entries.append(template)
+
+
 class NodeType:
     def __init__(self, name):
         self._name = name
@@ -262,6 +362,15 @@ class Node:
 
     def evalParm(self, name):  # noqa: N802
         return self.values[name]
+
+    def parmTemplateGroup(self):  # noqa: N802
+        return ParmTemplateGroup(getattr(self, "_templates", ()))
+
+    def setParmTemplateGroup(self, group):  # noqa: N802
+        """New parameters take their defaults; existing ones keep their values."""
+        self._templates = group.entries()
+        for t in self._templates:
+            self.values.setdefault(t.name(), t.defaultValue()[0])
 
     def setInput(self, index, node):  # noqa: N802
         self.inputs[index:index + 1] = [node]
