@@ -394,7 +394,7 @@ class Setup(unittest.TestCase):
         for var in ("PYTHONPATH", "PATH"):
             self.assertEqual(entries[var]["method"], "prepend")         # never replaces the PATH
         self.assertEqual([expand(v) for v in entries["PYTHONPATH"]["value"]],
-                         [EXAMPLES, os.path.join(EXAMPLES, "pylib")])
+                         [EXAMPLES, os.path.join(EXAMPLES, "pylib"), os.path.join(build, "python")])  # + the module
         self.assertTrue(os.path.isfile(os.path.join(EXAMPLES, "aniso_houdini", "cache_io.py")))
         path = [expand(v) for v in entries["PATH"]["value"]]
         self.assertEqual(path, [os.path.join(build, "tools", t) for t in ("vdb_aniso_mesh", "aniso_convert")])
