@@ -57,7 +57,8 @@ std::pair<py::array, View> floatArray(const py::handle& object, const char* name
     py::array any = py::array::ensure(object);
     if (!any) throw py::value_error(std::string(name) + ": expected an array of numbers");
     if (any.dtype().kind() != 'f' && any.dtype().kind() != 'i' && any.dtype().kind() != 'u')
-        throw py::value_error(std::string(name) + ": expected numbers, got dtype " + py::str(any.dtype()).cast<std::string>());
+        throw py::value_error(std::string(name) + ": expected numbers, got dtype " +
+                              py::str(any.dtype()).cast<std::string>());
     if (any.dtype().is(py::dtype::of<float>())) {
         auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(any);
         return {a, View(a.data(), std::size_t(a.size()))};

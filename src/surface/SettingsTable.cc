@@ -1,5 +1,7 @@
 #include "surface/SettingsTable.h"
 
+#include "core/MemoryBudget.h"
+
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -45,8 +47,16 @@ SettingDescriptor choice(const char* field, const char* name, const char* descri
     return d;
 }
 
+/// `d` with its key in the settings JSON and its resolved value.
+SettingDescriptor json(SettingDescriptor d, const char* key, double (*resolved)(const ResolvedSettings&)) {
+    d.jsonKey = key;
+    d.resolved = resolved;
+    return d;
+}
+
 std::vector<SettingDescriptor> makeTable() {
     using S = SurfaceSettings;
+    using R = ResolvedSettings;
     static const std::string isoDefault = formatNumber(defaultIsoValue(SurfaceMethod::Isotropic)) +
                                           " for isotropic and zhu-bridson, " +
                                           formatNumber(defaultIsoValue(SurfaceMethod::Wang)) + " for yu-turk and wang";
@@ -56,53 +66,74 @@ std::vector<SettingDescriptor> makeTable() {
              "exceeds this",
              "", &S::memoryLimitGiB);
     memoryLimit.range.infiniteAllowed = true;
+    memoryLimit = json(memoryLimit, "memory_limit_gib", [](const R& r) { return r.memoryLimitBytes / kBytesPerGiB; });
     return {
-        choice<SurfaceMethod, &S::method>("method", "method", "surfacing method: isotropic, zhu-bridson, yu-turk or wang",
-                                          {"isotropic", "zhu-bridson", "yu-turk", "wang"}),
-        real("particleRadius", "particleRadius", "r", "world units", greater(0), "particle radius", "",
+        json(choice<SurfaceMethod, &S::method>("method", "method",
+                                               "surfacing method: isotropic, zhu-bridson, yu-turk or wang",
+                                               {"isotropic", "zhu-bridson", "yu-turk", "wang"}),
+             "method", [](const R& r) { return double(int(r.method)); }),
+        json(real("particleRadius", "particleRadius", "r", "world units", greater(0), "particle radius", "",
              &S::particleRadius, "the cache's particle_radius"),
-        length("voxelSize", "voxelSize", "", "voxel edge",
+             "particle_radius", [](const R& r) { return r.particleRadius; }),
+        json(length("voxelSize", "voxelSize", "", "voxel edge",
                "cost and memory grow as 1/voxel^3 (volume) or 1/voxel^2 (surface)", &S::voxelSize),
-        length("kernelRadius", "kernelRadius", "h", "support radius of the isotropic kernel", "", &S::kernelRadius),
-        length("neighbourRadius", "neighbourRadius", "l", "neighbourhood radius for smoothing and covariance",
+             "voxel_size", [](const R& r) { return r.voxelSize; }),
+        json(length("kernelRadius", "kernelRadius", "h", "support radius of the isotropic kernel", "", &S::kernelRadius),
+             "kernel_radius", [](const R& r) { return r.kernelRadius; }),
+        json(length("neighbourRadius", "neighbourRadius", "l", "neighbourhood radius for smoothing and covariance",
                "cost grows as l^3", &S::neighbourRadius),
-        real("isoValue", "isoValue", "c", "", open(0, 1), "iso value of the colour field", "lower is fatter",
+             "neighbour_radius", [](const R& r) { return r.neighbourRadius; }),
+        json(real("isoValue", "isoValue", "c", "", open(0, 1), "iso value of the colour field", "lower is fatter",
              &S::isoValue, isoDefault.c_str()),
-        real("kr", "allowedAnisotropyRatio", "k_r", "", atLeast(1), "largest ratio of kernel axes", "", &S::kr),
-        real("kn", "isolatedKernelScale", "k_n", "", greater(0),
+             "iso", [](const R& r) { return r.isoValue; }),
+        json(real("kr", "allowedAnisotropyRatio", "k_r", "", atLeast(1), "largest ratio of kernel axes", "", &S::kr),
+             "kr", [](const R& r) { return r.kr; }),
+        json(real("kn", "isolatedKernelScale", "k_n", "", greater(0),
              "isotropic kernel scale of particles with few neighbours", "", &S::kn),
-        integer("nEps", "neighbourThreshold", "N_eps", "", atLeast(0),
+             "kn", [](const R& r) { return r.kn; }),
+        json(integer("nEps", "neighbourThreshold", "N_eps", "", atLeast(0),
                 "fewer neighbours than this gives an isotropic kernel", "", &S::nEps),
-        real("lambda", "smoothingWeight", "lambda", "", closed(0, 1), "smoothing weight of particle centres", "",
+             "neps", [](const R& r) { return double(r.nEps); }),
+        json(real("lambda", "smoothingWeight", "lambda", "", closed(0, 1), "smoothing weight of particle centres", "",
              &S::lambda),
-        real("eta", "surfaceEigenRatio", "eta", "", atLeast(1),
+             "lambda", [](const R& r) { return r.lambda; }),
+        json(real("eta", "surfaceEigenRatio", "eta", "", atLeast(1),
              "eigenvalue ratio s1/s3 above which a particle is near-surface (wang)", "", &S::eta),
-        choice<KernelScale, &S::scale>("scale", "kernelScale",
+             "eta", [](const R& r) { return r.eta; }),
+        json(choice<KernelScale, &S::scale>("scale", "kernelScale",
                                        "kernel scale: volume (det T = 1) or ks (Yu & Turk's constant k_s)",
                                        {"volume", "ks"}),
-        real("ks", "yuTurkKernelScale", "k_s", "", greater(0), "Yu & Turk's kernel scale, with kernel scale ks", "",
+             "kernel_scale", [](const R& r) { return double(int(r.scale)); }),
+        json(real("ks", "yuTurkKernelScale", "k_s", "", greater(0), "Yu & Turk's kernel scale, with kernel scale ks", "",
              &S::ks),
-        choice<EigenSolver, &S::eigenSolver>("eigenSolver", "eigenSolver",
+             "ks", [](const R& r) { return r.ks; }),
+        json(choice<EigenSolver, &S::eigenSolver>("eigenSolver", "eigenSolver",
                                              "eigen solver: iterative (robust) or direct (closed form, faster)",
                                              {"iterative", "direct"}),
-        real("adaptivity", "adaptivity", "", "", closed(0, 1), "mesh adaptivity",
+             "eigen", [](const R& r) { return double(int(r.eigenSolver)); }),
+        json(real("adaptivity", "adaptivity", "", "", closed(0, 1), "mesh adaptivity",
              "0: uniform triangles, higher: fewer", &S::adaptivity),
-        real("halfWidthVoxels", "halfWidth", "", "voxels", atLeast(1), "narrow-band half width of the level set", "",
+             "adaptivity", [](const R& r) { return r.adaptivity; }),
+        json(real("halfWidthVoxels", "halfWidth", "", "voxels", atLeast(1), "narrow-band half width of the level set", "",
              &S::halfWidthVoxels),
-        real("maxVoxels", "maxVoxels", "", "", greater(0),
+             "half_width_voxels", [](const R& r) { return r.halfWidthVoxels; }),
+        json(real("maxVoxels", "maxVoxels", "", "", greater(0),
              "refuse a frame whose colour field would allocate more voxels than this (the voxels of every leaf "
              "some particle touches)",
              "", &S::maxVoxels),
+             "max_voxels", [](const R& r) { return r.maxVoxels; }),
         memoryLimit,
-        integer("meshSmoothingIterations", "meshSmoothingIterations", "", "", closed(0, 1000),
+        json(integer("meshSmoothingIterations", "meshSmoothingIterations", "", "", closed(0, 1000),
                 "smoothing of the mesh (non-shrinking), and with it of the level set 'surface' (built from the "
                 "smoothed mesh; the 'density' fog is not smoothed): iterations at voxel 0.5r, scaled as 1/voxel "
                 "(the same smoothing in radii)",
                 "0: off; cost linear in vertices x iterations", &S::meshSmoothingIterations),
-        real("meshSmoothingFeatureAngle", "meshSmoothingFeatureAngle", "theta", "degrees", closed(0, 180),
+             "mesh_smoothing_iters", [](const R& r) { return double(r.meshSmoothing.iterations); }),
+        json(real("meshSmoothingFeatureAngle", "meshSmoothingFeatureAngle", "theta", "degrees", closed(0, 180),
              "normal angle between neighbouring vertices from which the mesh smoothing spares an edge (sharp "
              "features)",
              "0: smooth everything alike", &S::meshSmoothingFeatureAngle),
+             "mesh_smoothing_feature_angle", [](const R& r) { return r.meshSmoothing.featureAngle; }),
     };
 }
 

@@ -57,6 +57,11 @@ struct SettingDescriptor {
     int SurfaceSettings::*integer = nullptr;
     Length SurfaceSettings::*length = nullptr;
     SettingChoices choices = {};
+    /// Its key in a program's settings JSON (the stats, the .vdb's aniso_settings): "kr", "neps".
+    const char* jsonKey = "";
+    /// Its value as the stages use it (ResolvedSettings: world units, per-method defaults filled
+    /// in; a choice's index).
+    double (*resolved)(const ResolvedSettings&) = nullptr;
 };
 
 /// Every SurfaceSettings field, once, in the order the command line's --help lists them.

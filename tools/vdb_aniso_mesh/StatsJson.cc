@@ -3,6 +3,9 @@
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
 #include "core/MemoryBudget.h"
+#include "surface/SettingsTable.h"
+
+#include <algorithm>
 
 #include <cerrno>
 #include <cmath>
@@ -86,22 +89,37 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
         s.meshSmoothing.passBand = nan;
         s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
     }
+    // One pair a row of the settings table (surface/SettingsTable.h), in the groups the JSON
+    // has always had: the choices before the lengths, the lengths as given, the radius and
+    // volume, the lengths resolved, then the rest in the table's order.
     JsonObject o(out, indent);
-    o.str("method", methodName(s.method));
-    o.str("voxel_size_given", g.voxelSize.str());
-    o.str("kernel_radius_given", g.kernelRadius.str());
-    o.str("neighbour_radius_given", g.neighbourRadius.str());
-    o.num("particle_radius", s.particleRadius).num("particle_volume", s.particleVolume);
-    o.num("voxel_size", s.voxelSize).num("kernel_radius", s.kernelRadius).num("neighbour_radius", s.neighbourRadius);
-    o.num("iso", s.isoValue).num("kr", s.kr).num("kn", s.kn).count("neps", std::size_t(s.nEps));
-    o.num("lambda", s.lambda).num("eta", s.eta).str("kernel_scale", kernelScaleName(s.scale)).num("ks", s.ks);
-    o.str("eigen", eigenSolverName(s.eigenSolver)).num("adaptivity", s.adaptivity);
-    o.num("half_width_voxels", s.halfWidthVoxels).num("max_voxels", s.maxVoxels);
-    o.num("memory_limit_gib", s.memoryLimitBytes / kBytesPerGiB);
-    o.count("mesh_smoothing_iters_given", std::size_t(g.meshSmoothingIterations));
-    o.count("mesh_smoothing_iters", std::size_t(s.meshSmoothing.iterations));
-    o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
-    o.num("mesh_smoothing_feature_angle", s.meshSmoothing.featureAngle);
+    const std::vector<SettingDescriptor>& table = settingsTable();
+    const auto isLength = [](const SettingDescriptor& d) { return d.type == SettingType::Length; };
+    const auto firstLength = std::find_if(table.begin(), table.end(), isLength);
+    const auto afterLengths = std::find_if_not(firstLength, table.end(), isLength);
+    const auto emit = [&](const SettingDescriptor& d) {
+        const double value = d.resolved(s);
+        if (d.type == SettingType::Choice) {
+            o.str(d.jsonKey, d.choices.names.at(std::size_t(value)));
+        } else if (d.integer == &SurfaceSettings::meshSmoothingIterations) {  // scaled with the voxel
+            o.count((d.jsonKey + std::string("_given")).c_str(), std::size_t(g.*d.integer));
+            o.count(d.jsonKey, std::size_t(value));
+            o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
+        } else if (d.type == SettingType::Integer) {
+            o.count(d.jsonKey, std::size_t(value));
+        } else {
+            o.num(d.jsonKey, value);
+        }
+    };
+    for (auto d = table.begin(); d != firstLength; ++d)
+        if (d->type == SettingType::Choice) emit(*d);
+    for (auto d = firstLength; d != afterLengths; ++d)
+        o.str((d->jsonKey + std::string("_given")).c_str(), (g.*d->length).str());
+    for (auto d = table.begin(); d != firstLength; ++d)
+        if (d->type != SettingType::Choice) emit(*d);
+    o.num("particle_volume", s.particleVolume);
+    for (auto d = firstLength; d != afterLengths; ++d) emit(*d);
+    for (auto d = afterLengths; d != table.end(); ++d) emit(*d);
     o.close();
 }
 
