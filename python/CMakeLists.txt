@@ -2,6 +2,9 @@
 # on PATH (the one tools/setup.sh installs numpy, h5py and pytest for). Built into
 # <build>/python, so that `PYTHONPATH=<build>/python python3 -c "import vdb_aniso_mesh"` works;
 # tools/setup.sh puts that folder on the interpreter's path (a .pth file).
+if(ANISO_SANITIZE)  # the module would need the sanitizer runtime preloaded into python3
+  return()
+endif()
 find_program(ANISO_PYTHON_ON_PATH python3)
 if(ANISO_PYTHON_ON_PATH AND NOT Python3_EXECUTABLE)
   set(Python3_EXECUTABLE ${ANISO_PYTHON_ON_PATH})
