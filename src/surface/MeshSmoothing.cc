@@ -429,23 +429,25 @@ Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, doubl
 /// y and its source sign L(y): the displacement recurrence delta_j = y_j - y (small numbers,
 /// independent of where the mesh lies) of T_{j+1} = 2 M T_j - T_{j-1}, M = c0 I + g L, c0 =
 /// (2 + kc)/(2 - kc), g = 2/(2 - kc), normalised by T_j(c0) through rho_j = T_{j-1}(c0)/T_j(c0).
-/// Returns the one of the four `work` fields (reused between calls) that holds the result. y may
-/// be one of them: only the first pass reads it, and delta_0 = 0 is never read, so its buffer
-/// takes delta_2 (five fields for the whole smoothing instead of six, 7 MB less to page in).
-Field& chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field (&work)[4]) {
-    std::array<Field*, 4> slot;  // source, delta_1, delta_2 and the one before (y's buffer if it is in work)
+/// Returns the one of the three `work` fields (reused between calls) that holds the result.
+/// Three fields: the source, delta_j, and delta_{j-1}, which delta_{j+1} overwrites in place
+/// (vertex v reads delta_{j-1} at v only). y may be one of them: only the first pass reads it,
+/// and delta_0 = 0 is never read, so its buffer takes delta_2.
+Field& chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field (&work)[3]) {
+    std::array<Field*, 3> slot;  // source, delta_1, delta_2 (y's buffer if it is in work)
     std::size_t m = 0;
     for (Field& w : work)
-        if (&w != &y) slot[m++] = &w;
+        if (&w != &y && m < 2) slot[m++] = &w;
     for (Field& w : work)
         if (&w == &y) slot[m++] = &w;
+    for (Field& w : work)
+        if (m < 3 && &w != slot[0] && &w != slot[1]) slot[m++] = &w;
     const Fans& f = *L.fans;
     const std::size_t nv = y.size();
     const double c0 = (2 + kc) / (2 - kc), g = 2 / (2 - kc);
     Field& source = *slot[0];
     Field* cur = slot[1];
-    Field* next = slot[2];
-    Field* prev = slot[3];
+    Field* prev = slot[2];  // delta_0 = 0 (never read); then delta_{j-1}
     for (Field* field : slot) field->resize(nv);
     const float first = float(g / c0);
     forEachRun(f, [&](const Run& r) {  // delta_1 = (g / c0) L y
@@ -457,22 +459,24 @@ Field& chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int 
     for (int j = 1; j < n; ++j) {
         const double rhoNext = 1 / (2 * c0 - rho);
         const float a = float(2 * rhoNext * c0), b = float(2 * rhoNext * g), c = float(rho * rhoNext);
-        const Vec4f *yj = cur->data(), *p = prev->data();
-        Vec4f* z = next->data();
+        const Vec4f* yj = cur->data();
+        Vec4f* p = prev->data();  // read at v, then overwritten at v by delta_{j+1}
         forEachRun(f, [&](const Run& r) {
             L.dispatch(r, [&](auto valence, auto uniform) {
                 if (j == 1)  // delta_0 = 0
-                    L.stepRun<valence(), uniform(), false>(r, a, b, c, yj, source.data(), p, z);
+                    L.stepRun<valence(), uniform(), false>(r, a, b, c, yj, source.data(), p, p);
                 else
-                    L.stepRun<valence(), uniform(), true>(r, a, b, c, yj, source.data(), p, z);
+                    L.stepRun<valence(), uniform(), true>(r, a, b, c, yj, source.data(), p, p);
             });
         });
         std::swap(prev, cur);
-        std::swap(cur, next);
         rho = rhoNext;
     }
     return *cur;
 }
+
+/// Frees a field's memory (clear keeps it).
+void release(Field& field) { Field().swap(field); }
 
 void validate(const MeshSmoothingSettings& s) {
     const auto bad = [](const std::string& what) { return std::invalid_argument("mesh smoothing: " + what); };
@@ -516,14 +520,19 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
     const Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
-    Field x(nv), work[4];
+    Field work[3];  // the positions x in work[0] until the first pass of the low-pass reads them
+    Field& x = work[0];
+    x.resize(nv);
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
 
     // 1. Feature weights from the normals of a lightly smoothed copy (x + delta).
     Umbrella L = uniformUmbrella(fans);
     if (s.featureAngle > 0 && s.featureFloor < 1) {
         const bool pre = s.featurePreSmoothing > 0;
-        const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, work) : x;
+        Field preWork[3];
+        const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, preWork) : x;
+        for (Field& w : preWork)
+            if (&w != &delta) release(w);
         std::vector<Vec3f> normals(nv);
         vertexNormals(
             fans,
@@ -531,18 +540,24 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s) {
                 return pre ? Vec4f((x[u] - x[v]) + (delta[u] - delta[v])) : Vec4f(x[u] - x[v]);
             },
             [&](std::size_t v, const Vec3f& n) { normals[v] = n; });
+        for (Field& w : preWork) release(w);
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
 
     // 2. p(K) = 2 r - r^2: delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
-    //    whose source is L(u) = -L(delta).
+    //    whose source is L(u) = -L(delta). x's buffer is reused after the first pass: the
+    //    result is added to the mesh's vertices, the same floats as x.
     const Field& delta = chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, work);
-    const Field& twice = chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, work);
-    Field& y = x;  // the smoothed positions (x + twice: the same floats as mesh.vertices + twice)
+    Field& y = chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, work);
     forEach(nv, [&](std::size_t v) {
-        y[v] += twice[v];  // 0 at fixed vertices
+        Vec4f xv;
+        xv << mesh.vertices[toMesh[v]], 0.0f;
+        y[v] = xv + y[v];  // the smoothed positions: 0 is added at fixed vertices
         mesh.vertices[toMesh[v]] = y[v].head<3>();
     });
+    for (Field& w : work)
+        if (&w != &y) release(w);
+    L = Umbrella{&fans, {}, {}, {}};
     mesh.normals.resize(nv);
     vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec4f(y[u] - y[v]); },
                   [&](std::size_t v, const Vec3f& n) { mesh.normals[toMesh[v]] = n; });

@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -18,28 +20,58 @@ namespace {
 /// volumeToMesh's polygons as triangles, in the world units of `grid`'s transform. Inside follows
 /// the grid class (below iso for GRID_LEVEL_SET, above for any other class); volumeToMesh winds
 /// polygons clockwise seen from outside (Houdini's convention) and OBJ wants counter-clockwise,
-/// so every polygon is reversed.
+/// so every polygon is reversed. The mesher's point list and polygon pools are turned into the
+/// mesh directly (the triangles of every pool, in pool order, then two per quad, in pool order:
+/// the order of openvdb::tools::volumeToMesh's vectors), each freed once copied: no second
+/// copy of the points and quads, and the pools are converted in parallel instead of OpenVDB's
+/// serial copy.
 TriangleMesh volumeTriangles(const openvdb::FloatGrid& grid, double isoValue, double adaptivity) {
-    std::vector<openvdb::Vec3s> points;
-    std::vector<openvdb::Vec3I> tris;
-    std::vector<openvdb::Vec4I> quads;
-    openvdb::tools::volumeToMesh(grid, points, tris, quads, isoValue, adaptivity);
+    openvdb::tools::PointList points;
+    openvdb::tools::PolygonPoolList pools;
+    std::size_t pointCount = 0, poolCount = 0;
+    {  // the mesher's work trees and flags are freed here, before the mesh is allocated
+        openvdb::tools::VolumeToMesh mesher(isoValue, adaptivity);
+        mesher(grid);
+        pointCount = mesher.pointListSize();
+        poolCount = mesher.polygonPoolListSize();
+        points = std::move(mesher.pointList());
+        pools = std::move(mesher.polygonPoolList());
+    }
     TriangleMesh mesh;
-    mesh.vertices.resize(points.size());
-    mesh.triangles.resize(tris.size() + 2 * quads.size());
     // In parallel, each element to its own place: the same mesh for any thread count.
-    const auto each = [](std::size_t n, const auto& body) {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    const auto each = [](std::size_t n, std::size_t grain, const auto& body) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const tbb::blocked_range<std::size_t>& r) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
         });
     };
-    each(points.size(), [&](std::size_t i) { mesh.vertices[i] = Eigen::Vector3f(points[i].x(), points[i].y(), points[i].z()); });
+    mesh.vertices.resize(pointCount);
+    each(pointCount, 1 << 14,
+         [&](std::size_t i) { mesh.vertices[i] = Eigen::Vector3f(points[i].x(), points[i].y(), points[i].z()); });
+    points.reset();
+    // Where each pool's triangles and quads start: triangles first, then two per quad.
+    std::vector<std::size_t> firstTriangle(poolCount + 1, 0), firstQuad(poolCount + 1, 0);
+    for (std::size_t n = 0; n < poolCount; ++n) {
+        firstTriangle[n + 1] = firstTriangle[n] + pools[n].numTriangles();
+        firstQuad[n + 1] = firstQuad[n] + pools[n].numQuads();
+    }
+    const std::size_t triangleCount = firstTriangle[poolCount];
+    mesh.triangles.resize(triangleCount + 2 * firstQuad[poolCount]);
     const auto reversed = [](std::uint32_t a, std::uint32_t b, std::uint32_t c) { return std::array<std::uint32_t, 3>{a, c, b}; };
-    each(tris.size(), [&](std::size_t i) { mesh.triangles[i] = reversed(tris[i][0], tris[i][1], tris[i][2]); });
-    each(quads.size(), [&](std::size_t i) {
-        const openvdb::Vec4I& q = quads[i];
-        mesh.triangles[tris.size() + 2 * i] = reversed(q[0], q[1], q[2]);
-        mesh.triangles[tris.size() + 2 * i + 1] = reversed(q[0], q[2], q[3]);
+    each(poolCount, 16, [&](std::size_t n) {
+        openvdb::tools::PolygonPool& pool = pools[n];
+        std::array<std::uint32_t, 3>* tri = mesh.triangles.data() + firstTriangle[n];
+        for (std::size_t i = 0, m = pool.numTriangles(); i < m; ++i) {
+            const openvdb::Vec3I& t = pool.triangle(i);
+            tri[i] = reversed(t[0], t[1], t[2]);
+        }
+        std::array<std::uint32_t, 3>* quadTri = mesh.triangles.data() + triangleCount + 2 * firstQuad[n];
+        for (std::size_t i = 0, m = pool.numQuads(); i < m; ++i) {
+            const openvdb::Vec4I& q = pool.quad(i);
+            quadTri[2 * i] = reversed(q[0], q[1], q[2]);
+            quadTri[2 * i + 1] = reversed(q[0], q[2], q[3]);
+        }
+        pool.clearTriangles();
+        pool.clearQuads();
     });
     return mesh;
 }
