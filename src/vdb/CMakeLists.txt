@@ -8,6 +8,8 @@ add_library(aniso_vdb STATIC
   ZhuBridson.cc
   SurfacePipeline.cc
   TiledSurface.cc
+  TilePartial.cc
+  MergeTiles.cc
   VdbWriter.cc
   DensityFog.cc
   VelocityField.cc)

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -61,6 +62,18 @@ openvdb::Coord indexMeshOrigin(const openvdb::FloatGrid& grid) {
     openvdb::Coord c;
     for (int i = 0; i < 3; ++i) c[i] = int((std::int64_t(box.min()[i]) + std::int64_t(box.max()[i])) >> 1);
     return c;
+}
+
+openvdb::Coord particleMeshOrigin(const std::vector<Eigen::Vector3d>& positions, double voxel) {
+    if (positions.empty()) return openvdb::Coord(0, 0, 0);
+    std::int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<std::int64_t>::max(), hi[a] = std::numeric_limits<std::int64_t>::min();
+    for (const Eigen::Vector3d& p : positions)
+        for (int a = 0; a < 3; ++a) {
+            const auto v = std::int64_t(std::floor(p[a] / voxel + 0.5));
+            lo[a] = std::min(lo[a], v), hi[a] = std::max(hi[a], v);
+        }
+    return openvdb::Coord(int((lo[0] + hi[0]) >> 1), int((lo[1] + hi[1]) >> 1), int((lo[2] + hi[2]) >> 1));
 }
 
 TriangleMesh meshIsoSurfaceInIndexSpace(const openvdb::FloatGrid& grid, double isoValue, double adaptivity,

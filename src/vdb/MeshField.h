@@ -5,6 +5,10 @@
 
 #include <openvdb/openvdb.h>
 
+#include <Eigen/Core>
+
+#include <vector>
+
 namespace aniso {
 
 /// Meshes `grid` at `isoValue` with openvdb::tools::volumeToMesh. Inside follows the grid
@@ -20,6 +24,13 @@ TriangleMesh meshIsoSurface(const openvdb::FloatGrid& grid, double isoValue, dou
 /// (index coordinates; (0,0,0) for an empty grid). Shifting the grid by whole voxels shifts it
 /// by the same, so the meshes relative to it are the same numbers.
 openvdb::Coord indexMeshOrigin(const openvdb::FloatGrid& grid);
+
+/// The origin of the index-space meshes of a field rasterised from particles at `positions`
+/// (world units) on voxels of `voxel` world units centred at whole multiples of it: the centre
+/// of the bounding box of the particles' voxels ((0,0,0) for none). Known before any field
+/// exists, so every tile of a frame (vdb/TiledSurface.h, vdb/TilePartial.h) meshes relative to
+/// it; shifting the particles by whole voxels shifts it by the same.
+openvdb::Coord particleMeshOrigin(const std::vector<Eigen::Vector3d>& positions, double voxel);
 
 /// meshIsoSurface (without normals) in the index space of `grid` relative to `origin`: vertex v
 /// lies at index coordinates origin + vertices[v], voxel units. Small numbers wherever the grid

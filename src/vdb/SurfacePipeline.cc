@@ -27,9 +27,8 @@ void initialiseOpenVdb() {
 /// (with s.buildLevelSet; signs far from it from `field`), and moves the mesh to world units.
 /// `field` is released after the meshing unless the level set needs it (the caller holds another
 /// reference when it keeps the field).
-void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, double isoValue, const ResolvedSettings& s,
-                           SurfaceResult& result, StageTimer& timer) {
-    const openvdb::Coord origin = indexMeshOrigin(*field);
+void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& origin, double isoValue,
+                           const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
     const openvdb::math::Transform::Ptr transform = field->transformPtr();
     {
         auto t = timer.scope("mesh");
@@ -115,7 +114,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
         const openvdb::FloatGrid::Ptr unsmoothed = result.grids->surface;
-        meshSmoothAndLevelSet(unsmoothed, 0.0, s, result, timer);
+        meshSmoothAndLevelSet(unsmoothed, indexMeshOrigin(*unsmoothed), 0.0, s, result, timer);
         addVelocities(frame, s, result, timer);
         return result;
     }
@@ -135,7 +134,9 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     // A mesh-only run needs no field after the meshing: it is freed before the smoothing.
     openvdb::FloatGrid::Ptr field =
         s.keepColourField || s.buildLevelSet ? result.grids->density : std::move(result.grids->density);
-    meshSmoothAndLevelSet(std::move(field), s.isoValue, s, result, timer);
+    // The particles' origin (not the field's): a tile knows it (vdb/TiledSurface.h, TilePartial.h).
+    meshSmoothAndLevelSet(std::move(field), particleMeshOrigin(frame.position, s.voxelSize), s.isoValue, s, result,
+                          timer);
     addVelocities(frame, s, result, timer);
     return result;
 }

@@ -1,5 +1,7 @@
 #include "vdb/TiledSurface.h"
 
+#include "vdb/TileStages.h"
+
 #include "core/Errors.h"
 #include "core/ResourceUsage.h"
 #include "surface/FieldSplats.h"
@@ -24,40 +26,7 @@
 
 namespace aniso {
 
-namespace {
-
-constexpr int kLeafDim = 8;
-constexpr std::int64_t kOpen = std::int64_t(1) << 30;  // an open side of an outermost tile, voxels
-
-using openvdb::Coord;
-using openvdb::CoordBBox;
-
-/// One tile: its voxel box [lo, hi) per axis (whole leaves; +-kOpen on open sides).
-struct Tile {
-    std::array<std::int64_t, 3> lo, hi;
-    bool contains(const std::array<std::int64_t, 3>& c) const {
-        for (int a = 0; a < 3; ++a)
-            if (c[a] < lo[a] || c[a] >= hi[a]) return false;
-        return true;
-    }
-    /// The box grown by `margin` voxels, as an OpenVDB box (clamped to +-kOpen).
-    CoordBBox bbox(std::int64_t margin = 0) const {
-        Coord a, b;
-        for (int i = 0; i < 3; ++i) {
-            a[i] = int(std::max(lo[i] - margin, -kOpen));
-            b[i] = int(std::min(hi[i] + margin, kOpen) - 1);
-        }
-        return CoordBBox(a, b);
-    }
-    /// Whether world position x lies within `halo` world units of the box (voxel i centred at i voxel).
-    bool near(const Vec3d& x, double voxel, double halo) const {
-        for (int a = 0; a < 3; ++a) {
-            if (lo[a] > -kOpen && x[a] < (double(lo[a]) - 0.5) * voxel - halo) return false;
-            if (hi[a] < kOpen && x[a] > (double(hi[a]) - 0.5) * voxel + halo) return false;
-        }
-        return true;
-    }
-};
+namespace tiles {
 
 std::int64_t voxelOf(double x, double voxel) { return std::int64_t(std::floor(x / voxel + 0.5)); }
 
@@ -116,64 +85,12 @@ ParticleFrame tileFrame(const ParticleFrame& frame, const Tile& t, double voxel,
     return sub;
 }
 
-/// Copies the leaves of `src` whose origin lies in `box` (a box of whole leaves) into `dst`, and,
-/// with `tiles`, its tiles clipped to `box` (those holding the background inactive excepted).
-template <typename GridT>
-void copyBox(const GridT& src, GridT& dst, const CoordBBox& box, bool tiles) {
-    using TreeT = typename GridT::TreeType;
-    using LeafT = typename TreeT::LeafNodeType;
-    for (auto it = src.tree().cbeginLeaf(); it; ++it)
-        if (box.isInside(it->origin())) dst.tree().addLeaf(new LeafT(*it));
-    if (!tiles) return;
-    auto it = src.tree().cbeginValueAll();
-    it.setMaxDepth(TreeT::ValueAllCIter::LEAF_DEPTH - 1);
-    for (; it; ++it) {
-        if (!it.isTileValue() || (!it.isValueOn() && *it == src.background())) continue;
-        CoordBBox b;
-        it.getBoundingBox(b);
-        if (box.isInside(b)) {
-            dst.tree().addTile(it.getLevel(), b.min(), *it, it.isValueOn());
-        } else {
-            b.intersect(box);
-            if (!b.empty()) dst.tree().fill(b, *it, it.isValueOn());
-        }
-    }
-}
-
-/// The float bits of a vertex: its identity across tiles (see the header).
-struct VertexKey {
-    std::uint32_t b[3];
-    bool operator==(const VertexKey& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
-};
-struct VertexKeyHash {
-    std::size_t operator()(const VertexKey& k) const {
-        std::uint64_t h = 1469598103934665603ull;
-        for (std::uint32_t v : k.b) h = (h ^ v) * 1099511628211ull;
-        return std::size_t(h);
-    }
-};
-VertexKey keyOf(const Vec3f& v) {
-    VertexKey k;
-    std::memcpy(k.b, v.data(), sizeof k.b);
-    return k;
-}
-
 /// The cell (index coordinates) holding index-space point `p` of a mesh relative to `origin`.
 std::array<std::int64_t, 3> cellOf(const Vec3f& p, const Coord& origin) {
     return {origin[0] + std::int64_t(std::floor(p[0])), origin[1] + std::int64_t(std::floor(p[1])),
             origin[2] + std::int64_t(std::floor(p[2]))};
 }
 
-/// The merged mesh (index space) and, per vertex, the tile that added it (the owner of one of its
-/// triangles: the vertex lies within 2 cells of that tile's box, plus what the smoothing moved it).
-struct MergedMesh {
-    TriangleMesh mesh;
-    std::vector<int> vertexTile;
-    std::unordered_map<VertexKey, std::uint32_t, VertexKeyHash> index;  ///< unsmoothed bits -> vertex
-};
-
-/// Adds the triangles of `tile` (index-space mesh, smoothed; `unsmoothed` its vertices as meshed)
-/// whose centroid's cell lies in `t`, welding vertices by their unsmoothed bits.
 void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmoothed, const Tile& t, int tileIndex,
                        const Coord& origin, MergedMesh& out) {
     std::vector<std::uint32_t> map(unsmoothed.size(), UINT32_MAX);
@@ -188,6 +105,7 @@ void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmo
                 if (added) {
                     out.mesh.vertices.push_back(tile.vertices[v]);
                     if (!tile.normals.empty()) out.mesh.normals.push_back(tile.normals[v]);
+                    if (!tile.velocities.empty()) out.mesh.velocities.push_back(tile.velocities[v]);
                     out.vertexTile.push_back(tileIndex);
                 }
                 map[v] = it->second;
@@ -203,16 +121,12 @@ void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmo
 /// value comes from triangles within its half width + 1 voxels, their vertices within 2 more).
 TriangleMesh trianglesNear(const TriangleMesh& mesh, const std::vector<Vec3f>& unsmoothed, const Tile& t, int cells,
                            const Coord& origin) {
-    Tile grown = t;
-    for (int a = 0; a < 3; ++a) {
-        if (grown.lo[a] > -kOpen) grown.lo[a] -= cells;
-        if (grown.hi[a] < kOpen) grown.hi[a] += cells;
-    }
+    const Tile near = grown(t, cells);
     TriangleMesh out;
     std::vector<std::uint32_t> map(mesh.vertices.size(), UINT32_MAX);
     for (const auto& tri : mesh.triangles) {
         const Vec3f c = (unsmoothed[tri[0]] + unsmoothed[tri[1]] + unsmoothed[tri[2]]) / 3.0f;
-        if (!grown.contains(cellOf(c, origin))) continue;
+        if (!near.contains(cellOf(c, origin))) continue;
         std::array<std::uint32_t, 3> m;
         for (int k = 0; k < 3; ++k) {
             std::uint32_t& v = map[tri[k]];
@@ -242,9 +156,9 @@ double frameBytes(const ParticleFrame& f) {
            double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
 }
 
-/// Stage A of tile t: its colour field leaves into `density`; the counts into `report`. The
-/// memory guard of the tile gets what the frame and the merged field leave of the limit.
-void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t,
+// Stage A (TileStages.h). The memory guard of the tile gets what the frame and the merged field
+// leave of the limit.
+void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
                  openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report) {
     ResolvedSettings s = settings;
@@ -256,7 +170,7 @@ void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, c
     }
     report.fieldParticles = sub.size();
     for (const Vec3d& p : sub.position)
-        report.ownParticles += t.contains({voxelOf(p[0], s.voxelSize), voxelOf(p[1], s.voxelSize), voxelOf(p[2], s.voxelSize)});
+        report.ownParticles += own.contains({voxelOf(p[0], s.voxelSize), voxelOf(p[1], s.voxelSize), voxelOf(p[2], s.voxelSize)});
     SurfaceSize size;
     size.particles = sub.size();
     size.levelSet = s.buildLevelSet;
@@ -264,7 +178,7 @@ void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, c
     if (sub.empty()) return;
     const FieldSplats splats = buildFieldSplats(sub, s, timer, &lattice);
     for (const Splat& sp : splats.splats)
-        if (!sp.constant && t.contains({voxelOf(sp.centre[0], s.voxelSize), voxelOf(sp.centre[1], s.voxelSize),
+        if (!sp.constant && own.contains({voxelOf(sp.centre[0], s.voxelSize), voxelOf(sp.centre[1], s.voxelSize),
                                         voxelOf(sp.centre[2], s.voxelSize)}))
             ++nearSurface;
     openvdb::FloatGrid::Ptr field;
@@ -277,12 +191,11 @@ void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, c
     report.fieldLeaves = field->tree().leafCount();
     auto scope = timer.scope("tile merge");
     if (!density) density = field->copyWithNewTree();
-    const std::size_t before = density->tree().leafCount();
     copyBox(*field, *density, t.bbox(), true);
-    report.ownLeaves = density->tree().leafCount() - before;
+    for (auto it = field->tree().cbeginLeaf(); it; ++it) report.ownLeaves += own.bbox().isInside(it->origin());
 }
 
-/// Stage B of tile t: its triangles into `merged`, its level set leaves into `surface` (with the level set).
+// Stage B (TileStages.h).
 void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, const Tile& t, int index,
                 const Coord& origin, const TileHalo& halo, StageTimer& timer, MergedMesh& merged,
                 openvdb::FloatGrid::Ptr& surface) {
@@ -307,7 +220,7 @@ void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, co
     addOwnedTriangles(mesh, unsmoothed, t, index, origin, merged);
 }
 
-/// Stage C of tile t: `v` on the band leaves of its box and at its vertices.
+// Stage C (TileStages.h).
 void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, int index,
                     const TileHalo& halo, const MergedMesh& merged, const openvdb::FloatGrid* surface,
                     StageTimer& timer, SurfaceResult& result, TileReport& report) {
@@ -340,7 +253,25 @@ void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const
     }
 }
 
-}  // namespace
+void requireTileable(const ResolvedSettings& s) {
+    if (s.method == SurfaceMethod::ZhuBridson)
+        throw UsageError("tiles: zhu-bridson is not tiled (its level set is one sphere per particle): mesh the frame whole");
+    if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume)
+        throw UsageError("tiles: voxel size " + std::to_string(s.voxelSize) +
+                         " world units is below the smallest voxel OpenVDB accepts (1.44e-5): mesh the frame whole");
+}
+
+SplatLattice frameLattice(const ParticleFrame& frame, const ResolvedSettings& s) {
+    try {
+        return fieldSplatLattice(frame.position, s);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(e.what());
+    }
+}
+
+}  // namespace tiles
+
+using namespace tiles;
 
 TileHalo tileHalo(const ResolvedSettings& s) {
     TileHalo h;
@@ -367,21 +298,12 @@ TileHalo tileHalo(const ResolvedSettings& s) {
 
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                                       StageTimer& timer, std::vector<TileReport>* reports) {
-    if (s.method == SurfaceMethod::ZhuBridson)
-        throw UsageError("tiles: zhu-bridson is not tiled (its level set is one sphere per particle): mesh the frame whole");
-    if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume)
-        throw UsageError("tiles: voxel size " + std::to_string(s.voxelSize) +
-                         " world units is below the smallest voxel OpenVDB accepts (1.44e-5): mesh the frame whole");
+    requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer);
     openvdb::initialize();
     const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
     const TileHalo halo = tileHalo(s);
-    SplatLattice lattice;
-    try {
-        lattice = fieldSplatLattice(frame.position, s);
-    } catch (const std::invalid_argument& e) {
-        throw InputError(e.what());
-    }
+    const SplatLattice lattice = frameLattice(frame, s);
     std::vector<TileReport> rep(tiles.size());
     using Clock = std::chrono::steady_clock;
     SurfaceResult result;
@@ -393,7 +315,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         const auto start = Clock::now();
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
-        fieldOfTile(frame, s, tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
+        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         if (rep[i].estimatedBytes > result.estimatedBytes) {
             result.estimatedBytes = rep[i].estimatedBytes;
@@ -408,7 +330,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     result.leafNodes = density.tree().leafCount();
 
     // B. Mesh, smoothing and level set, tile by tile, relative to the untiled origin.
-    const Coord origin = indexMeshOrigin(density);
+    const Coord origin = particleMeshOrigin(frame.position, s.voxelSize);
     MergedMesh merged;
     for (std::size_t i = 0; i < tiles.size(); ++i) {
         const auto start = Clock::now();

@@ -13,8 +13,14 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_sph AND Python3_Interpreter_FOUND)
   add_test(NAME farm_slurm
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh ${farm_bins}
       --work ${CMAKE_CURRENT_BINARY_DIR}/farm_work/slurm)
-  set_tests_properties(farm_scripts farm_openjd farm_slurm PROPERTIES TIMEOUT 300 LABELS farm)
-  set_tests_properties(farm_openjd farm_slurm PROPERTIES SKIP_RETURN_CODE 77)
-  # The SLURM test runs its own daemons and jobs on every core: not beside other tests.
-  set_tests_properties(farm_slurm PROPERTIES RUN_SERIAL TRUE)
+  add_test(NAME farm_openjd_tiles
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openjd_tiles_test.sh ${farm_bins}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/farm_work/openjd_tiles)
+  add_test(NAME farm_slurm_tiles
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_tiles_test.sh ${farm_bins}
+      --work ${CMAKE_CURRENT_BINARY_DIR}/farm_work/slurm_tiles)
+  set_tests_properties(farm_scripts farm_openjd farm_openjd_tiles farm_slurm farm_slurm_tiles PROPERTIES TIMEOUT 300 LABELS farm)
+  set_tests_properties(farm_openjd farm_openjd_tiles farm_slurm farm_slurm_tiles PROPERTIES SKIP_RETURN_CODE 77)
+  # The SLURM tests run their own daemons and jobs on every core: not beside other tests.
+  set_tests_properties(farm_slurm farm_slurm_tiles PROPERTIES RUN_SERIAL TRUE)
 endif()

@@ -147,6 +147,27 @@ class SlurmSubmitWithFakeSbatch(unittest.TestCase):
         self.assertIn("FRAME_OFFSET=1000", calls[0])
         self.assertNotIn("afterok", calls[0])
 
+    def test_tiles_then_merge(self):
+        """--tiles: tiles x frames in one array (id frame * 8 + I), a merge array afterok on it, the check after the merge."""
+        rc, out, calls = self.submit("--no-sim", "--cache", "c.$F4.h5part", "--frames", "2-3", "--tiles", "2x2x2",
+                                     "--", "--vdb", "v.$F4.vdb")
+        self.assertEqual(rc, 0, out)
+        self.assertIn("merge: 1002", out)
+        self.assertEqual(len(calls), 3)                                # tiles, merge, check
+        tiles, merge, check = calls
+        self.assertIn("--array 16-31 ", tiles)
+        self.assertIn("TILES_PER_FRAME=8", tiles)
+        self.assertIn("--vdb v.$F4.vdb --tiles 2x2x2", tiles)
+        self.assertIn("--array 2-3 ", merge)
+        self.assertIn("--dependency afterok:1001", merge)
+        self.assertIn("MERGE_TILES=1", merge)
+        self.assertNotIn("TILES_PER_FRAME", merge)
+        self.assertIn("--dependency afterany:1002", check)
+        for bad in ("2x2", "1x1x1"):
+            rc, out, _ = self.submit("--no-sim", "--cache", "c.$F4.h5part", "--frames", "1", "--tiles", bad,
+                                     "--", "--vdb", "v.$F4.vdb")
+            self.assertEqual(rc, 2, out)
+
     def test_refusals(self):
         base = ["--no-sim", "--cache", "c.$F4.h5part", "--frames", "1-5"]
         for args in (base, base + ["--", "--threads", "2"], base + ["--", "--vdb", "v.vdb", "--frame", "3"],

@@ -28,5 +28,12 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
           ${name})
       set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600 LABELS cli)
     endforeach()
+    # Farm tiles: --tile I/N tasks, then --merge == the untiled frame (tile_farm_test.py).
+    foreach(name IN ITEMS merge-equals-untiled merge-refusals)
+      add_test(NAME tile_farm_${name}
+        COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tile_farm_test.py
+          --exe $<TARGET_FILE:vdb_aniso_mesh> --work ${CMAKE_CURRENT_BINARY_DIR}/tile_farm_work/${name} ${name})
+      set_tests_properties(tile_farm_${name} PROPERTIES TIMEOUT 900 LABELS cli)
+    endforeach()
   endif()
 endif()

@@ -12,6 +12,9 @@
 #                   (1000 by default), so shots at 1001-1240 use --array=1-240 FRAME_OFFSET=1000
 #   FRAME           run outside SLURM (a test by hand): FRAME=12 slurm_mesh_array.sh ...
 #   MESH_MAX_RETRIES  requeues of a task that failed with exit 4 or 5 (default 2; 0: none)
+#   TILES_PER_FRAME N  a tiled frame (the arguments hold --tiles NxMxK, N = N*M*K): task id
+#                   (frame - FRAME_OFFSET) * N + I runs tile I of the frame (--tile I/N)
+#   MERGE_TILES=1   a tiled frame's merge (--merge; the arguments hold --tiles): one task a frame
 # Threads: --threads from SLURM_CPUS_PER_TASK (sbatch -c N) unless given in the arguments.
 # The mesher runs as a job step (srun), so sacct and sstat show its time and memory.
 #
@@ -37,7 +40,12 @@ die() { echo "slurm_mesh_array: error: $*" >&2; exit 2; }
 exe=${VDB_ANISO_MESH:-vdb_aniso_mesh}
 command -v "$exe" > /dev/null || die "mesher '$exe' not found (set VDB_ANISO_MESH or PATH) on $(hostname)"
 
-if [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
+tile=()
+if [ -n "${TILES_PER_FRAME:-}" ] && [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
+  case $TILES_PER_FRAME in ''|*[!0-9]*|0) die "TILES_PER_FRAME='$TILES_PER_FRAME': must be a whole number >= 1" ;; esac
+  frame=$(( SLURM_ARRAY_TASK_ID / TILES_PER_FRAME + ${FRAME_OFFSET:-0} ))
+  tile=(--tile "$(( SLURM_ARRAY_TASK_ID % TILES_PER_FRAME ))/$TILES_PER_FRAME")
+elif [ -n "${SLURM_ARRAY_TASK_ID:-}" ]; then
   frame=$(( SLURM_ARRAY_TASK_ID + ${FRAME_OFFSET:-0} ))
 elif [ -n "${FRAME:-}" ]; then
   frame=$FRAME
@@ -45,7 +53,8 @@ else
   die "no SLURM_ARRAY_TASK_ID: submit with sbatch --array=FIRST-LAST (or set FRAME=N to run by hand)"
 fi
 
-args=("$@")
+args=("$@" ${tile[@]+"${tile[@]}"})
+[ "${MERGE_TILES:-0}" = 0 ] || args+=(--merge)
 for a in "$@"; do
   case $a in
     --frame|--frame=*|--frames|--frames=*) die "do not pass $a: the frame comes from the array task id" ;;
@@ -56,7 +65,7 @@ case " $* " in
   *) args+=(--threads "${SLURM_CPUS_PER_TASK:-0}") ;;
 esac
 
-echo "slurm_mesh_array: frame $frame  job ${SLURM_ARRAY_JOB_ID:-local}_${SLURM_ARRAY_TASK_ID:-}" \
+echo "slurm_mesh_array: frame $frame ${tile[*]:-}${tile[*]:+ }job ${SLURM_ARRAY_JOB_ID:-local}_${SLURM_ARRAY_TASK_ID:-}" \
      "on $(hostname) at $(date -u +%FT%TZ)"
 echo "slurm_mesh_array: $exe ${args[*]} --frame $frame"
 # Inside a job the mesher is a job step: srun passes the task's CPUs on (srun of SLURM 22.05

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Submits a shot to SLURM as three jobs:
+# Submits a shot to SLURM as three jobs (four with --tiles):
 #   1. sim    aniso_sph SCENE --out CACHE --frames SIM_FRAMES            (one job)
 #   2. mesh   slurm_mesh_array.sh, one array task per frame        (--dependency=afterok:sim)
-#   3. check  check_frames.py: every output of every frame exists  (--dependency=afterany:mesh)
+#             with --tiles NxMxK: one task per tile and frame (--tile I/N: a partial each)
+#   2b. merge with --tiles: one task per frame, --merge            (--dependency=afterok:mesh)
+#   3. check  check_frames.py: every output of every frame exists  (--dependency=afterany:mesh
+#             or merge)
 # The check job exits 1 and lists the missing frames when any frame failed.
 #
 #   tools/farm/slurm_submit.sh --scene scenes/default.json --cache 'cache/fluid.$F4.h5part' \
@@ -33,6 +36,8 @@ usage: slurm_submit.sh --cache PATTERN --frames LIST [--scene SCENE.json | --no-
   --max-retries N     requeues of a mesh task that failed with exit 4 or 5 (default 2; 0: none);
                       exits 1-3 are never retried (slurm_mesh_array.sh)
   --frame-offset K    array task id = frame - K (task ids stop at MaxArraySize - 1)
+  --tiles NxMxK       each frame as N*M*K tile tasks (task id (frame - K) * tiles + I), then a
+                      merge array (one task a frame) once every tile task succeeded (afterok)
   --partition P       partition for all jobs (default: the cluster's default)
   --time T            time limit per job, e.g. 2:00:00 (default: the partition's)
   --name NAME         job name prefix (default: the cache file name without frame and extension)
@@ -44,7 +49,7 @@ die() { echo "slurm_submit: error: $*" >&2; exit 2; }
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 scene="" cache="" frames="" sim_frames="" no_sim=0 sim_resume=0 sim_args="" sim_cpus=8 mesh_cpus=4
-mesh_mem="" max_running="" max_retries=2 offset=0 partition="" time_limit="" name="" logs=logs
+mesh_mem="" max_running="" max_retries=2 offset=0 partition="" time_limit="" name="" logs=logs tiles=""
 while [ $# -gt 0 ]; do
   case $1 in
     --scene) scene=${2:?}; shift ;;
@@ -60,6 +65,7 @@ while [ $# -gt 0 ]; do
     --max-running) max_running=${2:?}; shift ;;
     --max-retries) max_retries=${2:?}; shift ;;
     --frame-offset) offset=${2:?}; shift ;;
+    --tiles) tiles=${2:?}; shift ;;
     --partition) partition=${2:?}; shift ;;
     --time) time_limit=${2:?}; shift ;;
     --name) name=${2:?}; shift ;;
@@ -89,17 +95,28 @@ for ((i = 0; i < ${#mesh_opts[@]}; i++)); do
 done
 [ ${#outputs[@]} -gt 0 ] || die "the mesh options have neither --vdb nor --obj: nothing to check"
 
-# Frame list -> array spec (also validates the list; the same syntax as vdb_aniso_mesh).
-array=$(python3 - "$here" "$frames" "$offset" <<'EOF'
+per_frame=1
+if [ -n "$tiles" ]; then
+  [[ $tiles =~ ^([0-9]+)x([0-9]+)x([0-9]+)$ ]] || die "--tiles '$tiles': must be NxMxK"
+  per_frame=$(( BASH_REMATCH[1] * BASH_REMATCH[2] * BASH_REMATCH[3] ))
+  [ "$per_frame" -ge 2 ] || die "--tiles '$tiles': fewer than 2 tiles"
+  mesh_opts+=(--tiles "$tiles")
+fi
+# Frame list -> array spec (also validates the list; the same syntax as vdb_aniso_mesh); with
+# tiles, the tile tasks' ids (frame - offset) * tiles + I.
+arrays=$(python3 - "$here" "$frames" "$offset" "$per_frame" <<'EOF'
 import sys
 sys.path.insert(0, sys.argv[1])
 import framespec
 try:
-    print(framespec.slurm_array(framespec.parse_frames(sys.argv[2]), int(sys.argv[3])))
+    frames, offset, n = framespec.parse_frames(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+    print(framespec.slurm_array(frames, offset))
+    print(framespec.slurm_array([(f - offset) * n + i for f in frames for i in range(n)]))
 except ValueError as e:
     sys.exit(f"slurm_submit: error: --frames / --frame-offset: {e}")
 EOF
 ) || exit 2
+{ read -r frame_array; read -r array; } <<< "$arrays"
 max_id=$(tr ',:' '\n\n' <<< "$array" | tr '-' '\n' | sort -n | tail -1)
 max_array=$(scontrol show config 2>/dev/null | awk '$1 == "MaxArraySize" {print $3}')
 if [ -n "$max_array" ] && [ "$max_id" -ge "$max_array" ]; then
@@ -148,17 +165,30 @@ if [ $no_sim -eq 0 ]; then
   sim_dep=(--dependency "afterok:$sim_id")
 fi
 
+exports="ALL,VDB_ANISO_MESH=$mesh_exe,FRAME_OFFSET=$offset,MESH_MAX_RETRIES=$max_retries"
+[ -z "$tiles" ] || exports+=",TILES_PER_FRAME=$per_frame"
 mesh_args=(--job-name "$name-mesh" --array "$array" --cpus-per-task "$mesh_cpus"
-           --output "$logs/mesh_%A_%a.log" --open-mode append --requeue
-           --export "ALL,VDB_ANISO_MESH=$mesh_exe,FRAME_OFFSET=$offset,MESH_MAX_RETRIES=$max_retries")
+           --output "$logs/mesh_%A_%a.log" --open-mode append --requeue --export "$exports")
 [ -z "$mesh_mem" ] || mesh_args+=(--mem "$mesh_mem")
 mesh_id=$(submit ${sim_dep[@]+"${sim_dep[@]}"} "${mesh_args[@]}" "$here/slurm_mesh_array.sh" "$cache" "${mesh_opts[@]}")
 submitted+=("$mesh_id")
+last_id=$mesh_id merge_id="-"
+if [ -n "$tiles" ]; then
+  # A frame's merge reads every tile's partial: it starts once the whole tile array succeeded.
+  merge_args=(--job-name "$name-merge" --array "$frame_array" --cpus-per-task "$mesh_cpus"
+              --output "$logs/merge_%A_%a.log" --open-mode append --requeue
+              --export "ALL,VDB_ANISO_MESH=$mesh_exe,FRAME_OFFSET=$offset,MESH_MAX_RETRIES=$max_retries,MERGE_TILES=1")
+  [ -z "$mesh_mem" ] || merge_args+=(--mem "$mesh_mem")
+  merge_id=$(submit --dependency "afterok:$mesh_id" "${merge_args[@]}" "$here/slurm_mesh_array.sh" "$cache" "${mesh_opts[@]}")
+  submitted+=("$merge_id")
+  last_id=$merge_id
+fi
 
 job_script python3 "$here/check_frames.py" --frames "$frames" "${outputs[@]}"
-check_id=$(submit --job-name "$name-check" --dependency "afterany:$mesh_id" --cpus-per-task 1 \
+check_id=$(submit --job-name "$name-check" --dependency "afterany:$last_id" --cpus-per-task 1 \
   --output "$logs/check_%j.log")
 
-echo "slurm_submit: sim $sim_id -> mesh $mesh_id (array $array) -> check $check_id; logs in $logs/" >&2
+echo "slurm_submit: sim $sim_id -> mesh $mesh_id (array $array) -> merge $merge_id -> check $check_id; logs in $logs/" >&2
 echo "slurm_submit: watch: squeue -j $(IFS=,; echo "${submitted[*]},$check_id")   result: cat $logs/check_$check_id.log" >&2
 echo "jobs: $sim_id $mesh_id $check_id"
+[ -z "$tiles" ] || echo "merge: $merge_id"

@@ -8,6 +8,7 @@ add_executable(vdb_aniso_mesh
   UsdOutput.cc
   Interrupt.cc
   ProgressFormat.cc
+  TileRun.cc
   ../common/MemoryLimit.cc
   ../common/LoaderPages.cc)
 # aniso_formats is named too: the readers are used here directly (readParticleFile);

@@ -4,6 +4,7 @@
 #include "OutputCheck.h"
 #include "ProgressFormat.h"
 #include "StatsJson.h"
+#include "TileRun.h"
 #include "UsdOutput.h"
 
 #include "cache/AtomicFile.h"
@@ -15,6 +16,7 @@
 #include "formats/ParticleFileReader.h"
 #include "surface/Mesh.h"
 #include "surface/UsdaWriter.h"
+#include "vdb/MergeTiles.h"
 #include "vdb/SurfacePipeline.h"
 
 #include <chrono>
@@ -272,11 +274,23 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
         std::cerr << "vdb_aniso_mesh: " << frameLabel(record) << ": no particles: writing empty outputs\n";
     checkInterrupt();
 
+    // Farm tiles (TileRun.h): one tile's partial, or the frame from every tile's partial.
+    TileCounts counts;
+    counts.n = mOptions.tiles;
+    const std::string beside = partialOutput(paths.vdb, paths.obj, paths.ply);
+    const std::uint64_t tileHash = tileRunHash(mOptions, settings, paths.input, frame.frame);
+    if (mOptions.tileIndex >= 0) {
+        const TilePartialPaths partial = tilePartialPaths(beside, mOptions.tileIndex, counts.total());
+        prepareFolderOf(partial.vdb);
+        record.tiles = {writeTilePartial(frame, settings, counts, {mOptions.tileIndex, counts.total(), tileHash}, partial,
+                                         record.timer)};
+        return;
+    }
     const SurfaceResult result = [&] {
         try {
+            if (mOptions.mergeTiles)
+                return mergeTilePartials(tilePartials(beside, counts.total()), tileHash, frameLabel(record), record.timer);
             if (mOptions.tiles != std::array<int, 3>{1, 1, 1}) {
-                TileCounts counts;
-                counts.n = mOptions.tiles;
                 return reconstructSurfaceTiled(frame, settings, counts, record.timer, &record.tiles);
             }
             return reconstructSurfaceWithinMemory(frame, settings, record.timer, record.tiles);

@@ -1,5 +1,7 @@
 #include "Options.h"
 
+#include "TileRun.h"
+
 #include "cache/AtomicFile.h"
 #include "cache/FramePattern.h"
 #include "core/Errors.h"
@@ -68,7 +70,7 @@ Examples:
 /// Option values CLI11 stores as text; converted and checked after parsing.
 struct RawOptions {
     std::string method, voxelSize, kernelRadius, neighbourRadius, kernelScale, eigen, frames, vdbCompression, usdUpAxis,
-        tiles;
+        tiles, tile;
     std::int64_t frame = 0;
 };
 
@@ -238,6 +240,13 @@ void addRunOptions(CLI::App& app, Options& o, RawOptions& raw) {
                    "from its particles plus a halo): the same outputs with less memory. Default: 1x1x1,\n"
                    "and k x k x k (k = 2..8) when --memory-limit refuses a frame whole.")
         ->type_name("NxMxK");
+    app.add_option("--tile", raw.tile,
+                   "With --tiles: compute only tile I (0..N-1, N tiles) of each frame and write it as a\n"
+                   "partial beside the first of --vdb/--obj/--ply (OUT.tileIofN.vdb and .mesh): one farm task a tile.")
+        ->type_name("I/N");
+    app.add_flag("--merge", o.mergeTiles,
+                 "With --tiles: write each frame's outputs from its tiles' partials (every --tile I/N task\n"
+                 "done, same command line); exit 3 naming the tile when one is missing or of other settings.");
     auto* verbose = app.add_flag("-v,--verbose", o.verbose, "Print a table of seconds per stage for every frame.");
     app.add_flag("-q,--quiet", o.quiet, "Print errors only: no progress line, no summary (excludes -v).")
         ->excludes(verbose);
@@ -313,6 +322,8 @@ void applyRawOptions(const CLI::App& app, const RawOptions& raw, Options& o) {
     if (app.count("--frames")) o.frames = parseFrameRange(raw.frames);
     if (app.count("--frame")) o.frames = {raw.frame};
     if (app.count("--tiles")) o.tiles = parseTiles(raw.tiles);
+    if (app.count("--tile")) o.tileIndex = parseTileIndex(raw.tile, o.tiles);
+    checkTileRun(o);
 }
 
 /// `path` made absolute, with symbolic links resolved as far as the path exists.

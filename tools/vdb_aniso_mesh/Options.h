@@ -37,6 +37,8 @@ struct Options {
     /// --tiles NxMxK: the frame tile by tile (vdb/TiledSurface.h); {1, 1, 1}: whole, or tiled
     /// only when the memory guard refuses it whole (--memory-limit).
     std::array<int, 3> tiles{1, 1, 1};
+    int tileIndex = -1;       ///< --tile I/N: only tile I, written as a partial (TileRun.h); -1: every tile
+    bool mergeTiles = false;  ///< --merge: the frame from its tiles' partials (TileRun.h)
     SurfaceSettings settings;
     /// Frames to do, in order. Empty: one frame without a number (Step#0 of INPUT).
     std::vector<std::int64_t> frames;
