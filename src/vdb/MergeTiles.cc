@@ -55,14 +55,14 @@ openvdb::MetaMap::Ptr checkedHeader(const TilePartialPaths& p, int i, int n, std
     return meta;
 }
 
-/// `dst` (created like `src`'s grid kind on first use) gets every leaf (and, with `tiles`, tile) of `src`.
+/// `dst` (made by `create` on first use) gets every leaf (and, with `withTiles`, tile) of `base`.
 template <typename GridT>
-void addAll(const openvdb::GridBase::Ptr& base, typename GridT::Ptr& dst, bool tiles,
+void addAll(const openvdb::GridBase::Ptr& base, typename GridT::Ptr& dst, bool withTiles,
             const std::function<typename GridT::Ptr(const GridT&)>& create) {
     const auto src = openvdb::gridPtrCast<GridT>(base);
     if (!src) return;
     if (!dst) dst = create(*src);
-    tiles::copyBox(*src, *dst, tiles::wholeSpace().bbox(), tiles);
+    tiles::copyBox(*src, *dst, tiles::wholeSpace().bbox(), withTiles);
 }
 
 }  // namespace

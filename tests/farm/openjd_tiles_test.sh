@@ -33,18 +33,6 @@ read -r -a extra <<< "$more"
 "$mesher" 'cache/tiny.$F4.h5part' --frame 2 --vdb ref/tiny.0002.vdb --obj ref/tiny.0002.obj --threads 1 -q "${extra[@]}"
 cmp ref/tiny.0002.vdb mesh/tiny.0002.vdb && echo "ok: merged .vdb byte-identical to an untiled run" \
   || fail "merged .vdb differs from the untiled run"
-python3 - ref/tiny.0002.obj mesh/tiny.0002.obj <<'EOF' && echo "ok: merged OBJ = untiled OBJ (vertices, triangles)" || fail "OBJ differs"
-import sys
-def sets(path):
-    v, t = [], []
-    for line in open(path):
-        if line.startswith("v "): v.append(tuple(line.split()[1:4]))
-        elif line.startswith("f "):
-            k = [v[int(x.split("/")[0]) - 1] for x in line.split()[1:4]]
-            m = k.index(min(k)); t.append(tuple(k[m:] + k[:m]))
-    return sorted(v), sorted(t)
-a, b = sets(sys.argv[1]), sets(sys.argv[2])
-sys.exit(0 if a == b and len(a[1]) > 0 else 1)
-EOF
+python3 "$here/../support/obj_compare.py" ref/tiny.0002.obj mesh/tiny.0002.obj && echo "ok: merged OBJ = untiled OBJ (vertices, triangles)" || fail "OBJ differs"
 [ $fails -eq 0 ] && echo "PASS: openjd tiles test" || echo "FAILED: $fails checks"
 [ $fails -eq 0 ]

@@ -62,18 +62,6 @@ ok "8 tile tasks done"
 "$mesher" cache/tiny.0003.h5part --frame 3 "${mesh_opts[@]/\$F4/untiled}" -q || fail "untiled run"
 cmp mesh/tiny.untiled.vdb mesh/tiny.0003.vdb && ok "merged .vdb byte-identical to the untiled one" \
   || fail "merged .vdb differs from the untiled one"
-python3 - mesh/tiny.untiled.obj mesh/tiny.0003.obj <<'EOF' && ok "merged OBJ = untiled OBJ (vertices, triangles)" || fail "OBJ differs"
-import sys
-def sets(path):
-    v, t = [], []
-    for line in open(path):
-        if line.startswith("v "): v.append(tuple(line.split()[1:4]))
-        elif line.startswith("f "):
-            k = [v[int(x.split("/")[0]) - 1] for x in line.split()[1:4]]
-            m = k.index(min(k)); t.append(tuple(k[m:] + k[:m]))
-    return sorted(v), sorted(t)
-a, b = sets(sys.argv[1]), sets(sys.argv[2])
-sys.exit(0 if a == b and len(a[1]) > 0 else 1)
-EOF
+python3 "$here/../support/obj_compare.py" mesh/tiny.untiled.obj mesh/tiny.0003.obj && ok "merged OBJ = untiled OBJ (vertices, triangles)" || fail "OBJ differs"
 [ $fails -eq 0 ] && echo "PASS: slurm tiles test" || echo "FAILED: $fails checks"
 [ $fails -eq 0 ]

@@ -23,6 +23,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
 from cli_harness import check, run_test  # noqa: E402
+from obj_compare import as_sets, obj_mesh  # noqa: E402
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external")
 TILES = "2x2x2"
@@ -45,26 +46,6 @@ def write_sphere_vtk(path, radius_in_r=10.0, r=0.025, seed=3):
         for p in points:
             f.write(f"{p[0]:.7f} {p[1]:.7f} {p[2]:.7f}\n")
     return path
-
-
-def obj_mesh(path):
-    vertices, triangles = [], []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("v "):
-                vertices.append(tuple(line.split()[1:4]))
-            elif line.startswith("f "):
-                triangles.append(tuple(int(x.split("/")[0]) - 1 for x in line.split()[1:4]))
-    return vertices, triangles
-
-
-def as_sets(vertices, triangles):
-    tris = []
-    for t in triangles:
-        k = [vertices[i] for i in t]
-        m = k.index(min(k))
-        tris.append(tuple(k[m:] + k[:m]))  # rotation keeps the winding
-    return sorted(vertices), sorted(tris)
 
 
 def check_closed_no_duplicates(vertices, triangles, what):
