@@ -12,6 +12,7 @@
 
 #include <cstdio>
 #include <functional>
+#include <utility>
 
 namespace aniso {
 
@@ -29,6 +30,19 @@ std::int64_t intMeta(const openvdb::MetaMap& m, const std::string& name, const s
     return v->value();
 }
 
+/// The file metadata and, with `withGrids`, the grids of a partial's .vdb. Throws InputError
+/// naming `which` (frame and tile) and the file.
+std::pair<openvdb::MetaMap::Ptr, openvdb::GridPtrVecPtr> readVdb(const std::string& path, const std::string& which,
+                                                                 bool withGrids) {
+    try {
+        openvdb::io::File file(path);
+        file.open(false);
+        return {file.getMetadata(), withGrids ? file.getGrids() : nullptr};
+    } catch (const openvdb::Exception& e) {
+        throw InputError(which + ": " + path + ": cannot read the tile's .vdb: " + e.what());
+    }
+}
+
 /// The file metadata of partial `i`'s .vdb, checked against the run: InputError otherwise.
 openvdb::MetaMap::Ptr checkedHeader(const TilePartialPaths& p, int i, int n, std::uint64_t hash, const std::string& frame) {
     const std::string which = frame + ": tile " + std::to_string(i) + " of " + std::to_string(n);
@@ -36,14 +50,7 @@ openvdb::MetaMap::Ptr checkedHeader(const TilePartialPaths& p, int i, int n, std
         if (const std::string problem = missingFileProblem(path); !problem.empty())
             throw InputError(which + ": partial missing: " + path + ": " + problem + " (run its --tile " + std::to_string(i) + "/" +
                              std::to_string(n) + " task first)");
-    openvdb::MetaMap::Ptr meta;
-    try {
-        openvdb::io::File file(p.vdb);
-        file.open(false);
-        meta = file.getMetadata();
-    } catch (const openvdb::Exception& e) {
-        throw InputError(which + ": " + p.vdb + ": not a readable .vdb: " + e.what());
-    }
+    const openvdb::MetaMap::Ptr meta = readVdb(p.vdb, which, false).first;
     const auto stored = meta->getMetadata<openvdb::StringMetadata>("aniso_settings_hash");
     if (!stored) throw InputError(which + ": " + p.vdb + ": not a tile partial (no aniso_settings_hash metadata)");
     if (stored->value() != hex(hash))
@@ -94,17 +101,11 @@ SurfaceResult mergeTilePartials(const std::vector<TilePartialPaths>& partials, s
         openvdb::GridPtrVecPtr grids;
         {
             auto scope = timer.scope("read tiles");
+            const std::string which = frame + ": tile " + std::to_string(i) + " of " + std::to_string(n);
             piece = readTileMeshPiece(p.mesh);
             if (piece.id.settingsHash != settingsHash || piece.id.index != i || piece.id.count != n)
-                throw InputError(frame + ": tile " + std::to_string(i) + " of " + std::to_string(n) + ": " + p.mesh +
-                                 ": is not the mesh piece of this tile and settings (the .vdb beside it is)");
-            try {
-                openvdb::io::File file(p.vdb);
-                file.open(false);
-                grids = file.getGrids();
-            } catch (const openvdb::Exception& e) {
-                throw InputError(frame + ": " + p.vdb + ": cannot read the tile's grids: " + e.what());
-            }
+                throw InputError(which + ": " + p.mesh + ": is not the mesh piece of this tile and settings (the .vdb beside it is)");
+            grids = readVdb(p.vdb, which, true).second;
         }
         auto scope = timer.scope("tile merge");
         for (const openvdb::GridBase::Ptr& grid : *grids) {

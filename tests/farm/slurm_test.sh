@@ -31,9 +31,8 @@ trap 'slurm_stop' EXIT
 rc=0; slurm_start "$work/slurm" || rc=$?
 [ $rc -eq 0 ] || exit $rc
 
-# state ID -> "STATE EXIT" of a job or array task (e.g. 12_3), from scontrol (kept 300 s).
-state() { scontrol show job -o "$1" 2> /dev/null | head -1 |
-          sed -E 's/.*JobState=([A-Z_]+).* ExitCode=([0-9]+):([0-9]+).*/\1 \2:\3/'; }
+# shellcheck source=slurm_jobs.sh
+source "$here/slurm_jobs.sh"   # state ID, wait_jobs SECONDS ID...
 # restarts ID -> how many times the job or array task was requeued.
 restarts() { scontrol show job -o "$1" 2> /dev/null | head -1 | sed -E 's/.* Restarts=([0-9]+).*/\1/'; }
 # wait_requeued SECONDS ID: until the task ends. A requeued task waits out the begin time SLURM
@@ -49,15 +48,6 @@ wait_requeued() {
     else
       since=""
     fi
-    sleep 0.2
-  done
-}
-# wait_jobs SECONDS ID... : until none of the jobs is pending or running.
-wait_jobs() {
-  local limit=$((SECONDS + $1)); shift
-  local ids; ids=$(IFS=,; echo "$*")
-  while [ -n "$(squeue -h -j "$ids" 2> /dev/null)" ]; do
-    [ $SECONDS -lt $limit ] || { fail "jobs $ids still queued after the time limit"; squeue; return 1; }
     sleep 0.2
   done
 }

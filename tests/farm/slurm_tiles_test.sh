@@ -24,16 +24,8 @@ trap 'slurm_stop' EXIT
 rc=0; slurm_start "$work/slurm" || rc=$?
 [ $rc -eq 0 ] || exit $rc
 
-state() { scontrol show job -o "$1" 2> /dev/null | head -1 |
-          sed -E 's/.*JobState=([A-Z_]+).* ExitCode=([0-9]+):([0-9]+).*/\1 \2:\3/'; }
-wait_jobs() {
-  local limit=$((SECONDS + $1)); shift
-  local ids; ids=$(IFS=,; echo "$*")
-  while [ -n "$(squeue -h -j "$ids" 2> /dev/null)" ]; do
-    [ $SECONDS -lt $limit ] || { fail "jobs $ids still queued after the time limit"; squeue; return 1; }
-    sleep 0.2
-  done
-}
+# shellcheck source=slurm_jobs.sh
+source "$here/slurm_jobs.sh"
 
 shot=$work/shot
 rm -rf "$shot" && mkdir -p "$shot" && cd "$shot"
