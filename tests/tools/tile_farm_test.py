@@ -10,8 +10,10 @@ file: the header's UUID is a hash of the content); the merged OBJ is byte for by
 `--tiles 2x2x2` writes in one process, and the untiled OBJ's vertices and triangles as sets,
 exactly (the stated rounding: none, the vertices' printed digits are equal); it is closed
 (every edge in two triangles) with no two vertices at one position (no seam, no duplicate);
-the PLY has the same vertices and triangles (its vertex velocities may differ from the untiled
-ones by float rounding: see vdb/TilePartial.h).
+the PLY is the one-process --tiles PLY: the same header, positions, normals and faces byte for
+byte, the vertex velocities within 1e-6 of the largest |v| (a tile samples them at its piece's
+float32 world vertices, which may round differently from the whole mesh's: measured 3.6e-7 on
+dam_break f9; see vdb/TilePartial.h).
 merge-refusals: a missing tile, a tile of other settings, bad --tile values: named errors.
 """
 import argparse
@@ -58,17 +60,31 @@ def check_closed_no_duplicates(vertices, triangles, what):
     check(not bad, f"{what}: {len(bad)} directed edges not matched by exactly one opposite edge (open or non-manifold)")
 
 
-def ply_counts(path):
+def ply_parts(path):
+    """(header, per-vertex float tuples, the face bytes) of a binary PLY of float vertex properties."""
     with open(path, "rb") as f:
         header = b""
         while not header.endswith(b"end_header\n"):
             header += f.read(1)
-    counts = {}
-    for line in header.decode().splitlines():
-        if line.startswith("element "):
-            _, name, n = line.split()
-            counts[name] = int(n)
-    return counts
+        data = f.read()
+    text = header.decode()
+    n = int(next(line for line in text.splitlines() if line.startswith("element vertex")).split()[2])
+    k = text.count("property float ")
+    check("property double" not in text, f"{path}: double vertices: not read here")
+    vertices = [struct.unpack_from(f"<{k}f", data, i * 4 * k) for i in range(n)]
+    return header, vertices, data[n * 4 * k:]
+
+
+def check_ply_to_rounding(tiled, merged, what):
+    ht, vt, ft = ply_parts(tiled)
+    hm, vm, fm = ply_parts(merged)
+    check(ht == hm and ft == fm and len(vt) == len(vm), f"{what}: PLY header or faces differ")
+    check(all(a[:6] == b[:6] for a, b in zip(vt, vm)), f"{what}: PLY positions or normals differ")
+    if len(vt) and len(vt[0]) == 9:
+        vmax = max(max(abs(c) for c in a[6:9]) for a in vt)
+        dv = max(max(abs(p - q) for p, q in zip(a[6:9], b[6:9])) for a, b in zip(vt, vm))
+        print(f"{what}: PLY velocities: max |dv| {dv:.3g}, max |v| {vmax:.3g}")
+        check(dv <= 1e-6 * vmax, f"{what}: PLY velocities differ by {dv} (max |v| {vmax})")
 
 
 def read(path):
@@ -79,7 +95,7 @@ def read(path):
 def tile_then_merge(c, name, args):
     """Untiled, one-process tiles, 8 tile tasks + merge; the checks of the module comment."""
     c.run(*args, "--vdb", f"{name}.u.vdb", "--density", "--obj", f"{name}.u.obj", "--ply", f"{name}.u.ply", expect=0)
-    c.run(*args, "--obj", f"{name}.t.obj", "--tiles", TILES, expect=0)
+    c.run(*args, "--vdb", f"{name}.t.vdb", "--obj", f"{name}.t.obj", "--ply", f"{name}.t.ply", "--tiles", TILES, expect=0)
     out = ["--vdb", f"m/{name}.vdb", "--density", "--obj", f"m/{name}.obj", "--ply", f"m/{name}.ply", "--tiles", TILES]
     for i in range(N):
         c.run(*args, *out, "--tile", f"{i}/{N}", expect=0)
@@ -96,8 +112,7 @@ def tile_then_merge(c, name, args):
     check(len(mt) > 100, f"{name}: only {len(mt)} triangles")
     check(as_sets(uv, ut) == as_sets(mv, mt), f"{name}: the merged OBJ's vertices or triangles differ from the untiled ones")
     check_closed_no_duplicates(mv, mt, f"{name}: merged OBJ")
-    uc, mc = ply_counts(c.path(f"{name}.u.ply")), ply_counts(c.path("m", f"{name}.ply"))
-    check(uc == mc, f"{name}: PLY elements {mc}, untiled {uc}")
+    check_ply_to_rounding(c.path(f"{name}.t.ply"), c.path("m", f"{name}.ply"), name)
     return out
 
 
