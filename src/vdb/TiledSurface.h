@@ -19,8 +19,9 @@
 //      from the voxel values of the edge, the same in every tile: their voxel-edge identity);
 //   C. the velocities of its band leaves and its vertices (those it added in B) from the
 //      particles within h + 2 sqrt(3) s voxels + 4 voxels of its box (vdb/VelocityField.h: sums in a fixed order).
-// The mesh is in index space relative to the untiled origin (indexMeshOrigin of the merged colour
-// field), so every float is the one reconstructSurface computes. Tested (tests/vdb/test_TiledSurface.cc):
+// The mesh is in index space relative to the frame's origin (particleMeshOrigin, vdb/MeshField.h:
+// from the particles, so a lone tile task knows it too, vdb/TilePartial.h), as reconstructSurface
+// meshes, so every float is the one reconstructSurface computes. Tested (tests/vdb/test_TiledSurface.cc):
 // the grids' topology and buffers byte for byte, the mesh's vertices and triangles equal as sets.
 #pragma once
 
