@@ -65,7 +65,7 @@ case " $* " in
   *) args+=(--threads "${SLURM_CPUS_PER_TASK:-0}") ;;
 esac
 
-echo "slurm_mesh_array: frame $frame ${tile[*]:-}${tile[*]:+ }job ${SLURM_ARRAY_JOB_ID:-local}_${SLURM_ARRAY_TASK_ID:-}" \
+echo "slurm_mesh_array: frame $frame ${tile[*]:+${tile[*]} } job ${SLURM_ARRAY_JOB_ID:-local}_${SLURM_ARRAY_TASK_ID:-}" \
      "on $(hostname) at $(date -u +%FT%TZ)"
 echo "slurm_mesh_array: $exe ${args[*]} --frame $frame"
 # Inside a job the mesher is a job step: srun passes the task's CPUs on (srun of SLURM 22.05
