@@ -129,7 +129,13 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     options.tileReports = &r.tiles;
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before reconstruct");
     try {
-        r.surface = reconstructSurface(frame, r.settings, options);
+        if (hooks.surface) {
+            std::optional<SurfaceResult> surface = hooks.surface(frame, r.settings, timer);
+            if (!surface) return r;
+            r.surface = std::move(*surface);
+        } else {
+            r.surface = reconstructSurface(frame, r.settings, options);
+        }
     } catch (const MemoryLimitError& e) {  // name the frame of a file read without a frame number
         if (job.frame || frame.frame == ParticleFrame::kNoFrame) throw;
         throw MemoryLimitError("frame " + std::to_string(frame.frame) + ": not enough memory: " + e.what());

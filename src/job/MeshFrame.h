@@ -63,6 +63,12 @@ struct MeshFrameHooks {
     /// the surface is built, before the outputs are written (surface, tiles).
     enum class Step { Read, Resolved, Checked, Surfaced };
     std::function<void(Step step, const MeshFrameResult& sofar)> progressed;
+    /// Replaces the reconstruction (optional): called with the checked frame, the resolved
+    /// settings and the job's timer, returns the surface to write, or nothing when the job ends
+    /// there without writing its outputs (a farm tile that wrote its own partial: vdb/TilePartial.h).
+    std::function<std::optional<SurfaceResult>(const ParticleFrame& frame, const ResolvedSettings& settings,
+                                               StageTimer& timer)>
+        surface;
 };
 
 struct MeshFrameResult {

@@ -9,6 +9,8 @@ aniso_add_library(aniso_vdb vdb
   SurfacePipeline.cc
   TiledSurface.cc
   ReconstructSurface.cc
+  TilePartial.cc
+  MergeTiles.cc
   VdbWriter.cc
   DensityFog.cc
   VelocityField.cc)

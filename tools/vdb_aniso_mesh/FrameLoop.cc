@@ -4,6 +4,7 @@
 #include "OutputCheck.h"
 #include "ProgressFormat.h"
 #include "StatsJson.h"
+#include "TileRun.h"
 
 #include "../common/ReadIsolation.h"
 
@@ -14,6 +15,7 @@
 #include "io/AtomicFile.h"
 #include "io/UsdaWriter.h"
 #include "job/MeshFrame.h"
+#include "vdb/MergeTiles.h"
 
 #include <chrono>
 #include <cmath>
@@ -191,6 +193,23 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     hooks.reconstruct.timer = &record.timer;
     hooks.reconstruct.interrupter = &interrupter;
     hooks.reconstruct.tiles = mOptions.tiles;  // {1, 1, 1}: whole, or tiled when over --memory-limit
+    if (mOptions.tileIndex >= 0 || mOptions.mergeTiles) {
+        // Farm tiles (TileRun.h): one tile's partial (no outputs), or the frame from every tile's partial.
+        hooks.surface = [&](const ParticleFrame& frame, const ResolvedSettings& settings,
+                            StageTimer& timer) -> std::optional<SurfaceResult> {
+            TileCounts counts;
+            counts.n = mOptions.tiles;
+            const std::string beside = partialOutput(paths.vdb, paths.obj, paths.ply);
+            const std::uint64_t tileHash = tileRunHash(mOptions, settings, paths.input, frame.frame);
+            if (mOptions.mergeTiles)
+                return mergeTilePartials(tilePartials(beside, counts.total()), tileHash, frameLabel(record), timer);
+            const TilePartialPaths partial = tilePartialPaths(beside, mOptions.tileIndex, counts.total());
+            prepareFolderOf(partial.vdb);
+            record.tiles = {writeTilePartial(frame, settings, counts, {mOptions.tileIndex, counts.total(), tileHash},
+                                             partial, timer)};
+            return std::nullopt;
+        };
+    }
     hooks.beforeWrite = [this](const std::string& path) { prepareFolderOf(path); };
     hooks.progressed = [&](MeshFrameHooks::Step step, const MeshFrameResult& sofar) {
         switch (step) {
