@@ -9,6 +9,7 @@ add_library(aniso_surface STATIC
   Classification.cc
   FieldSplats.cc
   MeshSmoothing.cc
+  EdgeSharpening.cc
   ObjWriter.cc
   PlyWriter.cc
   UsdaWriter.cc)

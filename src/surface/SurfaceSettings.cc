@@ -123,6 +123,9 @@ void validateSettings(const SurfaceSettings& s) {
         throw UsageError(optionText("--mesh-smoothing-iters", std::to_string(s.meshSmoothingIterations)) +
                          ": must be in [0, 1000]");
     requireClosed("--mesh-smoothing-feature-angle", s.meshSmoothingFeatureAngle, 0.0, 180.0);
+    if (s.sharpenEdgesIterations < 0 || s.sharpenEdgesIterations > 1000)
+        throw UsageError(optionText("--sharpen-edges", std::to_string(s.sharpenEdgesIterations)) +
+                         ": must be in [0, 1000]");
 }
 
 ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, bool cacheRadiusStored) {
@@ -182,6 +185,7 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, b
         out.meshSmoothing.featurePreSmoothing = scaled(d.featurePreSmoothing, 100);
         out.meshSmoothing.passBand = std::min(0.5, d.passBand * q * q);
     }
+    out.edgeSharpening.iterations = s.sharpenEdgesIterations;
     return out;
 }
 

@@ -3,6 +3,7 @@
 // particle radius r; resolveSettings() is the one place that converts them.
 #pragma once
 
+#include "surface/EdgeSharpening.h"
 #include "surface/MeshSmoothing.h"
 
 #include <limits>
@@ -91,6 +92,8 @@ struct SurfaceSettings {
     /// theta: normal angle between neighbouring vertices from which their edge counts as a
     /// feature (smoothed less), degrees. Default 6; [0, 180]; 0: no feature weights (uniform).
     double meshSmoothingFeatureAngle = MeshSmoothingSettings{}.featureAngle;
+    /// Edge-aware steps after the smoothing (surface/EdgeSharpening.h); 0: off. Default 0; [0, 1000].
+    int sharpenEdgesIterations = EdgeSharpeningSettings{}.iterations;
 };
 
 /// Settings with every length in world units: what the stages read.
@@ -113,6 +116,8 @@ struct ResolvedSettings {
     /// Of the mesh only, not the grids; iterations, pass band and pre-smoothing scaled to the
     /// voxel size (resolveSettings).
     MeshSmoothingSettings meshSmoothing;
+    /// The edge-aware step after the smoothing, in mesh edges (voxels).
+    EdgeSharpeningSettings edgeSharpening;
 
     /// Build the narrow-band level set `surface` (and `v` on its band): only a .vdb needs it, and
     /// it costs as much as the rest of the pipeline. Set by the program from the outputs asked for.

@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 
+#include "surface/EdgeSharpening.h"
 #include "surface/FieldSplats.h"
 #include "surface/MeshSmoothing.h"
 #include "vdb/MeshField.h"
@@ -37,6 +38,7 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, double isoValue, const
     }
     if (!s.buildLevelSet) field.reset();
     smoothMesh(result.mesh, s.meshSmoothing, timer);  // and the normals
+    sharpenEdges(result.mesh, s.edgeSharpening, timer);
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
         result.grids->surface = meshToSurfaceLevelSet(result.mesh, origin, *field, isoValue, s.halfWidthVoxels);

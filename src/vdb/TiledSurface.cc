@@ -3,6 +3,7 @@
 #include "core/Errors.h"
 #include "core/ResourceUsage.h"
 #include "surface/FieldSplats.h"
+#include "surface/EdgeSharpening.h"
 #include "surface/MeshSmoothing.h"
 #include "surface/SurfaceMemory.h"
 #include "vdb/MeshField.h"
@@ -296,6 +297,7 @@ void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, co
     if (mesh.triangles.empty()) return;
     const std::vector<Vec3f> unsmoothed = mesh.vertices;
     smoothMesh(mesh, s.meshSmoothing, timer);
+    sharpenEdges(mesh, s.edgeSharpening, timer);
     if (s.buildLevelSet) {
         auto scope = timer.scope("level set");
         const TriangleMesh near = trianglesNear(mesh, unsmoothed, t, int(std::ceil(s.halfWidthVoxels)) + 5, origin);
@@ -358,6 +360,9 @@ TileHalo tileHalo(const ResolvedSettings& s) {
     // Pre-smoothing passes, its normals, the weights (a neighbour's normal), 2n passes, the final
     // normals, and whether a vertex is fixed (its fan): one ring each.
     h.smoothingRings = m.iterations > 0 ? m.featurePreSmoothing + 2 * m.iterations + 4 : 2;
+    // Edge sharpening: the feature test (a ring), the zone's rings, and per step the ring's normals.
+    const EdgeSharpeningSettings& e = s.edgeSharpening;
+    if (e.iterations > 0) h.smoothingRings += 1 + e.featureRings + 2 * e.iterations;
     // The level set of a voxel reads triangles within halfWidth + 1 voxels (seeds, then shells),
     // whose vertices lie within 2 more; then 2 cells of slack, rounded up to whole leaves.
     const int margin = h.smoothingRings + int(std::ceil(s.halfWidthVoxels)) + 5;

@@ -25,7 +25,7 @@ OPTIONS = [
     "--frames", "--frame", "--vdb", "--obj", "--density", "--stats", "--method", "--radius",
     "--voxel-size", "--kernel-radius", "--neighbour-radius", "--iso", "--kr", "--kn", "--neps",
     "--lambda", "--eta", "--kernel-scale", "--ks", "--eigen", "--adaptivity", "--half-width",
-    "--max-voxels", "--memory-limit", "--tiles", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--threads", "--verbose", "-v",
+    "--max-voxels", "--memory-limit", "--tiles", "--mesh-smoothing-iters", "--mesh-smoothing-feature-angle", "--sharpen-edges", "--threads", "--verbose", "-v",
     "--quiet", "-q", "--skip-existing", "--no-clobber", "--continue-on-error", "--drop-invalid", "--version", "--help",
     "--progress-format", "--check",
 ]
@@ -38,7 +38,7 @@ SETTINGS_FIELDS = [
     "method", "particle_radius", "particle_volume", "voxel_size", "kernel_radius", "neighbour_radius",
     "iso", "kr", "kn", "neps", "lambda", "eta", "kernel_scale", "ks", "eigen", "adaptivity",
     "half_width_voxels", "max_voxels", "memory_limit_gib", "mesh_smoothing_iters_given", "mesh_smoothing_iters",
-    "mesh_smoothing_pass_band", "mesh_smoothing_feature_angle",
+    "mesh_smoothing_pass_band", "mesh_smoothing_feature_angle", "sharpen_edges_iters",
 ]
 
 
@@ -112,6 +112,7 @@ def test_usage_errors(c):
         ([cache, "--obj", "a.obj", "--mesh-smoothing-iters", "-1"], "--mesh-smoothing-iters -1: must be in [0, 1000]"),
         ([cache, "--obj", "a.obj", "--mesh-smoothing-feature-angle", "200"],
          "--mesh-smoothing-feature-angle 200: must be in [0, 180]"),
+        ([cache, "--obj", "a.obj", "--sharpen-edges", "1001"], "--sharpen-edges 1001: must be in [0, 1000]"),
         ([cache, "--obj", "a.obj", "--frame", "1", "--frames", "1-3"], "--frame"),
         ([cache, "--obj", "a.obj", "--frames", "3-1"], "3-1"),
         ([cache, "--obj", "a.obj", "--frames", "1-3"], "a.obj"),  # 3 frames, one output name

@@ -93,6 +93,7 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
         s.meshSmoothing.iterations = g.meshSmoothingIterations;  // as given: scaled with the voxel
         s.meshSmoothing.passBand = nan;
         s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
+        s.edgeSharpening.iterations = g.sharpenEdgesIterations;
     }
     JsonObject o(out, indent);
     o.str("method", methodName(s.method));
@@ -110,6 +111,7 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
     o.count("mesh_smoothing_iters", std::size_t(s.meshSmoothing.iterations));
     o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
     o.num("mesh_smoothing_feature_angle", s.meshSmoothing.featureAngle);
+    o.count("sharpen_edges_iters", std::size_t(s.edgeSharpening.iterations));
     o.close();
 }
 
