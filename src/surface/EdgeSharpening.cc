@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -70,7 +71,34 @@ struct RingQuadric {
     }
 };
 
-/// 1 at the vertices within featureRings rings of a feature vertex (as of the current normals).
+/// Connected parts of fewer vertices than this (a droplet of radius below ~9 voxels, 4.5 r at
+/// the default voxel; one particle's droplet has ~130) are left alone: every vertex of a small
+/// droplet looks like a corner, and the step would inflate it (one particle's droplet: volume
+/// x1.42 at 2 steps, x2.05 at 4, before this guard).
+constexpr std::uint32_t kMinPartVertices = 2000;
+
+/// 1 at every vertex of a connected part (through triangles) of >= kMinPartVertices vertices.
+std::vector<std::uint8_t> inLargeParts(const TriangleMesh& mesh) {
+    std::vector<std::uint32_t> root(mesh.vertices.size());
+    for (std::uint32_t v = 0; v < root.size(); ++v) root[v] = v;
+    const auto find = [&](std::uint32_t v) {
+        while (root[v] != v) v = root[v] = root[root[v]];
+        return v;
+    };
+    for (const auto& t : mesh.triangles)
+        for (int k = 1; k < 3; ++k) {
+            const std::uint32_t a = find(t[0]), b = find(t[k]);
+            if (a != b) root[std::max(a, b)] = std::min(a, b);
+        }
+    std::vector<std::uint32_t> size(root.size(), 0);
+    for (std::uint32_t v = 0; v < root.size(); ++v) ++size[find(v)];
+    std::vector<std::uint8_t> large(root.size());
+    for (std::uint32_t v = 0; v < root.size(); ++v) large[v] = size[find(v)] >= kMinPartVertices ? 1 : 0;
+    return large;
+}
+
+/// 1 at the vertices within featureRings rings of a feature vertex (as of the current normals)
+/// of a large part.
 std::vector<std::uint8_t> featureZone(const TriangleMesh& mesh, const VertexRings& rings, const EdgeSharpeningSettings& s) {
     const std::size_t nv = mesh.vertices.size();
     std::vector<std::uint8_t> zone(nv), grown(nv);
@@ -83,6 +111,8 @@ std::vector<std::uint8_t> featureZone(const TriangleMesh& mesh, const VertexRing
         });
         zone.swap(grown);
     }
+    const std::vector<std::uint8_t> large = inLargeParts(mesh);
+    for (std::size_t v = 0; v < nv; ++v) zone[v] &= large[v];
     return zone;
 }
 

@@ -155,3 +155,17 @@ TEST(EdgeSharpening, SettingsOutsideTheirRangesThrow) {
         EXPECT_THROW(sharpenEdges(box, s), std::invalid_argument);
     }
 }
+
+// A small droplet (here a rounded box of 602 vertices, below the step's 2000) is left as it is:
+// every vertex of a small blob looks like a corner, and the step inflated one particle's droplet
+// by 42 % (2 steps) before the guard.
+TEST(EdgeSharpening, SmallPartsStayAsTheyAre) {
+    TriangleMesh small = cubeMesh(10, [](const Vec3d& p) {
+        const Vec3d x = p * 4.0, inner = x.cwiseMax(-2.5).cwiseMin(2.5);
+        return Vec3d(inner + 1.5 * (x - inner).normalized());
+    });
+    ASSERT_LT(small.vertices.size(), 2000u);
+    const TriangleMesh before = small;
+    sharpenEdges(small, on());
+    EXPECT_EQ(small.vertices, before.vertices);
+}

@@ -232,8 +232,8 @@ void addSurfaceOptions(CLI::App& app, Options& o, RawOptions& raw) {
     app.add_option("--sharpen-edges", s.sharpenEdgesIterations,
                    "Edge-aware steps after the mesh smoothing, in [0, 1000]: vertices near a sharp edge\n"
                    "move towards the intersection of their neighbours' tangent planes, so that the mesh\n"
-                   "and the .vdb's level set keep sharper edges (4: box edges of the .vdb 1.09r -> 0.77r\n"
-                   "radius, 2-4 % rougher near edges); 0: off." +
+                   "and the .vdb's level set keep sharper edges (2: box edges of the .vdb meshed again\n"
+                   "0.97r -> 0.77r radius, the mesh 1.5 % rougher; 4: 0.55r, 3 % rougher); 0: off." +
                        defaultText(std::to_string(d.sharpenEdgesIterations)))
         ->type_name("N");
 }
