@@ -19,10 +19,12 @@ namespace aniso {
 
 /// In mesh units: the pipeline sharpens the mesh in the grid's index space (voxels).
 struct EdgeSharpeningSettings {
-    /// Jacobi steps; 0: off (the mesh stays bit for bit). Default 0: off (on the accuracy
-    /// benchmark, 4 steps sharpen the box edges of the .vdb's surface from 1.09 r to 0.77 r
-    /// radius and of the .obj from 0.89 r to 0.49 r, and make the box, sheet and droplets 2-4 %
-    /// rougher: bench/edge_sharpening.md). Range [0, 1000]. Cost: about one smoothing pass each.
+    /// Jacobi steps; 0: off (the mesh stays bit for bit). Default 0: off. On the accuracy
+    /// benchmark (5 shapes x 3 seeds, bench/edge_sharpening.md) 2 steps sharpen the box edges of
+    /// the .vdb's surface meshed again from 0.97 r to 0.77 r radius at today's .obj roughness
+    /// and normal error (0.232 r, 10.08 deg), the .obj's from 0.76 r to 0.52 r (1.5 % rougher);
+    /// 4 steps: 0.55 r, 0.237 r. Range [0, 1000]. Cost: ~0.3 s a step on 380k triangles (loaded).
+    /// Connected parts of < 2000 vertices (small droplets) never move.
     int iterations = 0;
     /// The step moves the vertices within this many rings of a feature vertex (one whose ring's
     /// normals disagree across two directions), so that the whole rounded band of an edge
