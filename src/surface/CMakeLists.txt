@@ -9,7 +9,8 @@ aniso_add_library(aniso_surface surface
   AnisotropicKernel.cc
   Classification.cc
   FieldSplats.cc
-  MeshSmoothing.cc)
+  MeshSmoothing.cc
+  EdgeSharpening.cc)
 target_link_libraries(aniso_surface PUBLIC aniso_core)
 
 # The inner loops of the statistics stage also in AVX2 (surface/SumsKernel.h), chosen at run

@@ -134,6 +134,13 @@ std::vector<SettingDescriptor> makeTable() {
              "features)",
              "0: smooth everything alike", &S::meshSmoothingFeatureAngle),
              "mesh_smoothing_feature_angle", [](const R& r) { return r.meshSmoothing.featureAngle; }),
+        json(integer("sharpenEdgesIterations", "edgeSharpeningIterations", "", "", closed(0, 1000),
+                "edge-aware steps after the mesh smoothing (surface/EdgeSharpening.h): vertices within 4 rings of "
+                "a crease move towards their neighbours' tangent planes, at most 0.25 voxel a step; parts under "
+                "2000 vertices never move. 2 brings a box edge of the .vdb surface from 0.97 r to 0.77 r "
+                "(bench/edge_sharpening.md)",
+                "0: off; ~70 % of the smoothing's cost at 2", &S::sharpenEdgesIterations),
+             "sharpen_edges_iters", [](const R& r) { return double(r.edgeSharpening.iterations); }),
     };
 }
 

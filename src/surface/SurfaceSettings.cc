@@ -135,6 +135,7 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, b
         out.meshSmoothing.featurePreSmoothing = scaled(d.featurePreSmoothing, 100);
         out.meshSmoothing.passBand = std::min(0.5, d.passBand * q * q);
     }
+    out.edgeSharpening.iterations = s.sharpenEdgesIterations;
     return out;
 }
 

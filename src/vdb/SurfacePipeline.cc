@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 
+#include "surface/EdgeSharpening.h"
 #include "surface/FieldSplats.h"
 #include "surface/MeshSmoothing.h"
 #include "vdb/MeshField.h"
@@ -38,6 +39,7 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& 
     if (!s.buildLevelSet) field.reset();
     throwIfInterrupted(interrupt, "mesh");
     smoothMesh(result.mesh, s.meshSmoothing, timer, interrupt);  // and the normals
+    sharpenEdges(result.mesh, s.edgeSharpening, timer);
     throwIfInterrupted(interrupt, "smooth mesh");
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");

@@ -178,6 +178,7 @@ const SettingFlag kSettingFlags[] = {
      "v1) and the physical memory"},
     {"meshSmoothingIterations", "--mesh-smoothing-iters", "N"},
     {"meshSmoothingFeatureAngle", "--mesh-smoothing-feature-angle", "DEGREES"},
+    {"sharpenEdgesIterations", "--sharpen-edges", "N"},
 };
 
 const SettingFlag* flagOfSetting(const std::string& field) {

@@ -96,6 +96,7 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
         s.meshSmoothing.iterations = g.meshSmoothingIterations;  // as given: scaled with the voxel
         s.meshSmoothing.passBand = nan;
         s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
+        s.edgeSharpening.iterations = g.sharpenEdgesIterations;
     }
     // One pair a row of the settings table (surface/SettingsTable.h), in the groups the JSON
     // has always had: the choices before the lengths, the lengths as given, the radius and
