@@ -1,0 +1,200 @@
+#include "vdb/RasteriseField.h"
+
+#include "core/Errors.h"
+#include "vdb/InteriorLeaves.h"
+#include "vdb/LeafBins.h"
+#include "vdb/SplatRows.h"
+#include "vdb/SurfaceGrids.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace aniso {
+
+openvdb::math::Transform::Ptr surfaceTransform(double voxelSize) {
+    return openvdb::math::Transform::createLinearTransform(voxelSize);
+}
+
+namespace {
+
+/// "0.0125", "2.63e+11": a count or a length for a message (3 significant digits, no "%f" tail).
+std::string formatCount(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", value);
+    return text;
+}
+
+}  // namespace
+
+// The driver: boxes and the memory guards, leaf binning (LeafBins), the constant fill and the
+// deep-interior tiles, the settled rows (InteriorLeaves), the kernel rows (SplatRows), the tree.
+openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOptions& o, SurfaceSize* size) {
+    using namespace raster;
+    openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(0.0f);
+    grid->setTransform(surfaceTransform(o.voxelSize));
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    grid->setName("density");
+    const std::size_t n = fs.splats.size();
+    if (n == 0) return grid;
+    const double invVoxel = 1.0 / o.voxelSize;
+
+    // 1. Index boxes, the leaf range and the number of (leaf, splat) pairs.
+    std::vector<IndexBox> boxes(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) boxes[i] = splatBox(fs.splats[i], invVoxel);
+    });
+    std::int64_t leafLo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, leafHi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+    double visits = 0;  // (leaf, splat) pairs
+    for (const IndexBox& b : boxes) {
+        for (int a = 0; a < 3; ++a) {
+            leafLo[a] = std::min(leafLo[a], leafOf(b.lo[a]));
+            leafHi[a] = std::max(leafHi[a], leafOf(b.hi[a]));
+        }
+        visits += leavesOf(b);
+    }
+    // About 64 splats touch a leaf where kernels overlap most: the pairs follow --max-voxels, at
+    // most 4e8 (8 GB) whatever it says; the memory guard sees them first.
+    SurfaceSize need;
+    need.particles = n;
+    need.leafVisits = visits;
+    need.levelSet = o.levelSet;
+    checkSurfaceMemory(need, o.memoryLimitBytes);
+    const double maxVisits = std::min(4.0e8, std::max(1.0e6, 64.0 * o.maxVoxels / 512.0));
+    if (visits > maxVisits)
+        throw MemoryLimitError("voxel size " + formatCount(o.voxelSize) + " is too small for these particles: " +
+                               formatCount(visits) + " leaf visits (limit " + formatCount(maxVisits) +
+                               ", from the voxel cap " + formatCount(o.maxVoxels) + "); use a larger voxel size");
+    for (int a = 0; a < 3; ++a)
+        if (leafHi[a] - leafLo[a] > kKeyMax)
+            throw UsageError("the fluid spans more than " + std::to_string(kKeyMax * kLeafDim) +
+                             " voxels along an axis at voxel size " + std::to_string(o.voxelSize) +
+                             "; use a larger --voxel-size");
+    // 2.-3. The splats of every leaf, in splat order; the memory guard with the allocated voxels.
+    const LeafBins bins = binSplatsByLeaf(boxes, leafLo, leafHi, std::size_t(visits));
+    const std::size_t leafCount = bins.origin.size();
+    auto splatsOf = [&](std::size_t L) {
+        return std::make_pair(bins.splat.data() + bins.start[L], bins.splat.data() + bins.start[L + 1]);
+    };
+    auto hasKernel = [&](std::size_t L) {
+        const auto [first, last] = splatsOf(L);
+        return std::any_of(first, last, [&](std::uint32_t i) { return !fs.splats[i].constant; });
+    };
+    const std::size_t kernelLeaves = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, leafCount, 256), std::size_t(0),
+        [&](const tbb::blocked_range<std::size_t>& r, std::size_t count) {
+            for (std::size_t L = r.begin(); L < r.end(); ++L) count += hasKernel(L);
+            return count;
+        },
+        std::plus<std::size_t>());
+    need.allocatedVoxels = double(leafCount) * 512.0;
+    need.kernelVoxels = double(kernelLeaves) * 512.0;
+    if (size) *size = need;
+    if (need.allocatedVoxels > o.maxVoxels)
+        throw MemoryLimitError("the colour field would allocate " + formatCount(need.allocatedVoxels) +
+                               " voxels (the voxel cap is " + formatCount(o.maxVoxels) + "); use a larger voxel size");
+    checkSurfaceMemory(need, o.memoryLimitBytes);
+
+    // 4. Pass 1, per leaf in parallel: a leaf of constant splats only is a deep-interior tile
+    //    or is summed whole; otherwise its constant splats (the L/N fill) are summed first, in
+    //    index order, and its 512 values kept for the kernels of pass 3.
+    std::vector<LeafT*> leaves(leafCount, nullptr);
+    std::vector<float> tiles(leafCount, 0.0f);           // > 0: the leaf is a deep-interior tile
+    std::vector<std::uint8_t> hasKernels(leafCount, 0);  // 1: the leaf waits for pass 3
+    const AddSplatFn addSplat = selectAddSplat(o.simdRows);
+    // Interruption: a range of leaves asks the host and, told to stop, skips its work (and so do
+    // the ranges after it); the leaves made so far are freed before Interrupted is thrown.
+    std::atomic<bool> stop{false};
+    const auto stopping = [&] {
+        if (!stop.load(std::memory_order_relaxed) && o.interrupt && *o.interrupt && (*o.interrupt)()) stop = true;
+        return stop.load(std::memory_order_relaxed);
+    };
+    const auto throwIfStopped = [&] {
+        if (!stop) return;
+        for (LeafT* leaf : leaves) delete leaf;
+        throw Interrupted("interrupted during rasterise");
+    };
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        if (stopping()) return;
+        float buf[LeafT::SIZE];
+        for (std::size_t L = r.begin(); L < r.end(); ++L) {
+            const openvdb::Coord& origin = bins.origin[L];
+            const auto [first, last] = splatsOf(L);
+            const bool kernels = hasKernel(L);
+            if (!kernels && std::isfinite(o.interiorTileAbove)) {
+                const float tile = deepInteriorValue(fs, first, last, origin, o.voxelSize, o.interiorTileAbove);
+                if (tile > 0.0f) { tiles[L] = tile; continue; }
+            }
+            std::fill(buf, buf + LeafT::SIZE, 0.0f);
+            for (const std::uint32_t* i = first; i != last; ++i)
+                if (fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, 0, buf);
+            if (kernels) {
+                leaves[L] = new LeafT(origin, 0.0f, false);
+                std::copy(buf, buf + LeafT::SIZE, leaves[L]->buffer().data());
+                hasKernels[L] = 1;
+                continue;
+            }
+            if (std::none_of(buf, buf + LeafT::SIZE, [](float v) { return v > 0.0f; })) continue;
+            auto* leaf = new LeafT(origin, 0.0f, false);
+            for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
+                if (buf[k] > 0.0f) leaf->setValueOn(k, buf[k]);
+            leaves[L] = leaf;
+        }
+    });
+    throwIfStopped();
+    // 5. Pass 2 (reads pass 1's values only): the settled rows of every leaf with kernels.
+    std::vector<std::uint64_t> skip(leafCount, 0);
+    if (std::isfinite(o.skipSettledAbove)) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 16), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t L = r.begin(); L < r.end(); ++L)
+                if (hasKernels[L]) skip[L] = settledRows(bins, L, leaves, tiles, float(o.skipSettledAbove));
+        });
+    }
+    // 6. Pass 3: the kernel splats, in index order, on the rows not settled; a leaf settled
+    //    whole becomes a tile of its centre value (above iso, like the deep-interior tiles).
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+        if (stopping()) return;
+        for (std::size_t L = r.begin(); L < r.end(); ++L) {
+            if (!hasKernels[L]) continue;
+            LeafT* leaf = leaves[L];
+            float* buf = leaf->buffer().data();
+            if (skip[L] == ~std::uint64_t(0)) {
+                tiles[L] = buf[(4 << 6) + (4 << 3) + 4];
+                delete leaf;
+                leaves[L] = nullptr;
+                continue;
+            }
+            const auto [first, last] = splatsOf(L);
+            for (const std::uint32_t* i = first; i != last; ++i)
+                if (!fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
+            bool any = false;
+            for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
+                if (buf[k] > 0.0f) leaf->setValueOn(k), any = true;
+            if (!any) {
+                delete leaf;
+                leaves[L] = nullptr;
+            }
+        }
+    });
+
+    throwIfStopped();
+    // 7. Insert the leaves in key order (serial: the tree is not thread-safe to grow).
+    auto& tree = grid->tree();
+    for (std::size_t L = 0; L < leafCount; ++L) {
+        if (leaves[L]) tree.addLeaf(leaves[L]);
+        else if (tiles[L] > 0.0f) tree.addTile(1, bins.origin[L], tiles[L], true);  // level 1: one leaf's 8^3 voxels
+    }
+    return grid;
+}
+
+}  // namespace aniso

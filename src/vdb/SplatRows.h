@@ -1,0 +1,28 @@
+// Splat rows, the inner loop of the rasteriser (vdb/RasteriseField.h): one splat added to one
+// 8^3-voxel leaf buffer, rows of 8 voxels along z at a time (scalar or SSE2: the same bits).
+#pragma once
+
+#include "vdb/LeafBins.h"
+
+#include <cstdint>
+
+namespace aniso::raster {
+
+/// Adds splat `s` (its voxel-index box `box`) to the leaf buffer `buf` of the leaf at `origin`
+/// (offset = 64 x + 8 y + z, the LeafNode layout; `voxel` in world units): a kernel splat
+/// amplitude P(|G (x - centre)|) at each voxel centre x with |G (x - centre)| < 1, a constant
+/// splat its amplitude inside the sphere of radius halfExtent. The rows (x, y) whose bit
+/// 8 x + y is set in `skipRows` are left alone (kernel splats only: settled voxels,
+/// vdb/InteriorLeaves.h).
+using AddSplatFn = void (*)(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
+                            std::uint64_t skipRows, float* buf);
+
+/// The rows one voxel at a time (any target).
+void addSplatScalar(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
+                    std::uint64_t skipRows, float* buf);
+
+/// SSE2 where the target has it and `simd` is set, else addSplatScalar (the tests compare
+/// them: the same bits).
+AddSplatFn selectAddSplat(bool simd);
+
+}  // namespace aniso::raster
