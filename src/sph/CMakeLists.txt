@@ -7,6 +7,11 @@ aniso_add_library(aniso_sph_lib sph
   TimeStep.cc
   RigidBody.cc
   WcsphSolver.cc
+  WcsphFluid.cc
+  WcsphBoundary.cc
+  WcsphRigid.cc
+  WcsphChecks.cc
+  NeighbourLists.cc
   FrameWriter.cc
   Simulation.cc
   SceneSize.cc)

@@ -21,6 +21,7 @@
 
 #include "core/NeighbourGrid.h"
 #include "sph/Kernels.h"
+#include "sph/NeighbourLists.h"
 #include "sph/RigidBody.h"
 #include "sph/SceneConfig.h"
 
@@ -84,17 +85,35 @@ public:
     std::int64_t neighbourRebuilds() const { return mRebuilds; }
 
 private:
+    // The step's parts, one file each: WcsphFluid.cc (fluid terms), WcsphBoundary.cc (Akinci
+    // boundary), WcsphRigid.cc (rigid coupling), WcsphChecks.cc (checks); lists: NeighbourLists.h.
     void resort();
     void updateRigidParticles();
     void buildNeighbours();
     void computeDensityPressure();
     void computeAccelerations();
+    /// rho + the boundary neighbours' share of fluid particle i's density (at xi), in list order.
+    double addBoundaryDensity(std::size_t i, const Vec3d& xi, double rho) const;
+    /// a += the boundary forces per unit mass on fluid particle i (at xi, velocity vi, density
+    /// rhoi, dpi = p_i / rho_i^2): Akinci's pressure term, wall friction, the repulsions.
+    void addBoundaryAcceleration(std::size_t i, const Vec3d& xi, const Vec3d& vi, double rhoi, double dpi,
+                                 Vec3d& a) const;
     void computeRigidForces(std::vector<Vec3d>& force, std::vector<Vec3d>& torque);
     void checkAndClamp();
+    struct PlannedStep {
+        double dt;              ///< s
+        bool lands;             ///< dt ends the step exactly at the target time
+        const char* limitedBy;  ///< TimeStep.h's limit
+        double maxSpeed;        ///< m/s, fluid and rigid particles, before the step
+    };
+    /// The step's length towards tTarget (TimeStep.h; halved just short of the target). Throws
+    /// SimulationError on non-finite velocities or a collapsed step.
+    PlannedStep planStep(double tTarget) const;
+    /// Symplectic Euler for the fluid, then the rigid bodies (their forces and torques).
+    void integrate(double dt, const std::vector<Vec3d>& bodyForce, const std::vector<Vec3d>& bodyTorque);
     double repulsionStrength() const;
     static constexpr double kRepulsionRange = 0.75;  ///< in rest spacings d
     static constexpr double kRepulsionGain = 2.0;
-    bool needsStaticQuery(const Vec3d& x) const;
     double maxDisplacementSinceBuild() const;
 
     SceneConfig mScene;
@@ -121,10 +140,7 @@ private:
     bool mListsValid = false;
     std::int64_t mRebuilds = 0;
     std::vector<Vec3d> mXBuild, mRxBuild;          ///< positions when the lists were built
-    std::vector<std::uint32_t> mROff, mRNb;        ///< rigid particle -> fluid neighbours (CSR)
-    std::vector<std::vector<std::uint32_t>> mChunkF, mChunkB;
-    // neighbour lists (CSR); boundary indices >= mBx.size() are rigid particles
-    std::vector<std::uint32_t> mFOff, mFNb, mBOff, mBNb;
+    NeighbourLists mLists;  ///< boundary indices >= mBx.size() are rigid particles
 
     double mTime = 0;
     std::int64_t mSteps = 0;
