@@ -6,6 +6,7 @@
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
 #include "formats/ParticleFileReader.h"
+#include "../common/ExitCodes.h"
 #include "../common/ReadIsolation.h"
 
 #include <CLI/CLI.hpp>
@@ -131,20 +132,14 @@ int main(int argc, char** argv) {
             std::printf("%s (%s): %zu particles, radius %g -> %s\n", input.c_str(), formatName(format),
                         frame.size(), frame.particle_radius, output.c_str());
         return kExitOk;
-    } catch (const UsageError& e) {
-        std::cerr << "aniso_convert: " << e.what() << '\n';
-        return kExitUsage;
-    } catch (const InputError& e) {
-        std::cerr << "aniso_convert: " << e.what() << '\n';
-        return kExitInput;
-    } catch (const OutputError& e) {
-        std::cerr << "aniso_convert: " << e.what() << '\n';
-        return kExitOutput;
-    } catch (const std::bad_alloc&) {
-        std::cerr << "aniso_convert: out of memory (an allocation failed) reading " << input << '\n';
-        return kExitOutput;
-    } catch (const std::exception& e) {
-        std::cerr << "aniso_convert: internal error: " << e.what() << '\n';
-        return kExitFailure;
+    } catch (...) {
+        const tool::ExitStatus status = tool::currentExitStatus();
+        if (status.kind == tool::ExitKind::OutOfMemory)
+            std::cerr << "aniso_convert: out of memory (an allocation failed) reading " << input << '\n';
+        else if (status.kind == tool::ExitKind::Internal)
+            std::cerr << "aniso_convert: internal error: " << status.message << '\n';
+        else
+            std::cerr << "aniso_convert: " << status.message << '\n';
+        return status.code;
     }
 }

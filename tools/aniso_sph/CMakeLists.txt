@@ -1,5 +1,5 @@
 if(TARGET aniso_sph_lib)
-  add_executable(aniso_sph main.cc ../common/MemoryLimit.cc)
+  add_executable(aniso_sph main.cc ../common/MemoryLimit.cc ../common/InterruptHandler.cc)
   target_link_libraries(aniso_sph PRIVATE aniso_sph_lib)
   if(TARGET CLI11::CLI11)
     target_link_libraries(aniso_sph PRIVATE CLI11::CLI11)

@@ -8,6 +8,8 @@
 #include "sph/Simulation.h"
 #include "sph/SphErrors.h"
 
+#include "../common/ExitCodes.h"
+#include "../common/InterruptHandler.h"
 #include "../common/MemoryLimit.h"
 
 #include <CLI/CLI.hpp>
@@ -23,11 +25,6 @@
 
 using namespace aniso;
 using namespace aniso::sph;
-
-namespace {
-std::atomic<bool> gInterrupt{false};
-extern "C" void onSignal(int) { gInterrupt.store(true); }
-}  // namespace
 
 int main(int argc, char** argv) {
     std::signal(SIGXFSZ, SIG_IGN);  // past RLIMIT_FSIZE a write fails (EFBIG, exit 4) instead of killing us
@@ -99,7 +96,7 @@ int main(int argc, char** argv) {
         opt.resume = resume;
         opt.checkpointPath = checkpoint;
         opt.solver.resortInterval = resortInterval;
-        opt.interrupt = &gInterrupt;
+        opt.interrupt = &tool::interruptFlag();
         const bool tty = isatty(STDERR_FILENO);
         opt.progress = [&](const Progress& p) {
             if (quiet) return;
@@ -117,8 +114,7 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "%s\n", line);
             }
         };
-        std::signal(SIGINT, onSignal);
-        std::signal(SIGTERM, onSignal);
+        tool::installInterruptHandlers();
         if (!quiet) {
             std::fprintf(stderr, "aniso_sph: scene %s (%s), particle radius %g m, output %s\n", scene.name.c_str(),
                          scenePath.c_str(), scene.particleRadius, opt.outPattern.c_str());
@@ -134,31 +130,23 @@ int main(int argc, char** argv) {
                          r.wallSeconds > 0 ? double(r.steps) * double(r.particles) / r.wallSeconds : 0.0);
         }
         return kExitOk;
-    } catch (const UsageError& e) {
-        std::cerr << "\naniso_sph: error: " << e.what() << "\n";
-        return kExitUsage;
-    } catch (const InputError& e) {
-        std::cerr << "\naniso_sph: error: " << e.what() << "\n";
-        return kExitInput;
-    } catch (const OutputError& e) {
-        std::cerr << "\naniso_sph: error: " << e.what() << "\n";
-        return kExitOutput;
-    } catch (const Interrupted& e) {
-        std::cerr << "\naniso_sph: " << e.what() << "\n";
-        return kExitInterrupted;
-    } catch (const MemoryLimitError& e) {
-        std::cerr << "\naniso_sph: error: not enough memory: " << e.what()
-                  << "; use a larger --particle-radius, a machine with more memory or raise --memory-limit\n";
-        return kExitOutput;
-    } catch (const std::bad_alloc&) {
-        std::cerr << "\naniso_sph: error: out of memory: an allocation failed (std::bad_alloc); frames written before "
-                     "are kept\n";
-        return kExitOutput;
     } catch (const SimulationError& e) {
         std::cerr << "\naniso_sph: error: " << e.what() << "; frames written before are kept\n";
         return kExitFailure;
-    } catch (const std::exception& e) {
-        std::cerr << "\naniso_sph: internal error: " << e.what() << "\n";
-        return kExitFailure;
+    } catch (...) {
+        const tool::ExitStatus status = tool::currentExitStatus();
+        switch (status.kind) {
+            case tool::ExitKind::Interrupted: std::cerr << "\naniso_sph: " << status.message << "\n"; break;
+            case tool::ExitKind::MemoryLimit:
+                std::cerr << "\naniso_sph: error: not enough memory: " << status.message
+                          << "; use a larger --particle-radius, a machine with more memory or raise --memory-limit\n";
+                break;
+            case tool::ExitKind::OutOfMemory:
+                std::cerr << "\naniso_sph: error: out of memory: " << status.message << "; frames written before are kept\n";
+                break;
+            case tool::ExitKind::Internal: std::cerr << "\naniso_sph: internal error: " << status.message << "\n"; break;
+            default: std::cerr << "\naniso_sph: error: " << status.message << "\n";
+        }
+        return status.code;
     }
 }

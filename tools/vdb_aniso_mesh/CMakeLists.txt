@@ -5,7 +5,7 @@ add_executable(vdb_aniso_mesh
   FrameLoop.cc
   OutputCheck.cc
   StatsJson.cc
-  Interrupt.cc
+  ../common/InterruptHandler.cc
   ../common/MemoryLimit.cc)
 target_link_libraries(vdb_aniso_mesh PRIVATE aniso_job)
 if(TARGET CLI11::CLI11)

@@ -1,6 +1,6 @@
 #include "FrameLoop.h"
 
-#include "Interrupt.h"
+#include "SignalInterrupter.h"
 #include "OutputCheck.h"
 #include "StatsJson.h"
 

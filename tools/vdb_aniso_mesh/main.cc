@@ -1,8 +1,10 @@
 // vdb_aniso_mesh: SPH particle caches to smooth surfaces (a .vdb level set, an .obj mesh).
 // Run with --help for the usage, the units, the frame patterns and the exit codes.
 #include "FrameLoop.h"
-#include "Interrupt.h"
 #include "Options.h"
+
+#include "../common/ExitCodes.h"
+#include "../common/InterruptHandler.h"
 
 #include "core/Errors.h"
 
@@ -10,7 +12,7 @@
 
 #include <iostream>
 #include <memory>
-#include <new>
+#include <string>
 
 namespace {
 
@@ -39,19 +41,12 @@ int main(int argc, char** argv) {
     tool::installInterruptHandlers();
     try {
         return run(argc, argv);
-    } catch (const UsageError& e) {
+    } catch (const UsageError& e) {  // settings named by their flags
         return fail(kExitUsage, tool::usageMessage(e).c_str());
-    } catch (const InputError& e) {
-        return fail(kExitInput, e.what());
-    } catch (const OutputError& e) {
-        return fail(kExitOutput, e.what());
-    } catch (const Interrupted& e) {
-        return fail(kExitInterrupted, e.what());
-    } catch (const MemoryLimitError& e) {
-        return fail(kExitOutput, e.what());
-    } catch (const std::bad_alloc&) {
-        return fail(kExitOutput, "out of memory: an allocation failed (std::bad_alloc)");
-    } catch (const std::exception& e) {
-        return fail(kExitFailure, e.what());
+    } catch (...) {
+        const tool::ExitStatus status = tool::currentExitStatus();
+        const std::string message =
+            status.kind == tool::ExitKind::OutOfMemory ? "out of memory: " + status.message : status.message;
+        return fail(status.code, message.c_str());
     }
 }

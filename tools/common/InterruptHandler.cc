@@ -1,4 +1,4 @@
-#include "Interrupt.h"
+#include "InterruptHandler.h"
 
 #include <signal.h>
 
@@ -8,8 +8,10 @@ namespace aniso::tool {
 
 namespace {
 
-// The program's only global state: written by the handler, read between frames.
+// The programs' only global state: written by the handler, read between frames.
 volatile std::sig_atomic_t gSignal = 0;
+std::atomic<bool> gRequested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the handler may only touch lock-free atomics");
 
 extern "C" void onSignal(int signal) {
     if (gSignal != 0) {  // second request: stop now, the default way
@@ -18,6 +20,7 @@ extern "C" void onSignal(int signal) {
         return;
     }
     gSignal = signal;
+    gRequested.store(true);
 }
 
 }  // namespace
@@ -35,5 +38,7 @@ void installInterruptHandlers() {
 bool interruptRequested() { return gSignal != 0; }
 
 int interruptSignal() { return gSignal; }
+
+const std::atomic<bool>& interruptFlag() { return gRequested; }
 
 }  // namespace aniso::tool
