@@ -28,6 +28,7 @@ include(FindOpenVDBModule)                            # pitfall 2: Debian's Find
 find_package(OpenVDB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)          # needs project(... C CXX) (pitfall 4)
 find_package(CLI11 CONFIG QUIET)
+find_package(nlohmann_json 3.11 CONFIG REQUIRED)      # stats JSON, scene files, rigid-body files
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 

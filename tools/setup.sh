@@ -14,7 +14,7 @@ APT_PACKAGES=(
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev   # OpenVDB 10.0.1 (+ Boost: docs/build.md pitfall 1)
   libeigen3-dev libtbb-dev zlib1g-dev
   libhdf5-dev hdf5-tools
-  libcli11-dev libgtest-dev libbenchmark-dev
+  libcli11-dev libgtest-dev libbenchmark-dev nlohmann-json3-dev
   python3 python3-pip
   slurm-wlm slurm-client                                   # the farm test's one-node cluster
 )

@@ -16,3 +16,5 @@ aniso_add_library(aniso_sph_lib sph
   Simulation.cc
   SceneSize.cc)
 target_link_libraries(aniso_sph_lib PUBLIC aniso_core aniso_cache Eigen3::Eigen TBB::tbb)
+# nlohmann-json is header-only and private to the .cc files: not part of the installed interface.
+target_link_libraries(aniso_sph_lib PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

@@ -3,6 +3,8 @@
 #include "io/AtomicFile.h"
 #include "core/Errors.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -38,31 +40,27 @@ ParticleFrame makeCacheFrame(WcsphSolver& solver, std::int64_t frame) {
 }
 
 void writeRigidBodies(const std::string& path, const WcsphSolver& solver, std::int64_t frame) {
-    AtomicFile file(path);
-    {
-        std::ofstream out(file.tempPath(), std::ios::trunc);
-        if (!out) throw OutputError(path + ": cannot write (" + std::strerror(errno) + ")");
-        out.precision(9);
-        auto v3 = [&](const Vec3d& v) { out << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]"; };
-        out << "{\"frame\": " << frame << ", \"time\": " << solver.time() << ", \"bodies\": [";
-        const auto& bodies = solver.bodies();
-        for (std::size_t i = 0; i < bodies.size(); ++i) {
-            const RigidBody& b = bodies[i];
-            out << (i ? ",\n  " : "\n  ") << "{\"index\": " << i << ", \"position\": ";
-            v3(b.position);
-            out << ", \"orientation\": [" << b.orientation.w() << ", " << b.orientation.x() << ", " << b.orientation.y()
-                << ", " << b.orientation.z() << "], \"velocity\": ";
-            v3(b.velocity);
-            out << ", \"angular_velocity\": ";
-            v3(b.omega);
-            out << ", \"size\": ";
-            v3(2 * b.halfExtent);
-            out << ", \"density\": " << b.mass / (8 * b.halfExtent.prod()) << "}";
-        }
-        out << "\n]}\n";
-        out.flush();
-        if (!out) throw OutputError(path + ": cannot write (disk full?)");
+    using Json = nlohmann::ordered_json;  // keys in the order written
+    const auto v3 = [](const Vec3d& v) { return Json::array({v.x(), v.y(), v.z()}); };
+    Json bodies = Json::array();
+    const auto& all = solver.bodies();
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        const RigidBody& b = all[i];
+        Json o = Json::object();
+        o["index"] = i;
+        o["position"] = v3(b.position);
+        o["orientation"] = Json::array({b.orientation.w(), b.orientation.x(), b.orientation.y(), b.orientation.z()});
+        o["velocity"] = v3(b.velocity);
+        o["angular_velocity"] = v3(b.omega);
+        o["size"] = v3(2 * b.halfExtent);
+        o["density"] = b.mass / (8 * b.halfExtent.prod());
+        bodies.push_back(std::move(o));
     }
+    Json doc = Json::object();
+    doc["frame"] = frame, doc["time"] = solver.time(), doc["bodies"] = std::move(bodies);
+    const std::string text = doc.dump(2) + "\n";  // doubles in the shortest text that reads back exactly
+    AtomicFile file(path);
+    file.write(text.data(), text.size());
     file.commit();
 }
 

@@ -2,8 +2,10 @@
 
 #include "core/Errors.h"
 
-#include <cmath>
-#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <set>
 
 namespace aniso::sph {
 
@@ -27,177 +29,69 @@ const char* jsonTypeName(JsonValue::Type t) {
 
 namespace {
 
-class Parser {
-public:
-    Parser(const std::string& text, const std::string& source) : s(text), src(source) {}
+using Json = nlohmann::ordered_json;  // members in file order
 
-    JsonValue document() {
-        skipWs();
-        JsonValue v = value(0);
-        skipWs();
-        if (pos != s.size()) fail("unexpected text after the JSON document");
-        return v;
-    }
+constexpr int kMaxDepth = 64;
 
-private:
-    const std::string& s;
-    const std::string& src;
-    std::size_t pos = 0;
-    int line = 1;
-    std::size_t lineStart = 0;
+/// "<source>:<line>:<column>: invalid JSON: <what>" for the byte at `offset` (0-based) of `text`.
+[[noreturn]] void failAt(const std::string& text, std::size_t offset, const std::string& source,
+                         const std::string& what) {
+    offset = std::min(offset, text.size());
+    const std::size_t lineStart = text.rfind('\n', offset == 0 ? 0 : offset - 1);
+    const long line = 1 + long(std::count(text.begin(), text.begin() + long(offset), '\n'));
+    const std::size_t column = offset - (lineStart == std::string::npos || offset == 0 ? 0 : lineStart + 1) + 1;
+    throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(column) + ": invalid JSON: " + what);
+}
 
-    [[noreturn]] void fail(const std::string& what) const {
-        throw InputError(src + ":" + std::to_string(line) + ":" + std::to_string(pos - lineStart + 1) +
-                         ": invalid JSON: " + what);
-    }
-    void skipWs() {
-        while (pos < s.size()) {
-            const char c = s[pos];
-            if (c == '\n') { ++line; lineStart = pos + 1; }
-            else if (c != ' ' && c != '\t' && c != '\r') break;
-            ++pos;
-        }
-    }
-    bool eat(char c) {
-        if (pos < s.size() && s[pos] == c) { ++pos; return true; }
-        return false;
-    }
-    void expectWord(const char* w) {
-        for (const char* p = w; *p; ++p)
-            if (!eat(*p)) fail(std::string("expected '") + w + "'");
-    }
-
-    JsonValue value(int depth) {
-        if (depth > 64) fail("nesting too deep");
-        if (pos >= s.size()) fail("unexpected end of file");
-        JsonValue v;
-        v.line = line;
-        const char c = s[pos];
-        if (c == '{') {
-            ++pos;
-            v.type = JsonValue::Type::Object;
-            skipWs();
-            if (eat('}')) return v;
-            for (;;) {
-                skipWs();
-                if (pos >= s.size() || s[pos] != '"') fail("expected a key in double quotes");
-                std::string key = str();
-                if (v.find(key)) fail("duplicate key '" + key + "'");
-                skipWs();
-                if (!eat(':')) fail("expected ':' after key '" + key + "'");
-                skipWs();
-                JsonValue member = value(depth + 1);
-                v.object.emplace_back(std::move(key), std::move(member));
-                skipWs();
-                if (eat(',')) continue;
-                if (eat('}')) return v;
-                fail("expected ',' or '}' in an object");
-            }
-        }
-        if (c == '[') {
-            ++pos;
+JsonValue converted(const Json& j) {
+    JsonValue v;
+    switch (j.type()) {
+        case Json::value_t::null: v.type = JsonValue::Type::Null; break;
+        case Json::value_t::boolean: v.type = JsonValue::Type::Bool, v.boolean = j.get<bool>(); break;
+        case Json::value_t::number_integer:
+        case Json::value_t::number_unsigned:
+        case Json::value_t::number_float: v.type = JsonValue::Type::Number, v.number = j.get<double>(); break;
+        case Json::value_t::string: v.type = JsonValue::Type::String, v.string = j.get<std::string>(); break;
+        case Json::value_t::array:
             v.type = JsonValue::Type::Array;
-            skipWs();
-            if (eat(']')) return v;
-            for (;;) {
-                skipWs();
-                v.array.push_back(value(depth + 1));
-                skipWs();
-                if (eat(',')) continue;
-                if (eat(']')) return v;
-                fail("expected ',' or ']' in an array");
-            }
-        }
-        if (c == '"') {
-            v.type = JsonValue::Type::String;
-            v.string = str();
-            return v;
-        }
-        if (c == 't') { expectWord("true"); v.type = JsonValue::Type::Bool; v.boolean = true; return v; }
-        if (c == 'f') { expectWord("false"); v.type = JsonValue::Type::Bool; return v; }
-        if (c == 'n') { expectWord("null"); return v; }
-        if (c == '-' || (c >= '0' && c <= '9')) {
-            v.type = JsonValue::Type::Number;
-            v.number = num();
-            return v;
-        }
-        fail(std::string("unexpected character '") + c + "'");
+            for (const Json& e : j) v.array.push_back(converted(e));
+            break;
+        case Json::value_t::object:
+            v.type = JsonValue::Type::Object;
+            for (const auto& [key, e] : j.items()) v.object.emplace_back(key, converted(e));
+            break;
+        default: break;  // binary and discarded values do not come out of the text parser
     }
-
-    double num() {
-        const std::size_t start = pos;
-        eat('-');
-        if (eat('0')) {
-        } else if (pos < s.size() && s[pos] >= '1' && s[pos] <= '9') {
-            while (pos < s.size() && std::isdigit(static_cast<unsigned char>(s[pos]))) ++pos;
-        } else fail("bad number");
-        if (eat('.')) {
-            if (!(pos < s.size() && std::isdigit(static_cast<unsigned char>(s[pos])))) fail("bad number");
-            while (pos < s.size() && std::isdigit(static_cast<unsigned char>(s[pos]))) ++pos;
-        }
-        if (pos < s.size() && (s[pos] == 'e' || s[pos] == 'E')) {
-            ++pos;
-            if (!eat('+')) eat('-');
-            if (!(pos < s.size() && std::isdigit(static_cast<unsigned char>(s[pos])))) fail("bad number");
-            while (pos < s.size() && std::isdigit(static_cast<unsigned char>(s[pos]))) ++pos;
-        }
-        const std::string t = s.substr(start, pos - start);
-        const double d = std::strtod(t.c_str(), nullptr);
-        if (!std::isfinite(d)) fail("number out of range: " + t);
-        return d;
-    }
-
-    std::string str() {
-        ++pos;  // opening quote
-        std::string out;
-        for (;;) {
-            if (pos >= s.size()) fail("unterminated string");
-            const char c = s[pos++];
-            if (c == '"') return out;
-            if (static_cast<unsigned char>(c) < 0x20) fail("control character in a string");
-            if (c != '\\') { out += c; continue; }
-            if (pos >= s.size()) fail("unterminated string");
-            const char e = s[pos++];
-            switch (e) {
-                case '"': out += '"'; break;
-                case '\\': out += '\\'; break;
-                case '/': out += '/'; break;
-                case 'b': out += '\b'; break;
-                case 'f': out += '\f'; break;
-                case 'n': out += '\n'; break;
-                case 'r': out += '\r'; break;
-                case 't': out += '\t'; break;
-                case 'u': {
-                    if (pos + 4 > s.size()) fail("bad \\u escape");
-                    unsigned cp = 0;
-                    for (int k = 0; k < 4; ++k) {
-                        const char h = s[pos++];
-                        cp <<= 4;
-                        if (h >= '0' && h <= '9') cp |= unsigned(h - '0');
-                        else if (h >= 'a' && h <= 'f') cp |= unsigned(h - 'a' + 10);
-                        else if (h >= 'A' && h <= 'F') cp |= unsigned(h - 'A' + 10);
-                        else fail("bad \\u escape");
-                    }
-                    // UTF-8 (surrogate pairs are kept as two code units; scene text is ASCII).
-                    if (cp < 0x80) out += char(cp);
-                    else if (cp < 0x800) { out += char(0xC0 | (cp >> 6)); out += char(0x80 | (cp & 0x3F)); }
-                    else {
-                        out += char(0xE0 | (cp >> 12));
-                        out += char(0x80 | ((cp >> 6) & 0x3F));
-                        out += char(0x80 | (cp & 0x3F));
-                    }
-                    break;
-                }
-                default: fail(std::string("bad escape '\\") + e + "'");
-            }
-        }
-    }
-};
+    return v;
+}
 
 }  // namespace
 
 JsonValue parseJson(const std::string& text, const std::string& source) {
-    return Parser(text, source).document();
+    // nlohmann-json's strict parser (no comments, no trailing commas); the callback refuses
+    // duplicate keys (which nlohmann would keep the last of) and nesting deeper than 64.
+    std::vector<std::set<std::string>> keys;
+    const auto callback = [&](int depth, Json::parse_event_t event, Json& parsed) {
+        if (depth > kMaxDepth) throw InputError(source + ": invalid JSON: nesting too deep");
+        if (event == Json::parse_event_t::object_start) keys.emplace_back();
+        else if (event == Json::parse_event_t::object_end) keys.pop_back();
+        else if (event == Json::parse_event_t::key && !keys.back().insert(parsed.get<std::string>()).second)
+            throw InputError(source + ": invalid JSON: duplicate key '" + parsed.get<std::string>() + "'");
+        return true;
+    };
+    try {
+        return converted(Json::parse(text, callback, /*allow_exceptions=*/true, /*ignore_comments=*/false));
+    } catch (const Json::parse_error& e) {
+        // e.byte: 1-based index of the byte where the parser stopped; what(): "[json.exception...]
+        // parse error at line L, column C: <problem>" (the position is ours, from e.byte).
+        std::string what = e.what();
+        const std::size_t column = what.find("column ");
+        const std::size_t colon = column == std::string::npos ? std::string::npos : what.find(": ", column);
+        if (colon != std::string::npos) what = what.substr(colon + 2);
+        if (what.find("expected end of input") != std::string::npos)
+            what = "unexpected text after the JSON document (" + what + ")";
+        failAt(text, e.byte == 0 ? 0 : e.byte - 1, source, what);
+    }
 }
 
 }  // namespace aniso::sph

@@ -1,5 +1,6 @@
-// A small strict JSON parser (RFC 8259) for scene files: no comments, no trailing commas,
-// no duplicate keys. Errors throw InputError "<file>:<line>:<col>: <problem>".
+// The scene files' JSON (RFC 8259, parsed by nlohmann-json): no comments, no trailing commas,
+// no duplicate keys. Syntax errors throw InputError "<file>:<line>:<col>: invalid JSON: <problem>",
+// a duplicate key InputError "<file>: invalid JSON: duplicate key '<key>'".
 #pragma once
 
 #include <string>
@@ -16,7 +17,6 @@ struct JsonValue {
     std::string string;
     std::vector<JsonValue> array;
     std::vector<std::pair<std::string, JsonValue>> object;  ///< in file order
-    int line = 0;                                           ///< where the value starts (1-based)
 
     bool isNumber() const { return type == Type::Number; }
     bool isString() const { return type == Type::String; }

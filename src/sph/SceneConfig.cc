@@ -26,7 +26,7 @@ struct Reader {
                 std::string list;
                 for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
                 fail(where.empty() ? kv.first : where + "." + kv.first,
-                     "unknown key (line " + std::to_string(kv.second.line) + "; allowed: " + list + ")");
+                     "unknown key (allowed: " + list + ")");
             }
     }
     const JsonValue& need(const JsonValue& obj, const std::string& where, const std::string& key) const {

@@ -7,7 +7,7 @@ add_executable(vdb_aniso_mesh
   StatsJson.cc
   ../common/InterruptHandler.cc
   ../common/MemoryLimit.cc)
-target_link_libraries(vdb_aniso_mesh PRIVATE aniso_job)
+target_link_libraries(vdb_aniso_mesh PRIVATE aniso_job nlohmann_json::nlohmann_json)
 if(TARGET CLI11::CLI11)
   target_link_libraries(vdb_aniso_mesh PRIVATE CLI11::CLI11)
 endif()

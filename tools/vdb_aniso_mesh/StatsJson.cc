@@ -4,70 +4,24 @@
 #include "core/Errors.h"
 #include "core/MemoryBudget.h"
 
-#include <cerrno>
-#include <cmath>
-#include <cstdio>
-#include <cstring>
+#include <nlohmann/json.hpp>
+
 #include <limits>
-#include <sstream>
+#include <utility>
 
 namespace aniso::tool {
 
 namespace {
 
-std::string quoted(const std::string& text) {
-    std::string out = "\"";
-    for (const char c : text) {
-        switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            case '\r': out += "\\r"; break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20) {
-                    char escape[8];
-                    std::snprintf(escape, sizeof escape, "\\u%04x", c);
-                    out += escape;
-                } else {
-                    out += c;
-                }
-        }
-    }
-    return out + "\"";
+using Json = nlohmann::ordered_json;  // keys in insertion order: the document's order
+
+Json stagesJson(const StageTimer& timer) {
+    Json out = Json::object();
+    for (const auto& [name, seconds] : timer.stages()) out[name] = seconds;
+    return out;
 }
 
-std::string number(double value) { return std::isfinite(value) ? formatNumber(value) : "null"; }
-
-/// Writes `"key": value` pairs, separated by commas, at one indentation.
-class JsonObject {
-public:
-    JsonObject(std::ostringstream& out, int indent) : mOut(out), mIndent(indent) { mOut << "{"; }
-    JsonObject& raw(const char* key, const std::string& json) {
-        mOut << (mFirst ? "\n" : ",\n") << std::string(mIndent + 2, ' ') << quoted(key) << ": " << json;
-        mFirst = false;
-        return *this;
-    }
-    JsonObject& str(const char* key, const std::string& value) { return raw(key, quoted(value)); }
-    JsonObject& num(const char* key, double value) { return raw(key, number(value)); }
-    JsonObject& count(const char* key, std::size_t value) { return raw(key, std::to_string(value)); }
-    void close() { mOut << (mFirst ? "}" : "\n" + std::string(mIndent, ' ') + "}"); }
-
-private:
-    std::ostringstream& mOut;
-    int mIndent;
-    bool mFirst = true;
-};
-
-std::string stagesJson(const StageTimer& timer) {
-    std::string out = "{";
-    for (const auto& [name, seconds] : timer.stages())
-        out += (out.size() > 1 ? ", " : "") + quoted(name) + ": " + number(seconds);
-    return out + "}";
-}
-
-void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std::optional<ResolvedSettings>& resolved,
-                   int indent) {
+Json settingsObject(const SurfaceSettings& g, const std::optional<ResolvedSettings>& resolved) {
     // The resolved values (world units, per-method defaults filled in) once a frame was
     // resolved; before that, the values as given.
     ResolvedSettings s;
@@ -86,76 +40,70 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
         s.meshSmoothing.passBand = nan;
         s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
     }
-    JsonObject o(out, indent);
-    o.str("method", methodName(s.method));
-    o.str("voxel_size_given", g.voxelSize.str());
-    o.str("kernel_radius_given", g.kernelRadius.str());
-    o.str("neighbour_radius_given", g.neighbourRadius.str());
-    o.num("particle_radius", s.particleRadius).num("particle_volume", s.particleVolume);
-    o.num("voxel_size", s.voxelSize).num("kernel_radius", s.kernelRadius).num("neighbour_radius", s.neighbourRadius);
-    o.num("iso", s.isoValue).num("kr", s.kr).num("kn", s.kn).count("neps", std::size_t(s.nEps));
-    o.num("lambda", s.lambda).num("eta", s.eta).str("kernel_scale", kernelScaleName(s.scale)).num("ks", s.ks);
-    o.str("eigen", eigenSolverName(s.eigenSolver)).num("adaptivity", s.adaptivity);
-    o.num("half_width_voxels", s.halfWidthVoxels).num("max_voxels", s.maxVoxels);
-    o.num("memory_limit_gib", s.memoryLimitBytes / kBytesPerGiB);
-    o.count("mesh_smoothing_iters_given", std::size_t(g.meshSmoothingIterations));
-    o.count("mesh_smoothing_iters", std::size_t(s.meshSmoothing.iterations));
-    o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
-    o.num("mesh_smoothing_feature_angle", s.meshSmoothing.featureAngle);
-    o.close();
+    Json o = Json::object();
+    o["method"] = methodName(s.method);
+    o["voxel_size_given"] = g.voxelSize.str();
+    o["kernel_radius_given"] = g.kernelRadius.str();
+    o["neighbour_radius_given"] = g.neighbourRadius.str();
+    o["particle_radius"] = s.particleRadius, o["particle_volume"] = s.particleVolume;
+    o["voxel_size"] = s.voxelSize, o["kernel_radius"] = s.kernelRadius, o["neighbour_radius"] = s.neighbourRadius;
+    o["iso"] = s.isoValue, o["kr"] = s.kr, o["kn"] = s.kn, o["neps"] = std::size_t(s.nEps);
+    o["lambda"] = s.lambda, o["eta"] = s.eta, o["kernel_scale"] = kernelScaleName(s.scale), o["ks"] = s.ks;
+    o["eigen"] = eigenSolverName(s.eigenSolver), o["adaptivity"] = s.adaptivity;
+    o["half_width_voxels"] = s.halfWidthVoxels, o["max_voxels"] = s.maxVoxels;
+    o["memory_limit_gib"] = s.memoryLimitBytes / kBytesPerGiB;
+    o["mesh_smoothing_iters_given"] = std::size_t(g.meshSmoothingIterations);
+    o["mesh_smoothing_iters"] = std::size_t(s.meshSmoothing.iterations);
+    o["mesh_smoothing_pass_band"] = s.meshSmoothing.passBand;
+    o["mesh_smoothing_feature_angle"] = s.meshSmoothing.featureAngle;
+    return o;
 }
 
-void writeFrame(std::ostringstream& out, const FrameRecord& r) {
-    out << "    ";
-    JsonObject o(out, 4);
-    o.raw("frame", r.frame ? std::to_string(*r.frame) : "null");
-    o.str("input", r.input).str("status", statusName(r.status));
-    if (!r.error.empty()) o.str("error", r.error);
-    o.count("particles", r.particles).count("dropped", r.dropped);
-    o.count("near_surface_particles", r.nearSurfaceParticles);
-    o.count("active_voxels", r.activeVoxels).count("leaf_nodes", r.leafNodes);
-    o.count("vertices", r.vertices).count("triangles", r.triangles);
-    o.num("particle_radius", r.particleRadius).num("voxel_size", r.voxelSize);
-    o.raw("stage_seconds", stagesJson(r.timer));
-    o.num("total_seconds", r.seconds).num("peak_memory_mib", r.peakMemoryMiB);
-    o.num("leaf_visits", r.leafVisits).num("allocated_voxels", r.allocatedVoxels).num("kernel_voxels", r.kernelVoxels);
-    o.num("estimated_memory_mib", r.estimatedMemoryMiB);
-    o.close();
+Json frameObject(const FrameRecord& r) {
+    Json o = Json::object();
+    o["frame"] = r.frame ? Json(*r.frame) : Json(nullptr);
+    o["input"] = r.input, o["status"] = statusName(r.status);
+    if (!r.error.empty()) o["error"] = r.error;
+    o["particles"] = r.particles, o["dropped"] = r.dropped;
+    o["near_surface_particles"] = r.nearSurfaceParticles;
+    o["active_voxels"] = r.activeVoxels, o["leaf_nodes"] = r.leafNodes;
+    o["vertices"] = r.vertices, o["triangles"] = r.triangles;
+    o["particle_radius"] = r.particleRadius, o["voxel_size"] = r.voxelSize;
+    o["stage_seconds"] = stagesJson(r.timer);
+    o["total_seconds"] = r.seconds, o["peak_memory_mib"] = r.peakMemoryMiB;
+    o["leaf_visits"] = r.leafVisits, o["allocated_voxels"] = r.allocatedVoxels, o["kernel_voxels"] = r.kernelVoxels;
+    o["estimated_memory_mib"] = r.estimatedMemoryMiB;
+    return o;
 }
+
+/// 2-space indentation; NaN and Inf as null (nlohmann's rule); bytes that are not UTF-8 (a path)
+/// replaced by U+FFFD rather than refused.
+std::string text(const Json& j) { return j.dump(2, ' ', false, Json::error_handler_t::replace); }
 
 }  // namespace
 
 std::string statsJson(const RunReport& report) {
-    std::ostringstream out;
-    JsonObject o(out, 0);
-    o.str("program", "vdb_aniso_mesh").str("version", ANISO_VERSION);
-    o.raw("settings", "");
-    writeSettings(out, report.given, report.resolved, 2);
-    o.count("frames_requested", report.framesRequested);
+    Json o = Json::object();
+    o["program"] = "vdb_aniso_mesh", o["version"] = ANISO_VERSION;
+    o["settings"] = settingsObject(report.given, report.resolved);
+    o["frames_requested"] = report.framesRequested;
     std::size_t counts[4] = {0, 0, 0, 0};
     for (const FrameRecord& r : report.frames) ++counts[static_cast<int>(r.status)];
-    o.count("frames_done", counts[static_cast<int>(FrameStatus::Done)]);
-    o.count("frames_skipped", counts[static_cast<int>(FrameStatus::Skipped)]);
-    o.count("frames_failed", counts[static_cast<int>(FrameStatus::Failed)]);
-    o.raw("frames", "[");
-    for (std::size_t i = 0; i < report.frames.size(); ++i) {
-        out << (i ? ",\n" : "\n");
-        writeFrame(out, report.frames[i]);
-    }
-    out << (report.frames.empty() ? "]" : "\n  ]");
-    o.raw("stage_seconds", stagesJson(report.stages));
-    o.num("total_seconds", report.seconds);
-    o.raw("interrupted", report.interrupted ? "true" : "false");
-    o.count("exit_code", std::size_t(report.exitCode));
-    o.close();
-    out << "\n";
-    return out.str();
+    o["frames_done"] = counts[static_cast<int>(FrameStatus::Done)];
+    o["frames_skipped"] = counts[static_cast<int>(FrameStatus::Skipped)];
+    o["frames_failed"] = counts[static_cast<int>(FrameStatus::Failed)];
+    Json frames = Json::array();
+    for (const FrameRecord& r : report.frames) frames.push_back(frameObject(r));
+    o["frames"] = std::move(frames);
+    o["stage_seconds"] = stagesJson(report.stages);
+    o["total_seconds"] = report.seconds;
+    o["interrupted"] = report.interrupted;
+    o["exit_code"] = report.exitCode;
+    return text(o) + "\n";
 }
 
 std::string settingsJson(const SurfaceSettings& given, const ResolvedSettings& resolved) {
-    std::ostringstream out;
-    writeSettings(out, given, resolved, 0);
-    return out.str();
+    return text(settingsObject(given, resolved));
 }
 
 void writeStatsJson(const std::string& path, const RunReport& report) {
