@@ -1,6 +1,6 @@
 #include "surface/AnisotropicKernel.h"
 
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 #include "core/NeighbourGrid.h"
 #include "surface/AnisotropicKernel.h"
 #include "surface/Classification.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "surface/NeighbourhoodStats.h"
 
 #include <tbb/blocked_range.h>

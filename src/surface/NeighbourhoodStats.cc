@@ -1,7 +1,7 @@
 #include "surface/NeighbourhoodStats.h"
 
 #include "core/CellStencil.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "surface/NeighbourSums.h"
 
 #include <Eigen/Eigenvalues>

@@ -1,7 +1,7 @@
 #include "vdb/VelocityField.h"
 
 #include "core/Errors.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/blocked_range.h>

@@ -1,1 +1,1 @@
-aniso_add_test(test_core SOURCES test_NeighbourGrid.cc LIBS aniso_core)
+aniso_add_test(test_core SOURCES test_NeighbourGrid.cc test_CubicSpline.cc LIBS aniso_core)

@@ -5,7 +5,7 @@
 #include "support/Lattice.h"
 #include "surface/AnisotropicKernel.h"
 #include "surface/Classification.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "surface/FieldSplats.h"
 #include "surface/NeighbourhoodStats.h"
 

@@ -6,7 +6,7 @@
 #include "core/ResourceUsage.h"
 #include "support/Lattice.h"
 #include "support/MeshMetrics.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
 

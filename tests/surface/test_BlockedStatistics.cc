@@ -2,7 +2,7 @@
 // reference: the same neighbour counts, the same statistics to 1e-12, for any grid cell size,
 // with particles on cell faces and pairs at exactly l; bit-identical for any thread count and
 // instruction set.
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "surface/NeighbourSums.h"
 #include "surface/NeighbourhoodStats.h"
 

@@ -1,6 +1,6 @@
 // Kernels integrate to 1; Wang's G' gives the same field as Yu & Turk's G.
 #include "surface/AnisotropicKernel.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // The rasteriser's parts alone (vdb/LeafBins.h, vdb/SplatRows.h, vdb/InteriorLeaves.h), each
 // against a brute-force reference: the bins against a map of leaves, the rows against the kernel
 // evaluated voxel by voxel, the erosion against the 27-neighbour test.
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "vdb/InteriorLeaves.h"
 #include "vdb/LeafBins.h"
 #include "vdb/SplatRows.h"

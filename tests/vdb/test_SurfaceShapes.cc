@@ -1,7 +1,7 @@
 // Surfaces of analytic shapes: a sphere, a slab and a solid block, for every method.
 #include "support/Lattice.h"
 #include "support/MeshMetrics.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "vdb/SurfacePipeline.h"
 
 #include <gtest/gtest.h>

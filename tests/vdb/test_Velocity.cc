@@ -2,7 +2,7 @@
 // rigid rotation), against a brute-force Shepard sum, and their invariances (thread count,
 // particle order, distance from the origin).
 #include "support/Lattice.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
 #include "io/MeshWriter.h"
