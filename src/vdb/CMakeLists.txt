@@ -2,6 +2,9 @@
 # OpenVDB headers are slow to compile (~50 s a TU on 2 cores): they stay in these few files.
 aniso_add_library(aniso_vdb vdb
   RasteriseField.cc
+  LeafBins.cc
+  SplatRows.cc
+  InteriorLeaves.cc
   MeshField.cc
   LeafBuckets.cc
   MeshLevelSet.cc

@@ -23,8 +23,6 @@ if ! command -v openjd > /dev/null; then
 fi
 echo "openjd_test: $(openjd --version 2>&1 | head -1)"
 
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 rm -rf "$work" && mkdir -p "$work/cache" && cd "$work"
 "$sim" "$here/tiny_scene.json" --out 'cache/tiny.$F4.h5part' --frames 1-5 --threads 1 -q
 

@@ -14,8 +14,6 @@ command -v openjd > /dev/null || timeout 180 python3 -m pip install --quiet open
 hash -r
 command -v openjd > /dev/null || { echo "SKIP: openjd-cli not installed (pip install openjd-cli)"; exit 77; }
 
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 rm -rf "$work" && mkdir -p "$work/cache" && cd "$work"
 "$sim" "$here/tiny_scene.json" --out 'cache/tiny.$F4.h5part' --frames 1-2 --threads 1 -q
 openjd check "$template" && echo "ok: openjd check" || fail "openjd check"

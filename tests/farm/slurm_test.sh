@@ -17,10 +17,6 @@ check_py=$(cd "$here/../../tools" && pwd)/h5part_check.py
 . "$here/farm_args.sh"
 parse_farm_args "$@"
 
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-ok() { echo "ok: $*"; }
-show() { cat "$@" 2> /dev/null || true; }
 t0=$SECONDS
 phase() { echo "--- [$(( SECONDS - t0 )) s] $*"; }
 

@@ -12,10 +12,6 @@ farm=$(cd "$here/../../tools/farm" && pwd)
 . "$here/farm_args.sh"
 parse_farm_args "$@"
 
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-ok() { echo "ok: $*"; }
-show() { cat "$@" 2> /dev/null || true; }
 
 # shellcheck source=slurm_cluster.sh
 source "$here/slurm_cluster.sh"

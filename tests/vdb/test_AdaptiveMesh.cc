@@ -4,7 +4,7 @@
 // smoothing and the velocities work on them.
 #include "support/Lattice.h"
 #include "support/MeshMetrics.h"
-#include "surface/CubicSpline.h"
+#include "core/CubicSpline.h"
 #include "surface/MeshSmoothing.h"
 #include "vdb/SurfacePipeline.h"
 

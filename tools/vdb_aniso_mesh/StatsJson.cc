@@ -7,78 +7,31 @@
 
 #include <algorithm>
 
-#include <cerrno>
-#include <cmath>
-#include <cstdio>
-#include <cstring>
+#include <nlohmann/json.hpp>
+
 #include <limits>
-#include <sstream>
+#include <utility>
 
 namespace aniso::tool {
 
 namespace {
 
-std::string quoted(const std::string& text) {
-    std::string out = "\"";
-    for (const char c : text) {
-        switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            case '\r': out += "\\r"; break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20) {
-                    char escape[8];
-                    std::snprintf(escape, sizeof escape, "\\u%04x", c);
-                    out += escape;
-                } else {
-                    out += c;
-                }
-        }
-    }
-    return out + "\"";
-}
+using Json = nlohmann::ordered_json;  // keys in insertion order: the document's order
 
-std::string number(double value) { return std::isfinite(value) ? formatNumber(value) : "null"; }
-
-/// Writes `"key": value` pairs, separated by commas, at one indentation.
-class JsonObject {
-public:
-    JsonObject(std::ostringstream& out, int indent) : mOut(out), mIndent(indent) { mOut << "{"; }
-    JsonObject& raw(const char* key, const std::string& json) {
-        mOut << (mFirst ? "\n" : ",\n") << std::string(mIndent + 2, ' ') << quoted(key) << ": " << json;
-        mFirst = false;
-        return *this;
-    }
-    JsonObject& str(const char* key, const std::string& value) { return raw(key, quoted(value)); }
-    JsonObject& num(const char* key, double value) { return raw(key, number(value)); }
-    JsonObject& count(const char* key, std::size_t value) { return raw(key, std::to_string(value)); }
-    void close() { mOut << (mFirst ? "}" : "\n" + std::string(mIndent, ' ') + "}"); }
-
-private:
-    std::ostringstream& mOut;
-    int mIndent;
-    bool mFirst = true;
-};
-
-std::string stagesJson(const StageTimer& timer) {
-    std::string out = "{";
-    for (const auto& [name, seconds] : timer.stages())
-        out += (out.size() > 1 ? ", " : "") + quoted(name) + ": " + number(seconds);
-    return out + "}";
+Json stagesJson(const StageTimer& timer) {
+    Json out = Json::object();
+    for (const auto& [name, seconds] : timer.stages()) out[name] = seconds;
+    return out;
 }
 
 /// The process's peak resident memory at the end of each stage, MiB (StageTimer::peakMiB).
-std::string stagePeaksJson(const StageTimer& timer) {
-    std::string out = "{";
-    for (const auto& stage : timer.stages())
-        out += (out.size() > 1 ? ", " : "") + quoted(stage.first) + ": " + number(timer.peakMiB(stage.first));
-    return out + "}";
+Json stagePeaksJson(const StageTimer& timer) {
+    Json out = Json::object();
+    for (const auto& stage : timer.stages()) out[stage.first] = timer.peakMiB(stage.first);
+    return out;
 }
 
-void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std::optional<ResolvedSettings>& resolved,
-                   int indent) {
+Json settingsObject(const SurfaceSettings& g, const std::optional<ResolvedSettings>& resolved) {
     // The resolved values (world units, per-method defaults filled in) once a frame was
     // resolved; before that, the values as given.
     ResolvedSettings s;
@@ -101,7 +54,7 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
     // One pair a row of the settings table (surface/SettingsTable.h), in the groups the JSON
     // has always had: the choices before the lengths, the lengths as given, the radius and
     // volume, the lengths resolved, then the rest in the table's order.
-    JsonObject o(out, indent);
+    Json o = Json::object();
     const std::vector<SettingDescriptor>& table = settingsTable();
     const auto isLength = [](const SettingDescriptor& d) { return d.type == SettingType::Length; };
     const auto firstLength = std::find_if(table.begin(), table.end(), isLength);
@@ -109,101 +62,92 @@ void writeSettings(std::ostringstream& out, const SurfaceSettings& g, const std:
     const auto emit = [&](const SettingDescriptor& d) {
         const double value = d.resolved(s);
         if (d.type == SettingType::Choice) {
-            o.str(d.jsonKey, d.choices.names.at(std::size_t(value)));
+            o[d.jsonKey] = d.choices.names.at(std::size_t(value));
         } else if (d.integer == &SurfaceSettings::meshSmoothingIterations) {  // scaled with the voxel
-            o.count((d.jsonKey + std::string("_given")).c_str(), std::size_t(g.*d.integer));
-            o.count(d.jsonKey, std::size_t(value));
-            o.num("mesh_smoothing_pass_band", s.meshSmoothing.passBand);
+            o[d.jsonKey + std::string("_given")] = std::size_t(g.*d.integer);
+            o[d.jsonKey] = std::size_t(value);
+            o["mesh_smoothing_pass_band"] = s.meshSmoothing.passBand;
         } else if (d.type == SettingType::Integer) {
-            o.count(d.jsonKey, std::size_t(value));
+            o[d.jsonKey] = std::size_t(value);
         } else {
-            o.num(d.jsonKey, value);
+            o[d.jsonKey] = value;
         }
     };
     for (auto d = table.begin(); d != firstLength; ++d)
         if (d->type == SettingType::Choice) emit(*d);
-    for (auto d = firstLength; d != afterLengths; ++d)
-        o.str((d->jsonKey + std::string("_given")).c_str(), (g.*d->length).str());
+    for (auto d = firstLength; d != afterLengths; ++d) o[d->jsonKey + std::string("_given")] = (g.*d->length).str();
     for (auto d = table.begin(); d != firstLength; ++d)
         if (d->type != SettingType::Choice) emit(*d);
-    o.num("particle_volume", s.particleVolume);
+    o["particle_volume"] = s.particleVolume;
     for (auto d = firstLength; d != afterLengths; ++d) emit(*d);
     for (auto d = afterLengths; d != table.end(); ++d) emit(*d);
-    o.close();
+    return o;
 }
 
-/// One object per tile (vdb/TiledSurface.h: TileReport), on one line each.
-std::string tilesJson(const std::vector<TileReport>& tiles) {
-    std::ostringstream out;
-    out << "[";
-    for (std::size_t i = 0; i < tiles.size(); ++i) {
-        const TileReport& t = tiles[i];
-        out << (i ? ",\n" : "\n") << "      {\"index\": " << t.index << ", \"box_voxels\": [";
-        for (int k = 0; k < 6; ++k) out << (k ? ", " : "") << t.box[k];
-        out << "], \"field_particles\": " << t.fieldParticles << ", \"own_particles\": " << t.ownParticles
-            << ", \"velocity_particles\": " << t.velocityParticles << ", \"field_leaves\": " << t.fieldLeaves
-            << ", \"own_leaves\": " << t.ownLeaves << ", \"estimated_memory_mib\": "
-            << number(t.estimatedBytes / (1024.0 * 1024.0)) << ", \"rss_mib\": " << number(t.rssMiB)
-            << ", \"seconds\": " << number(t.seconds) << "}";
+/// One object per tile (vdb/TiledSurface.h: TileReport).
+Json tilesJson(const std::vector<TileReport>& tiles) {
+    Json out = Json::array();
+    for (const TileReport& t : tiles) {
+        Json o = Json::object();
+        o["index"] = t.index;
+        o["box_voxels"] = t.box;
+        o["field_particles"] = t.fieldParticles, o["own_particles"] = t.ownParticles;
+        o["velocity_particles"] = t.velocityParticles, o["field_leaves"] = t.fieldLeaves;
+        o["own_leaves"] = t.ownLeaves, o["estimated_memory_mib"] = t.estimatedBytes / (1024.0 * 1024.0);
+        o["rss_mib"] = t.rssMiB, o["seconds"] = t.seconds;
+        out.push_back(std::move(o));
     }
-    out << "\n    ]";
-    return out.str();
+    return out;
 }
 
-void writeFrame(std::ostringstream& out, const FrameRecord& r) {
-    out << "    ";
-    JsonObject o(out, 4);
-    o.raw("frame", r.frame ? std::to_string(*r.frame) : "null");
-    o.str("input", r.input).str("status", statusName(r.status));
-    if (!r.error.empty()) o.str("error", r.error);
-    o.count("particles", r.particles).count("dropped", r.dropped);
-    o.count("near_surface_particles", r.nearSurfaceParticles);
-    o.count("active_voxels", r.activeVoxels).count("leaf_nodes", r.leafNodes);
-    o.count("vertices", r.vertices).count("triangles", r.triangles);
-    o.num("particle_radius", r.particleRadius).num("voxel_size", r.voxelSize);
-    o.raw("stage_seconds", stagesJson(r.timer));
-    o.raw("stage_peak_memory_mib", stagePeaksJson(r.timer));
-    o.num("total_seconds", r.seconds).num("peak_memory_mib", r.peakMemoryMiB);
-    o.num("leaf_visits", r.leafVisits).num("allocated_voxels", r.allocatedVoxels).num("kernel_voxels", r.kernelVoxels);
-    o.num("estimated_memory_mib", r.estimatedMemoryMiB);
-    if (!r.tiles.empty()) o.raw("tiles", tilesJson(r.tiles));
-    o.close();
+Json frameObject(const FrameRecord& r) {
+    Json o = Json::object();
+    o["frame"] = r.frame ? Json(*r.frame) : Json(nullptr);
+    o["input"] = r.input, o["status"] = statusName(r.status);
+    if (!r.error.empty()) o["error"] = r.error;
+    o["particles"] = r.particles, o["dropped"] = r.dropped;
+    o["near_surface_particles"] = r.nearSurfaceParticles;
+    o["active_voxels"] = r.activeVoxels, o["leaf_nodes"] = r.leafNodes;
+    o["vertices"] = r.vertices, o["triangles"] = r.triangles;
+    o["particle_radius"] = r.particleRadius, o["voxel_size"] = r.voxelSize;
+    o["stage_seconds"] = stagesJson(r.timer);
+    o["stage_peak_memory_mib"] = stagePeaksJson(r.timer);
+    o["total_seconds"] = r.seconds, o["peak_memory_mib"] = r.peakMemoryMiB;
+    o["leaf_visits"] = r.leafVisits, o["allocated_voxels"] = r.allocatedVoxels, o["kernel_voxels"] = r.kernelVoxels;
+    o["estimated_memory_mib"] = r.estimatedMemoryMiB;
+    if (!r.tiles.empty()) o["tiles"] = tilesJson(r.tiles);
+    return o;
 }
+
+/// 2-space indentation; NaN and Inf as null (nlohmann's rule); bytes that are not UTF-8 (a path)
+/// replaced by U+FFFD rather than refused.
+std::string text(const Json& j) { return j.dump(2, ' ', false, Json::error_handler_t::replace); }
 
 }  // namespace
 
 std::string statsJson(const RunReport& report) {
-    std::ostringstream out;
-    JsonObject o(out, 0);
-    o.str("program", "vdb_aniso_mesh").str("version", ANISO_VERSION);
-    o.raw("settings", "");
-    writeSettings(out, report.given, report.resolved, 2);
-    o.count("frames_requested", report.framesRequested);
+    Json o = Json::object();
+    o["program"] = "vdb_aniso_mesh", o["version"] = ANISO_VERSION;
+    o["settings"] = settingsObject(report.given, report.resolved);
+    o["frames_requested"] = report.framesRequested;
     std::size_t counts[4] = {0, 0, 0, 0};
     for (const FrameRecord& r : report.frames) ++counts[static_cast<int>(r.status)];
-    o.count("frames_done", counts[static_cast<int>(FrameStatus::Done)]);
-    o.count("frames_skipped", counts[static_cast<int>(FrameStatus::Skipped)]);
-    o.count("frames_failed", counts[static_cast<int>(FrameStatus::Failed)]);
-    o.raw("frames", "[");
-    for (std::size_t i = 0; i < report.frames.size(); ++i) {
-        out << (i ? ",\n" : "\n");
-        writeFrame(out, report.frames[i]);
-    }
-    out << (report.frames.empty() ? "]" : "\n  ]");
-    o.raw("stage_seconds", stagesJson(report.stages));
-    o.raw("stage_peak_memory_mib", stagePeaksJson(report.stages));
-    o.num("total_seconds", report.seconds);
-    o.raw("interrupted", report.interrupted ? "true" : "false");
-    o.count("exit_code", std::size_t(report.exitCode));
-    o.close();
-    out << "\n";
-    return out.str();
+    o["frames_done"] = counts[static_cast<int>(FrameStatus::Done)];
+    o["frames_skipped"] = counts[static_cast<int>(FrameStatus::Skipped)];
+    o["frames_failed"] = counts[static_cast<int>(FrameStatus::Failed)];
+    Json frames = Json::array();
+    for (const FrameRecord& r : report.frames) frames.push_back(frameObject(r));
+    o["frames"] = std::move(frames);
+    o["stage_seconds"] = stagesJson(report.stages);
+    o["stage_peak_memory_mib"] = stagePeaksJson(report.stages);
+    o["total_seconds"] = report.seconds;
+    o["interrupted"] = report.interrupted;
+    o["exit_code"] = report.exitCode;
+    return text(o) + "\n";
 }
 
 std::string settingsJson(const SurfaceSettings& given, const ResolvedSettings& resolved) {
-    std::ostringstream out;
-    writeSettings(out, given, resolved, 0);
-    return out.str();
+    return text(settingsObject(given, resolved));
 }
 
 void writeStatsJson(const std::string& path, const RunReport& report) {

@@ -1,10 +1,12 @@
 // vdb_aniso_mesh: SPH particle caches to smooth surfaces (a .vdb level set, an .obj mesh).
 // Run with --help for the usage, the units, the frame patterns and the exit codes.
 #include "FrameLoop.h"
-#include "Interrupt.h"
 #include "Options.h"
 #include "ProgressFormat.h"
 #include "../common/LoaderPages.h"
+
+#include "../common/ExitCodes.h"
+#include "../common/InterruptHandler.h"
 
 #include "core/Errors.h"
 #include "vdb/VdbPointsReader.h"
@@ -13,7 +15,7 @@
 
 #include <iostream>
 #include <memory>
-#include <new>
+#include <string>
 
 namespace {
 
@@ -63,19 +65,12 @@ int main(int argc, char** argv) {
     const ProgressFormat& format = options.progressFormat;
     try {
         return run(argc, argv, options);
-    } catch (const UsageError& e) {
+    } catch (const UsageError& e) {  // settings named by their flags
         return fail(kExitUsage, tool::usageMessage(e).c_str(), format);
-    } catch (const InputError& e) {
-        return fail(kExitInput, e.what(), format);
-    } catch (const OutputError& e) {
-        return fail(kExitOutput, e.what(), format);
-    } catch (const Interrupted& e) {
-        return fail(kExitInterrupted, e.what(), format);
-    } catch (const MemoryLimitError& e) {
-        return fail(kExitOutput, e.what(), format);
-    } catch (const std::bad_alloc&) {
-        return fail(kExitOutput, "out of memory: an allocation failed (std::bad_alloc)", format);
-    } catch (const std::exception& e) {
-        return fail(kExitFailure, e.what(), format);
+    } catch (...) {
+        const tool::ExitStatus status = tool::currentExitStatus();
+        const std::string message =
+            status.kind == tool::ExitKind::OutOfMemory ? "out of memory: " + status.message : status.message;
+        return fail(status.code, message.c_str(), format);
     }
 }

@@ -1,0 +1,240 @@
+#include "vdb/SplatRows.h"
+
+#include <algorithm>
+#include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace aniso::raster {
+
+namespace {
+
+/// floor and ceil of t in [-64, 64] by truncation of a positive number (std::floor and std::ceil
+/// are several instructions each without SSE4.1, and they sit in the rasteriser's row setup).
+inline int floorSmall(float t) { return int(t + 65.0f) - 65; }
+inline int ceilSmall(float t) { return 65 - int(65.0f - t); }
+
+/// row[z] += value(z) for z = 0..7, where q^2(z) = c + z (b2 + z gzz) and value = amp P(sqrt(q^2))
+/// inside q^2 < 1, else 0 (a kernel's row; addSphere: a constant's): branch-free, several voxels per
+/// instruction. Two versions of the same arithmetic (no fused multiply-add: the same bits): scalar
+/// (any target) and SSE2 (every x86-64: 4 voxels at once). An AVX version (8 at once) was slower
+/// on the benchmark machine (Xeon, AVX-512): 0.86 s against 0.73 s of CPU time on hilbert.
+struct RowScalar {
+    static void add(float* row, float c, float b2, float gzz, float amp) {
+        for (int z = 0; z < kLeafDim; ++z) {
+            const float fz = float(z), q2 = c + fz * (b2 + fz * gzz);
+            if (!(q2 < 1.0f)) continue;
+            const float q = std::sqrt(std::max(q2, 0.0f)), t = 1.0f - q;
+            row[z] += amp * (q < 0.5f ? 1.0f - 6.0f * (q2 * t) : 2.0f * (t * (t * t)));
+        }
+    }
+    /// row[z] += amp where (z - cz)^2 < dz2 (a row of a constant sphere, see addSphereWith).
+    static void addSphere(float* row, float cz, float dz2, float amp) {
+        for (int z = 0; z < kLeafDim; ++z) {
+            const float t = float(z) - cz;
+            if (t * t < dz2) row[z] += amp;
+        }
+    }
+};
+
+#if defined(__SSE2__)
+struct RowSse2 {
+    static void add(float* row, float c, float b2, float gzz, float amp) {
+        const __m128 vc = _mm_set1_ps(c), vb = _mm_set1_ps(b2), vg = _mm_set1_ps(gzz), va = _mm_set1_ps(amp);
+        const __m128 one = _mm_set1_ps(1.0f);
+        for (int h = 0; h < kLeafDim; h += 4) {
+            const __m128 z = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
+            const __m128 q2 = _mm_add_ps(vc, _mm_mul_ps(z, _mm_add_ps(vb, _mm_mul_ps(z, vg))));
+            const __m128 inside = _mm_cmplt_ps(q2, one);
+            const __m128 q = _mm_sqrt_ps(_mm_max_ps(q2, _mm_setzero_ps()));
+            const __m128 t = _mm_sub_ps(one, q);
+            const __m128 inner = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(6.0f), _mm_mul_ps(q2, t)));
+            const __m128 outer = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_mul_ps(t, _mm_mul_ps(t, t)));
+            const __m128 near = _mm_cmplt_ps(q, _mm_set1_ps(0.5f));
+            const __m128 p = _mm_or_ps(_mm_and_ps(near, inner), _mm_andnot_ps(near, outer));
+            const __m128 add = _mm_and_ps(inside, _mm_mul_ps(va, p));
+            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
+        }
+    }
+    static void addSphere(float* row, float cz, float dz2, float amp) {
+        const __m128 vc = _mm_set1_ps(cz), vd = _mm_set1_ps(dz2), va = _mm_set1_ps(amp);
+        for (int h = 0; h < kLeafDim; h += 4) {
+            const __m128 t = _mm_sub_ps(_mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3)), vc);
+            const __m128 add = _mm_and_ps(_mm_cmplt_ps(_mm_mul_ps(t, t), vd), va);
+            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
+        }
+    }
+};
+#endif
+
+/// The rows [ylo, yhi] of the slices x = 0 .. n - 1 (n <= 8) of a leaf whose lines may meet the
+/// ellipsoid |r0 + x gx + Y gy + Z gz| < 1, Y = y - yLeafLo, clipped to [yLeafLo, yLeafHi] (ylo >
+/// yhi: none). Slice x: the minimum over Z of |u + Y gy + Z gz|^2 (u = r0 + x gx; a Schur
+/// complement) is the quadratic ay Y^2 + 2 by Y + cy, with ay = |gy|^2 - (gy.gz)^2 / |gz|^2,
+/// by = u.gy - (u.gz)(gy.gz) / |gz|^2, cy = |u|^2 - (u.gz)^2 / |gz|^2 - 1; its roots widened by
+/// one row (the rows' own test is exact, so float rounding here cannot lose a voxel). SSE2: 4
+/// slices per instruction (the square root and the divisions of a slice cost more than a row).
+inline void sliceRowRanges(const Eigen::Vector3f& r0, const Eigen::Vector3f& gx, const Eigen::Vector3f& gy,
+                           const Eigen::Vector3f& gz, int n, int yLeafLo, int yLeafHi, int* ylo, int* yhi) {
+    const float gzz = gz.squaredNorm(), invGzz = 1.0f / gzz;  // > 0: G is invertible
+    const float gyz = gy.dot(gz), ay = gy.squaredNorm() - gyz * gyz * invGzz;
+    if (!(ay > 0.0f)) {  // only for a singular G (never): every row
+        for (int x = 0; x < n; ++x) ylo[x] = yLeafLo, yhi[x] = yLeafHi;
+        return;
+    }
+    const float invAy = 1.0f / ay, k = gyz * invGzz;
+#if defined(__SSE2__)
+    const __m128 vk = _mm_set1_ps(k), vinvGzz = _mm_set1_ps(invGzz), vay = _mm_set1_ps(ay),
+                 vinvAy = _mm_set1_ps(invAy), one = _mm_set1_ps(1.0f), lim = _mm_set1_ps(64.0f),
+                 c65 = _mm_set1_ps(65.0f);
+    for (int h = 0; h < n; h += 4) {
+        const __m128 X = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
+        const __m128 u0 = _mm_add_ps(_mm_set1_ps(r0[0]), _mm_mul_ps(X, _mm_set1_ps(gx[0])));
+        const __m128 u1 = _mm_add_ps(_mm_set1_ps(r0[1]), _mm_mul_ps(X, _mm_set1_ps(gx[1])));
+        const __m128 u2 = _mm_add_ps(_mm_set1_ps(r0[2]), _mm_mul_ps(X, _mm_set1_ps(gx[2])));
+        auto dot = [&](float a, float b, float c) {
+            return _mm_add_ps(_mm_add_ps(_mm_mul_ps(u0, _mm_set1_ps(a)), _mm_mul_ps(u1, _mm_set1_ps(b))),
+                              _mm_mul_ps(u2, _mm_set1_ps(c)));
+        };
+        const __m128 uz = dot(gz[0], gz[1], gz[2]), uy = dot(gy[0], gy[1], gy[2]);
+        const __m128 uu = _mm_add_ps(_mm_add_ps(_mm_mul_ps(u0, u0), _mm_mul_ps(u1, u1)), _mm_mul_ps(u2, u2));
+        const __m128 by = _mm_sub_ps(uy, _mm_mul_ps(uz, vk));
+        const __m128 cy = _mm_sub_ps(_mm_sub_ps(uu, _mm_mul_ps(_mm_mul_ps(uz, uz), vinvGzz)), one);
+        const __m128 dy = _mm_sub_ps(_mm_mul_ps(by, by), _mm_mul_ps(vay, cy));
+        const __m128 root = _mm_sqrt_ps(_mm_max_ps(dy, _mm_setzero_ps()));
+        const __m128 nby = _mm_sub_ps(_mm_setzero_ps(), by);
+        const __m128 tlo = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(nby, root), vinvAy), _mm_sub_ps(_mm_setzero_ps(), lim)), lim);
+        const __m128 thi = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_add_ps(nby, root), vinvAy), _mm_sub_ps(_mm_setzero_ps(), lim)), lim);
+        // ceil(t) = 65 - int(65 - t) and floor(t) = int(t + 65) - 65 for t in [-64, 64]
+        alignas(16) int lo4[4], hi4[4], ok4[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(lo4), _mm_cvttps_epi32(_mm_sub_ps(c65, tlo)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(hi4), _mm_cvttps_epi32(_mm_add_ps(thi, c65)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(ok4), _mm_castps_si128(_mm_cmpgt_ps(dy, _mm_setzero_ps())));
+        for (int j = 0; j < 4 && h + j < n; ++j) {
+            ylo[h + j] = ok4[j] ? std::max(yLeafLo, yLeafLo + (65 - lo4[j]) - 1) : yLeafHi + 1;
+            yhi[h + j] = std::min(yLeafHi, yLeafLo + (hi4[j] - 65) + 1);
+        }
+    }
+#else
+    for (int x = 0; x < n; ++x) {
+        const Eigen::Vector3f u = r0 + float(x) * gx;
+        const float uz = u.dot(gz), by = u.dot(gy) - uz * k, cy = u.squaredNorm() - uz * uz * invGzz - 1.0f;
+        const float dy = by * by - ay * cy;
+        if (!(dy > 0.0f)) {
+            ylo[x] = yLeafHi + 1, yhi[x] = yLeafHi;
+            continue;
+        }
+        const float root = std::sqrt(dy);
+        ylo[x] = std::max(yLeafLo, yLeafLo + ceilSmall(std::clamp((-by - root) * invAy, -64.0f, 64.0f)) - 1);
+        yhi[x] = std::min(yLeafHi, yLeafLo + floorSmall(std::clamp((-by + root) * invAy, -64.0f, 64.0f)) + 1);
+    }
+#endif
+}
+
+/// The x and y voxel ranges [lo, hi] of `box` inside the leaf at `origin` (leaf-relative);
+/// false when the box misses the leaf on any axis.
+inline bool clipToLeaf(const IndexBox& box, const openvdb::Coord& origin, int (&lo)[2], int (&hi)[2]) {
+    for (int a = 0; a < 3; ++a) {
+        const int l = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
+        const int u = int(std::min<std::int64_t>(box.hi[a], origin[a] + kLeafDim - 1) - origin[a]);
+        if (l > u) return false;
+        if (a < 2) lo[a] = l, hi[a] = u;
+    }
+    return true;
+}
+
+/// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
+///
+/// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
+/// once by Row::add (RowSse2: branch-free SSE2; RowScalar: the same arithmetic, one at a time):
+///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
+///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1.
+/// Only the rows' range per x slice is found analytically (the ellipse of the slice).
+/// Rows whose bit (8 x + y) is set in `skipRows` are left alone (settled voxels, see settledRows).
+template <class Row>
+inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
+                         std::uint64_t skipRows, float* buf) {
+    int lo[2], hi[2];
+    if (!clipToLeaf(box, origin, lo, hi)) return;
+    // r(x, y, z) = G (p(x, y, z) - centre) = r0 + x gx + y gy + z gz, in float relative to the
+    // centre (computed in double first: exact for scenes far from the origin).
+    Eigen::Vector3d d0;
+    d0[0] = double(origin[0] + lo[0]) * voxel - s.centre[0];
+    d0[1] = double(origin[1] + lo[1]) * voxel - s.centre[1];
+    d0[2] = double(origin[2]) * voxel - s.centre[2];
+    const Eigen::Vector3f r0 = s.g * d0.cast<float>();
+    const Eigen::Vector3f gx = s.g.col(0) * float(voxel), gy = s.g.col(1) * float(voxel),
+                          gz = s.g.col(2) * float(voxel);
+    const float amp = s.amplitude;
+    const float gzz = gz.squaredNorm();  // > 0: G is invertible
+    const float gyy = gy.squaredNorm(), db2 = 2.0f * gy.dot(gz);
+    int ylo[kLeafDim], yhi[kLeafDim];
+    sliceRowRanges(r0, gx, gy, gz, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
+    for (int x = lo[0]; x <= hi[0]; ++x) {
+        const int slice = x - lo[0];
+        if (ylo[slice] > yhi[slice]) continue;
+        const Eigen::Vector3f rx = r0 + float(slice) * gx;
+        // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
+        const Eigen::Vector3f r = rx + float(ylo[slice] - lo[1]) * gy;
+        float c = r.squaredNorm(), dc = 2.0f * r.dot(gy) + gyy, b2 = 2.0f * r.dot(gz);
+        for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
+            if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
+            if ((skipRows >> ((x << 3) + y)) & 1u) continue;
+            Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp);
+        }
+    }
+}
+
+/// Adds one constant splat (Wang's interior fill: amplitude inside the sphere of radius
+/// halfExtent about the centre; its G is I / radius) to a leaf buffer, in voxel units relative to
+/// the leaf origin: voxel (x, y, z) is inside where (z - cz)^2 < R^2 - ((x - cx)^2 + (y - cy)^2).
+/// Cheaper than the general ellipsoid (no matrix, no slice ranges: 6 % fewer instructions in a
+/// whole fluid_cube frame): constants are most of the splats of a frame with an interior. They
+/// are summed in pass 1, before any row is settled, so there is no skip mask.
+template <class Row>
+inline void addSphereWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
+    int lo[2], hi[2];
+    if (!clipToLeaf(box, origin, lo, hi)) return;
+    const float cx = float(s.centre[0] / voxel - double(origin[0])), cy = float(s.centre[1] / voxel - double(origin[1])),
+                cz = float(s.centre[2] / voxel - double(origin[2]));
+    const float radius = float(double(s.halfExtent[0]) / voxel), r2 = radius * radius;
+    for (int x = lo[0]; x <= hi[0]; ++x) {
+        const float dx = float(x) - cx, dx2 = dx * dx;
+        if (!(dx2 < r2)) continue;
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+            const float dy = float(y) - cy, dxy2 = dx2 + dy * dy;
+            if (!(dxy2 < r2)) continue;
+            Row::addSphere(buf + (x << 6) + (y << 3), cz, r2 - dxy2, s.amplitude);
+        }
+    }
+}
+
+}  // namespace
+
+void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
+                    float* buf) {
+    if (s.constant) return addSphereWith<RowScalar>(s, b, o, v, buf);
+    addSplatWith<RowScalar>(s, b, o, v, skip, buf);
+}
+#if defined(__SSE2__)
+namespace {
+void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
+                  float* buf) {
+    if (s.constant) return addSphereWith<RowSse2>(s, b, o, v, buf);
+    addSplatWith<RowSse2>(s, b, o, v, skip, buf);
+}
+}  // namespace
+#endif
+
+AddSplatFn selectAddSplat(bool simd) {
+    if (!simd) return addSplatScalar;
+#if defined(__SSE2__)
+    return addSplatSse2;
+#else
+    return addSplatScalar;
+#endif
+}
+
+}  // namespace aniso::raster
