@@ -104,6 +104,38 @@ def slope(xs, ys):
     return math.log(ys[1] / ys[0]) / math.log(xs[1] / xs[0])
 
 
+def print_tables(rows):
+    """The markdown tables of the rows: figures, ratios, then the growth exponents."""
+    fmt = lambda v, spec: "-" if v is None else format(v, spec)
+    print("| scene | particles | ours s | ours peak MiB | ours triangles | splashsurf s | splashsurf peak MiB | "
+          "splashsurf triangles | s x splashsurf | MiB x splashsurf |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        ratio_t = r["seconds"] / r["ss_seconds"] if r["ss_seconds"] else None
+        ratio_m = r["peak_mib"] / r["ss_peak_mib"] if r["ss_peak_mib"] else None
+        print(f"| {r['scene']} | {int(r['particles']):,} | {r['seconds']:.2f} | {r['peak_mib']:.0f} | {int(r['triangles']):,} | "
+              f"{fmt(r['ss_seconds'], '.2f')} | {fmt(r['ss_peak_mib'], '.0f')} | {fmt(r['ss_triangles'], ',.0f')} | "
+              f"{fmt(ratio_t, '.2f')} | {fmt(ratio_m, '.2f')} |")
+    print("\nGrowth exponents (log-log slope from the previous count; time ~ N^a, memory ~ N^b):\n")
+    print("| scene | particles | triangles ~ N^ | ours time ~ N^ | ours MiB ~ N^ | ours time ~ tri^ | ours MiB ~ tri^ | "
+          "splashsurf time ~ N^ | splashsurf MiB ~ N^ |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    pairs = [(p, r) for p, r in zip(rows, rows[1:]) if p["scene"] == r["scene"]]
+    for scene in dict.fromkeys(r["scene"] for r in rows):  # and first -> last count of each scene
+        own = [r for r in rows if r["scene"] == scene]
+        if len(own) > 2:
+            pairs.append((own[0], own[-1]))
+    for prev, r in pairs:
+        n, t = (prev["particles"], r["particles"]), (prev["triangles"], r["triangles"])
+        ss_t = slope(n, (prev["ss_seconds"], r["ss_seconds"])) if prev["ss_seconds"] and r["ss_seconds"] else None
+        ss_m = slope(n, (prev["ss_peak_mib"], r["ss_peak_mib"])) if prev["ss_peak_mib"] and r["ss_peak_mib"] else None
+        print(f"| {r['scene']} | {int(prev['particles']):,} -> {int(r['particles']):,} | {slope(n, t):.2f} | "
+              f"{slope(n, (prev['seconds'], r['seconds'])):.2f} | {slope(n, (prev['peak_mib'], r['peak_mib'])):.2f} | "
+              f"{slope(t, (prev['seconds'], r['seconds'])):.2f} | {slope(t, (prev['peak_mib'], r['peak_mib'])):.2f} | "
+              f"{fmt(ss_t, '.2f')} | {fmt(ss_m, '.2f')} |")
+
+
+
 def tiles_table(a):
     scene, count = a.tiles_frame.split(":")
     h5, _, n = write_frame(scene, float(count), a.work)
@@ -151,6 +183,7 @@ def main():
     p.add_argument("--splashsurf-max", type=float, default=1e7, help="no splashsurf run above this count")
     p.add_argument("--work", default="/tmp/aniso_scaling")
     p.add_argument("--csv", default=None)
+    p.add_argument("--from-csv", default=None, help="a,b.csv: no runs, the tables of these --csv files")
     p.add_argument("--tiles-frame", default=None, help="SCENE:COUNT: the tiling table of this frame instead")
     p.add_argument("--tile-configs", default="2x2x2,3x3x3")
     a = p.parse_args()
@@ -159,6 +192,14 @@ def main():
         print(f"`{' '.join(sys.argv)}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {machine_line()} "
               f"before the run.\n", flush=True)
         return tiles_table(a)
+    if a.from_csv:
+        rows = []
+        for path in a.from_csv.split(","):
+            with open(path) as f:
+                rows += [{k: (None if v == "" else v if k == "scene" else float(v)) for k, v in r.items()}
+                         for r in csv.DictReader(f)]
+        rows.sort(key=lambda r: (r["scene"], r["particles"]))
+        return print_tables(rows)
     counts = sorted(float(c) for c in a.counts.split(","))
     print(f"`{' '.join(sys.argv)}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {machine_line()} "
           f"before the run.\n", flush=True)
@@ -192,31 +233,7 @@ def main():
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    fmt = lambda v, spec: "-" if v is None else format(v, spec)
-    print("| scene | particles | ours s | ours peak MiB | ours triangles | splashsurf s | splashsurf peak MiB | "
-          "splashsurf triangles | s x splashsurf | MiB x splashsurf |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        ratio_t = r["seconds"] / r["ss_seconds"] if r["ss_seconds"] else None
-        ratio_m = r["peak_mib"] / r["ss_peak_mib"] if r["ss_peak_mib"] else None
-        print(f"| {r['scene']} | {r['particles']:,} | {r['seconds']:.2f} | {r['peak_mib']:.0f} | {r['triangles']:,} | "
-              f"{fmt(r['ss_seconds'], '.2f')} | {fmt(r['ss_peak_mib'], '.0f')} | {fmt(r['ss_triangles'], ',')} | "
-              f"{fmt(ratio_t, '.2f')} | {fmt(ratio_m, '.2f')} |")
-    print("\nGrowth exponents (log-log slope from the previous count; time ~ N^a, memory ~ N^b):\n")
-    print("| scene | particles | triangles ~ N^ | ours time ~ N^ | ours MiB ~ N^ | ours time ~ tri^ | ours MiB ~ tri^ | "
-          "splashsurf time ~ N^ | splashsurf MiB ~ N^ |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for prev, r in zip(rows, rows[1:]):
-        if prev["scene"] != r["scene"]:
-            continue
-        n, t = (prev["particles"], r["particles"]), (prev["triangles"], r["triangles"])
-        ss_t = slope(n, (prev["ss_seconds"], r["ss_seconds"])) if prev["ss_seconds"] and r["ss_seconds"] else None
-        ss_m = slope(n, (prev["ss_peak_mib"], r["ss_peak_mib"])) if prev["ss_peak_mib"] and r["ss_peak_mib"] else None
-        print(f"| {r['scene']} | {prev['particles']:,} -> {r['particles']:,} | {slope(n, t):.2f} | "
-              f"{slope(n, (prev['seconds'], r['seconds'])):.2f} | {slope(n, (prev['peak_mib'], r['peak_mib'])):.2f} | "
-              f"{slope(t, (prev['seconds'], r['seconds'])):.2f} | {slope(t, (prev['peak_mib'], r['peak_mib'])):.2f} | "
-              f"{fmt(ss_t, '.2f')} | {fmt(ss_m, '.2f')} |")
-
+    print_tables(rows)
 
 if __name__ == "__main__":
     main()
