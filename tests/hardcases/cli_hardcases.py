@@ -216,12 +216,14 @@ def test_out_of_memory(c):
     """An allocation that fails (address space capped with RLIMIT_AS, as `ulimit -v` does) is
     exit 4 "out of memory", not exit 1 ("a bug"); the frame is named and no output is left."""
     cache = c.cache("big.h5part", "--n", "30")
-    limit = 1 << 30  # 1 GiB of address space: the program starts, the 0.1 r voxel frame cannot be made
+    # 1 GiB of address space: the program starts, the 0.05 r voxel frame (about 7 GiB, 8x the
+    # 0.1 r frame's 0.9 GiB peak) cannot be made, whatever the allocator's arenas take.
+    limit = 1 << 30
 
     def capped():
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
-    args = [c.exe, cache, "--obj", "m.obj", "--voxel-size", "0.1r", "--memory-limit", "1000", "--threads", "2"]
+    args = [c.exe, cache, "--obj", "m.obj", "--voxel-size", "0.05r", "--memory-limit", "1000", "--threads", "2"]
     proc = subprocess.run(args, cwd=c.work, capture_output=True, text=True, timeout=300, preexec_fn=capped)
     print(f"$ (ulimit -v {limit >> 10}) {' '.join(args[1:])}\n-> exit {proc.returncode}\nstderr: {proc.stderr[:2000]}")
     check(proc.returncode == 4, f"exit {proc.returncode}, expected 4")
