@@ -9,6 +9,7 @@
 #include "core/Interruption.h"
 #include "surface/FieldSplats.h"
 #include "surface/SurfaceMemory.h"
+#include "vdb/RowCode.h"
 
 #include <openvdb/openvdb.h>
 
@@ -38,9 +39,10 @@ struct RasteriseOptions {
     /// Costs one look at the leaf's own values per leaf with kernels, and the 26 neighbours'
     /// where rows may be settled. +inf: off.
     double skipSettledAbove = std::numeric_limits<double>::infinity();
-    /// The rows of 8 voxels in SSE2 where the target has it (else scalar): the same arithmetic,
-    /// the same bits (tested); false picks the scalar rows.
-    bool simdRows = true;
+    /// The instruction set of the rows of 8 voxels (vdb/RowCode.h: AVX2 where the processor has
+    /// it, else SSE2 where the target has it, else scalar): the same arithmetic, the same bits
+    /// (tested); RowCode::Scalar picks the scalar rows.
+    RowCode simdRows = RowCode::Fastest;
     /// Asked per few leaves in the passes over the leaves (optional): throws Interrupted, the
     /// leaves made so far freed.
     const InterruptQuery* interrupt = nullptr;

@@ -1,13 +1,12 @@
 #include "vdb/SplatRows.h"
 
+#include "vdb/SplatRowKernels.h"
+
 #include <algorithm>
 #include <cmath>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
-namespace aniso::raster {
+namespace aniso {
+namespace raster {
 
 namespace {
 
@@ -16,56 +15,23 @@ namespace {
 inline int floorSmall(float t) { return int(t + 65.0f) - 65; }
 inline int ceilSmall(float t) { return 65 - int(65.0f - t); }
 
-/// row[z] += value(z) for z = 0..7, where q^2(z) = c + z (b2 + z gzz) and value = amp P(sqrt(q^2))
-/// inside q^2 < 1, else 0 (a kernel's row; addSphere: a constant's): branch-free, several voxels per
-/// instruction. Two versions of the same arithmetic (no fused multiply-add: the same bits): scalar
-/// (any target) and SSE2 (every x86-64: 4 voxels at once). An AVX version (8 at once) was slower
-/// on the benchmark machine (Xeon, AVX-512): 0.86 s against 0.73 s of CPU time on hilbert.
-struct RowScalar {
-    static void add(float* row, float c, float b2, float gzz, float amp) {
-        for (int z = 0; z < kLeafDim; ++z) {
-            const float fz = float(z), q2 = c + fz * (b2 + fz * gzz);
-            if (!(q2 < 1.0f)) continue;
-            const float q = std::sqrt(std::max(q2, 0.0f)), t = 1.0f - q;
-            row[z] += amp * (q < 0.5f ? 1.0f - 6.0f * (q2 * t) : 2.0f * (t * (t * t)));
-        }
-    }
-    /// row[z] += amp where (z - cz)^2 < dz2 (a row of a constant sphere, see addSphereWith).
-    static void addSphere(float* row, float cz, float dz2, float amp) {
-        for (int z = 0; z < kLeafDim; ++z) {
-            const float t = float(z) - cz;
-            if (t * t < dz2) row[z] += amp;
-        }
-    }
+/// The row kernels as the setup below calls them: inlined for scalar and SSE2, through the AVX2
+/// TU (SplatRowsAvx2.cc, one call per splat and leaf) for AVX2: the setup gathers a splat's rows
+/// first (KernelRows, SphereRows), the kernel adds them all. Timings in bench/profile.md.
+struct ScalarKernels {
+    static void kernel(const KernelRows& r, float* buf) { addKernelRowsWith<RowScalar>(r, buf); }
+    static void sphere(const SphereRows& r, float* buf) { addSphereRowsWith<RowScalar>(r, buf); }
 };
-
 #if defined(__SSE2__)
-struct RowSse2 {
-    static void add(float* row, float c, float b2, float gzz, float amp) {
-        const __m128 vc = _mm_set1_ps(c), vb = _mm_set1_ps(b2), vg = _mm_set1_ps(gzz), va = _mm_set1_ps(amp);
-        const __m128 one = _mm_set1_ps(1.0f);
-        for (int h = 0; h < kLeafDim; h += 4) {
-            const __m128 z = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
-            const __m128 q2 = _mm_add_ps(vc, _mm_mul_ps(z, _mm_add_ps(vb, _mm_mul_ps(z, vg))));
-            const __m128 inside = _mm_cmplt_ps(q2, one);
-            const __m128 q = _mm_sqrt_ps(_mm_max_ps(q2, _mm_setzero_ps()));
-            const __m128 t = _mm_sub_ps(one, q);
-            const __m128 inner = _mm_sub_ps(one, _mm_mul_ps(_mm_set1_ps(6.0f), _mm_mul_ps(q2, t)));
-            const __m128 outer = _mm_mul_ps(_mm_set1_ps(2.0f), _mm_mul_ps(t, _mm_mul_ps(t, t)));
-            const __m128 near = _mm_cmplt_ps(q, _mm_set1_ps(0.5f));
-            const __m128 p = _mm_or_ps(_mm_and_ps(near, inner), _mm_andnot_ps(near, outer));
-            const __m128 add = _mm_and_ps(inside, _mm_mul_ps(va, p));
-            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
-        }
-    }
-    static void addSphere(float* row, float cz, float dz2, float amp) {
-        const __m128 vc = _mm_set1_ps(cz), vd = _mm_set1_ps(dz2), va = _mm_set1_ps(amp);
-        for (int h = 0; h < kLeafDim; h += 4) {
-            const __m128 t = _mm_sub_ps(_mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3)), vc);
-            const __m128 add = _mm_and_ps(_mm_cmplt_ps(_mm_mul_ps(t, t), vd), va);
-            _mm_storeu_ps(row + h, _mm_add_ps(_mm_loadu_ps(row + h), add));
-        }
-    }
+struct Sse2Kernels {
+    static void kernel(const KernelRows& r, float* buf) { addKernelRowsWith<RowSse2>(r, buf); }
+    static void sphere(const SphereRows& r, float* buf) { addSphereRowsWith<RowSse2>(r, buf); }
+};
+#endif
+#if defined(ANISO_HAVE_AVX2_ROWS)
+struct Avx2Kernels {
+    static void kernel(const KernelRows& r, float* buf) { addKernelRowsAvx2(r, buf); }
+    static void sphere(const SphereRows& r, float* buf) { addSphereRowsAvx2(r, buf); }
 };
 #endif
 
@@ -148,12 +114,13 @@ inline bool clipToLeaf(const IndexBox& box, const openvdb::Coord& origin, int (&
 /// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
-/// once by Row::add (RowSse2: branch-free SSE2; RowScalar: the same arithmetic, one at a time):
+/// once by Kernels::kernel (vdb/SplatRowKernels.h; every version the same arithmetic):
 ///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
 ///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1.
-/// Only the rows' range per x slice is found analytically (the ellipse of the slice).
+/// Only the rows' range per x slice is found analytically (the ellipse of the slice); the rows
+/// are gathered first (c = |r_xy|^2, b2 = 2 r_xy.g_z), then added in one call.
 /// Rows whose bit (8 x + y) is set in `skipRows` are left alone (settled voxels, see settledRows).
-template <class Row>
+template <class Kernels>
 inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
                          std::uint64_t skipRows, float* buf) {
     int lo[2], hi[2];
@@ -167,11 +134,13 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
     const Eigen::Vector3f r0 = s.g * d0.cast<float>();
     const Eigen::Vector3f gx = s.g.col(0) * float(voxel), gy = s.g.col(1) * float(voxel),
                           gz = s.g.col(2) * float(voxel);
-    const float amp = s.amplitude;
-    const float gzz = gz.squaredNorm();  // > 0: G is invertible
+    KernelRows rows;
+    rows.amp = s.amplitude;
+    const float gzz = rows.gzz = gz.squaredNorm();  // > 0: G is invertible
     const float gyy = gy.squaredNorm(), db2 = 2.0f * gy.dot(gz);
     int ylo[kLeafDim], yhi[kLeafDim];
     sliceRowRanges(r0, gx, gy, gz, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
+    int n = 0;
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const int slice = x - lo[0];
         if (ylo[slice] > yhi[slice]) continue;
@@ -182,9 +151,14 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
         for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
             if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
             if ((skipRows >> ((x << 3) + y)) & 1u) continue;
-            Row::add(buf + (x << 6) + (y << 3), c, b2, gzz, amp);
+            rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
+            rows.c[n] = c;
+            rows.b2[n] = b2;
+            ++n;
         }
     }
+    rows.count = n;
+    if (n > 0) Kernels::kernel(rows, buf);
 }
 
 /// Adds one constant splat (Wang's interior fill: amplitude inside the sphere of radius
@@ -193,48 +167,77 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
 /// Cheaper than the general ellipsoid (no matrix, no slice ranges: 6 % fewer instructions in a
 /// whole fluid_cube frame): constants are most of the splats of a frame with an interior. They
 /// are summed in pass 1, before any row is settled, so there is no skip mask.
-template <class Row>
+template <class Kernels>
 inline void addSphereWith(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel, float* buf) {
     int lo[2], hi[2];
     if (!clipToLeaf(box, origin, lo, hi)) return;
     const float cx = float(s.centre[0] / voxel - double(origin[0])), cy = float(s.centre[1] / voxel - double(origin[1])),
                 cz = float(s.centre[2] / voxel - double(origin[2]));
     const float radius = float(double(s.halfExtent[0]) / voxel), r2 = radius * radius;
+    SphereRows rows;
+    rows.cz = cz;
+    rows.amp = s.amplitude;
+    int n = 0;
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const float dx = float(x) - cx, dx2 = dx * dx;
         if (!(dx2 < r2)) continue;
         for (int y = lo[1]; y <= hi[1]; ++y) {
             const float dy = float(y) - cy, dxy2 = dx2 + dy * dy;
             if (!(dxy2 < r2)) continue;
-            Row::addSphere(buf + (x << 6) + (y << 3), cz, r2 - dxy2, s.amplitude);
+            rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
+            rows.dz2[n] = r2 - dxy2;
+            ++n;
         }
     }
+    rows.count = n;
+    if (n > 0) Kernels::sphere(rows, buf);
+}
+
+template <class Kernels>
+void addSplatUsing(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip, float* buf) {
+    if (s.constant) return addSphereWith<Kernels>(s, b, o, v, buf);
+    addSplatWith<Kernels>(s, b, o, v, skip, buf);
 }
 
 }  // namespace
 
 void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
                     float* buf) {
-    if (s.constant) return addSphereWith<RowScalar>(s, b, o, v, buf);
-    addSplatWith<RowScalar>(s, b, o, v, skip, buf);
+    addSplatUsing<ScalarKernels>(s, b, o, v, skip, buf);
 }
-#if defined(__SSE2__)
-namespace {
-void addSplatSse2(const Splat& s, const IndexBox& b, const openvdb::Coord& o, double v, std::uint64_t skip,
-                  float* buf) {
-    if (s.constant) return addSphereWith<RowSse2>(s, b, o, v, buf);
-    addSplatWith<RowSse2>(s, b, o, v, skip, buf);
-}
-}  // namespace
-#endif
 
-AddSplatFn selectAddSplat(bool simd) {
-    if (!simd) return addSplatScalar;
+AddSplatFn selectAddSplat(RowCode code) {
+    switch (usableRowCode(code)) {
+#if defined(ANISO_HAVE_AVX2_ROWS)
+    case RowCode::Avx2: return addSplatUsing<Avx2Kernels>;
+#endif
 #if defined(__SSE2__)
-    return addSplatSse2;
+    case RowCode::Sse2: return addSplatUsing<Sse2Kernels>;
+#endif
+    default: return addSplatScalar;
+    }
+}
+
+}  // namespace raster
+
+RowCode fastestRowCode() {
+#if defined(ANISO_HAVE_AVX2_ROWS)
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    if (avx2) return RowCode::Avx2;
+#endif
+#if defined(__SSE2__)
+    return RowCode::Sse2;
 #else
-    return addSplatScalar;
+    return RowCode::Scalar;
 #endif
 }
 
-}  // namespace aniso::raster
+RowCode usableRowCode(RowCode requested) {
+    const RowCode fastest = fastestRowCode();
+    if (requested == RowCode::Fastest) return fastest;
+    if (requested == RowCode::Avx2 && fastest != RowCode::Avx2) return fastest;
+    if (requested == RowCode::Sse2 && fastest == RowCode::Scalar) return fastest;
+    return requested;
+}
+
+}  // namespace aniso

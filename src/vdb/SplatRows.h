@@ -1,8 +1,10 @@
 // Splat rows, the inner loop of the rasteriser (vdb/RasteriseField.h): one splat added to one
-// 8^3-voxel leaf buffer, rows of 8 voxels along z at a time (scalar or SSE2: the same bits).
+// 8^3-voxel leaf buffer, rows of 8 voxels along z at a time (scalar, SSE2 or AVX2: the same bits;
+// the row arithmetic is in vdb/SplatRowKernels.h).
 #pragma once
 
 #include "vdb/LeafBins.h"
+#include "vdb/RowCode.h"
 
 #include <cstdint>
 
@@ -21,8 +23,8 @@ using AddSplatFn = void (*)(const Splat& s, const IndexBox& box, const openvdb::
 void addSplatScalar(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
                     std::uint64_t skipRows, float* buf);
 
-/// SSE2 where the target has it and `simd` is set, else addSplatScalar (the tests compare
-/// them: the same bits).
-AddSplatFn selectAddSplat(bool simd);
+/// The rows in the instruction set usableRowCode(code) (vdb/RowCode.h); every version gives the
+/// same bits (tested).
+AddSplatFn selectAddSplat(RowCode code);
 
 }  // namespace aniso::raster

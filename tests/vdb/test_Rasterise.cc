@@ -140,8 +140,9 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
                 std::size_t(b->tree().activeTileCount()), mb.triangles.size());
 }
 
-// The rasteriser's row code exists in scalar and SSE2 versions (SSE2 on x86-64; scalar by
-// RasteriseOptions::simdRows false): the same arithmetic, so the same bits, for kernels and constant splats.
+// The rasteriser's row code exists in scalar, SSE2 and AVX2 versions (SSE2 on x86-64, AVX2 where
+// the processor has it; RasteriseOptions::simdRows picks one): the same arithmetic, so the same
+// bits, for kernels and constant splats.
 TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     openvdb::initialize();
     const double r = 0.025;
@@ -152,9 +153,12 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     ASSERT_GT(splats.interior, 0u);
     ASSERT_GT(splats.nearSurface, 0u);
     std::vector<openvdb::FloatGrid::Ptr> grids;
-    for (const bool simd : {false, true}) {
+    std::vector<RowCode> codes = {RowCode::Scalar, RowCode::Fastest};
+    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
+        if (usableRowCode(c) == c) codes.push_back(c);
+    for (const RowCode code : codes) {
         RasteriseOptions o{s.voxelSize, s.maxVoxels};
-        o.simdRows = simd;
+        o.simdRows = code;
         grids.push_back(rasteriseField(splats, o));
     }
     for (std::size_t g = 1; g < grids.size(); ++g) {

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cstdio>
 #include <map>
 #include <random>
 #include <tuple>
@@ -125,27 +126,46 @@ TEST(LeafBins, SplatBoxHoldsTheVoxelCentresWithinTheExtent) {
     EXPECT_THROW(splatBox(s, 1.0 / voxel), UsageError);
 }
 
+/// The row codes this processor runs, scalar first (the reference), then SSE2 and AVX2 where built
+/// and supported (usableRowCode maps the others to one of these: compared twice, harmless).
+static std::vector<RowCode> rowCodes() {
+    std::vector<RowCode> codes = {RowCode::Scalar};
+    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
+        if (usableRowCode(c) == c) codes.push_back(c);
+    std::printf("[ rows ] %zu row codes; fastest %s\n", codes.size(),
+                fastestRowCode() == RowCode::Avx2 ? "AVX2" : fastestRowCode() == RowCode::Sse2 ? "SSE2" : "scalar");
+    return codes;
+}
+
 // Every voxel of every leaf the splat touches: amplitude P(|G (x - c)|) inside, exactly 0 outside;
-// SSE2 and scalar rows give the same bits; rows marked in the skip mask stay untouched.
+// the scalar, SSE2 and AVX2 rows give the same bits; rows marked in the skip mask stay untouched.
 TEST(SplatRows, KernelRowsMatchTheKernelVoxelByVoxel) {
     std::mt19937 rng(11);
     const double voxel = 0.02;
+    const std::vector<RowCode> codes = rowCodes();
     std::uniform_real_distribution<double> jitter(-0.5, 0.5);
-    for (int trial = 0; trial < 40; ++trial) {
+    for (int trial = 0; trial < 200; ++trial) {
         const Vec3d centre(1.3 + jitter(rng) * 0.3, -0.7 + jitter(rng) * 0.3, 0.05 + jitter(rng) * 0.3);
         const Splat s = randomKernelSplat(rng, centre, voxel);
         const IndexBox box = splatBox(s, 1.0 / voxel);
         const std::uint64_t skip = trial % 2 ? 0x00F0F0F00F0F0F00ull : 0;
         forEachLeafOf(box, [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
             const openvdb::Coord origin(int(lx * 8), int(ly * 8), int(lz * 8));
-            std::vector<float> scalar(512, 0.0f), simd(512, 0.0f);
+            std::vector<float> scalar(512, 0.0f);
             addSplatScalar(s, box, origin, voxel, skip, scalar.data());
-            selectAddSplat(true)(s, box, origin, voxel, skip, simd.data());
+            for (RowCode code : codes) {
+                // on a buffer already holding values (the sum of earlier splats)
+                std::vector<float> base(512), simd(512);
+                for (int k = 0; k < 512; ++k) base[k] = simd[k] = float(k % 7) * 0.03125f;
+                selectAddSplat(code)(s, box, origin, voxel, skip, simd.data());
+                addSplatScalar(s, box, origin, voxel, skip, base.data());
+                for (int k = 0; k < 512; ++k)
+                    ASSERT_EQ(simd[k], base[k]) << "code " << int(code) << " trial " << trial << " voxel " << k;
+            }
             for (int x = 0; x < 8; ++x)
                 for (int y = 0; y < 8; ++y)
                     for (int z = 0; z < 8; ++z) {
                         const int k = 64 * x + 8 * y + z;
-                        ASSERT_EQ(scalar[k], simd[k]) << "trial " << trial << " voxel " << k;
                         if ((skip >> (8 * x + y)) & 1u) {
                             ASSERT_EQ(scalar[k], 0.0f);
                             continue;
@@ -172,18 +192,19 @@ TEST(SplatRows, ConstantSplatFillsItsSphere) {
     s.g = Eigen::Matrix3f::Identity() / 0.045f;
     s.amplitude = 0.125f;
     const IndexBox box = splatBox(s, 1.0 / voxel);
+    const std::vector<RowCode> codes = rowCodes();
     std::size_t inside = 0;
     forEachLeafOf(box, [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
         const openvdb::Coord origin(int(lx * 8), int(ly * 8), int(lz * 8));
-        for (const bool simd : {false, true}) {
+        for (const RowCode code : codes) {
             std::vector<float> buf(512, 0.0f);
-            selectAddSplat(simd)(s, box, origin, voxel, 0, buf.data());
+            selectAddSplat(code)(s, box, origin, voxel, 0, buf.data());
             for (int k = 0; k < 512; ++k) {
                 const Vec3d p = Vec3d(origin[0] + (k >> 6), origin[1] + ((k >> 3) & 7), origin[2] + (k & 7)) * voxel;
                 const double d = (p - s.centre).norm() / 0.045;
                 if (std::abs(d - 1) < 1e-5) continue;
                 ASSERT_EQ(buf[k], d < 1 ? s.amplitude : 0.0f) << "distance " << d;
-                inside += simd && d < 1;
+                inside += code == RowCode::Scalar && d < 1;
             }
         }
     });
