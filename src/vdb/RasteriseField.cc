@@ -10,6 +10,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -33,6 +37,26 @@ std::string formatCount(double value) {
     char text[32];
     std::snprintf(text, sizeof text, "%.3g", value);
     return text;
+}
+
+/// Switches on the voxels of `leaf` whose value is above 0 (the mask a word of 64 voxels at a
+/// time: 4 compares an SSE2 instruction); false when none is.
+bool activatePositive(raster::LeafT& leaf) {
+    const float* v = leaf.buffer().data();
+    auto& mask = leaf.getValueMask();
+    std::uint64_t any = 0;
+    for (openvdb::Index w = 0; w < raster::LeafT::SIZE / 64; ++w, v += 64) {
+        std::uint64_t bits = 0;
+#if defined(__SSE2__)
+        for (int j = 0; j < 64; j += 4)
+            bits |= std::uint64_t(_mm_movemask_ps(_mm_cmpgt_ps(_mm_loadu_ps(v + j), _mm_setzero_ps()))) << j;
+#else
+        for (int j = 0; j < 64; ++j) bits |= std::uint64_t(v[j] > 0.0f) << j;
+#endif
+        mask.getWord<std::uint64_t>(w) = bits;
+        any |= bits;
+    }
+    return any != 0;
 }
 
 }  // namespace
@@ -146,8 +170,8 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             }
             if (std::none_of(buf, buf + LeafT::SIZE, [](float v) { return v > 0.0f; })) continue;
             auto* leaf = new LeafT(origin, 0.0f, false);
-            for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
-                if (buf[k] > 0.0f) leaf->setValueOn(k, buf[k]);
+            std::copy(buf, buf + LeafT::SIZE, leaf->buffer().data());  // values <= 0 are 0: the background
+            activatePositive(*leaf);
             leaves[L] = leaf;
         }
     });
@@ -177,10 +201,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             const auto [first, last] = splatsOf(L);
             for (const std::uint32_t* i = first; i != last; ++i)
                 if (!fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
-            bool any = false;
-            for (openvdb::Index k = 0; k < LeafT::SIZE; ++k)
-                if (buf[k] > 0.0f) leaf->setValueOn(k), any = true;
-            if (!any) {
+            if (!activatePositive(*leaf)) {
                 delete leaf;
                 leaves[L] = nullptr;
             }

@@ -148,13 +148,14 @@ inline void addSplatWith(const Splat& s, const IndexBox& box, const openvdb::Coo
         // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
         const Eigen::Vector3f r = rx + float(ylo[slice] - lo[1]) * gy;
         float c = r.squaredNorm(), dc = 2.0f * r.dot(gy) + gyy, b2 = 2.0f * r.dot(gz);
+        // Branch-free: every row is written at n, kept (n advances) when its line meets the
+        // ellipsoid and it is not skipped (at most 64 rows, so n < 64 at every write).
         for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
-            if (b2 * b2 <= 4.0f * gzz * (c - 1.0f)) continue;  // the row's line misses the ellipsoid
-            if ((skipRows >> ((x << 3) + y)) & 1u) continue;
             rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
             rows.c[n] = c;
             rows.b2[n] = b2;
-            ++n;
+            const bool meets = !(b2 * b2 <= 4.0f * gzz * (c - 1.0f));
+            n += int(meets) & int(~(skipRows >> ((x << 3) + y)) & 1u);
         }
     }
     rows.count = n;
@@ -181,12 +182,11 @@ inline void addSphereWith(const Splat& s, const IndexBox& box, const openvdb::Co
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const float dx = float(x) - cx, dx2 = dx * dx;
         if (!(dx2 < r2)) continue;
-        for (int y = lo[1]; y <= hi[1]; ++y) {
+        for (int y = lo[1]; y <= hi[1]; ++y) {  // branch-free, as in addSplatWith
             const float dy = float(y) - cy, dxy2 = dx2 + dy * dy;
-            if (!(dxy2 < r2)) continue;
             rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
             rows.dz2[n] = r2 - dxy2;
-            ++n;
+            n += int(dxy2 < r2);
         }
     }
     rows.count = n;
