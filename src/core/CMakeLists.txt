@@ -7,7 +7,8 @@ aniso_add_library(aniso_core core
   MemoryBudget.cc
   FileProblem.cc
   ParticleValidation.cc
-  Interruption.cc)
+  Interruption.cc
+  FreedMemory.cc)
 target_include_directories(aniso_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
   $<INSTALL_INTERFACE:${ANISO_INSTALL_INCLUDEDIR}>)

@@ -16,14 +16,29 @@
 
 namespace aniso {
 
+namespace {
+/// V_i: m_i / rho_i where the frame has both (positive, finite), else `fallback`.
+double particleVolume(const ParticleFrame& frame, std::size_t i, double fallback) {
+    const double m = frame.mass[i], rho = frame.density[i];
+    return std::isfinite(m) && std::isfinite(rho) && m > 0 && rho > 0 ? m / rho : fallback;
+}
+bool hasVolumes(const ParticleFrame& frame) {
+    return frame.mass.size() == frame.size() && frame.density.size() == frame.size();
+}
+}  // namespace
+
 std::vector<double> particleVolumes(const ParticleFrame& frame, const ResolvedSettings& s) {
     std::vector<double> v(frame.size(), s.particleVolume);
-    if (frame.mass.size() == frame.size() && frame.density.size() == frame.size()) {
-        for (std::size_t i = 0; i < v.size(); ++i) {
-            const double m = frame.mass[i], rho = frame.density[i];
-            if (std::isfinite(m) && std::isfinite(rho) && m > 0 && rho > 0) v[i] = m / rho;
-        }
-    }
+    if (hasVolumes(frame))
+        for (std::size_t i = 0; i < v.size(); ++i) v[i] = particleVolume(frame, i, s.particleVolume);
+    return v;
+}
+
+std::vector<double> sortedParticleVolumes(const ParticleFrame& frame, const ResolvedSettings& s,
+                                          const std::vector<std::uint32_t>& order) {
+    std::vector<double> v(order.size(), s.particleVolume);
+    if (hasVolumes(frame))
+        for (std::size_t q = 0; q < v.size(); ++q) v[q] = particleVolume(frame, order[q], s.particleVolume);
     return v;
 }
 
@@ -87,18 +102,18 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
     FieldSplats out;
     const std::size_t n = frame.size();
     if (n == 0) return out;
-    const std::vector<double> volumes = particleVolumes(frame, s);
 
     if (s.method == SurfaceMethod::Isotropic) {
         // No neighbourhood needed: W_iso(., h) at every particle, in cell order for locality.
         auto t = timer.scope("kernels");
         const KernelMatrix k = isotropicKernelMatrix(s.kernelRadius);
         const NeighbourGrid grid = splatGrid(frame, s.kernelRadius, 0.0, lattice);
+        const std::vector<double> volumes = sortedParticleVolumes(frame, s, grid.cellOrder());
         const auto& order = grid.cellOrder();
         out.splats.resize(n);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
             for (std::size_t q = r.begin(); q < r.end(); ++q)
-                out.splats[q] = kernelSplat(frame.position[order[q]], k, volumes[order[q]]);
+                out.splats[q] = kernelSplat(frame.position[order[q]], k, volumes[q]);
         });
         out.nearSurface = n;
         return out;
@@ -113,40 +128,43 @@ FieldSplats buildFieldSplats(const ParticleFrame& frame, const ResolvedSettings&
         grid = splatGrid(frame, statsCellSize(o), std::max(s.neighbourRadius, s.kernelRadius), lattice);
     }
     throwIfInterrupted(interrupt, "neighbours");
-    // 2. Statistics and eigen-analysis.
-    std::vector<NeighbourhoodStats> stats;
+    // 2-4. Statistics and eigen-analysis, classification (Wang only; Yu & Turk treat every
+    //    particle as near-surface) and kernel matrices, block by block (forEachStatsBlock): each
+    //    block's statistics become its splats (in cell order) at once, so no particle's
+    //    statistics (136 bytes) are kept. All three are timed as "statistics"; the stages
+    //    "classification" and "kernels" that follow hold only the counts.
+    const auto& order = grid.cellOrder();
+    out.splats.resize(n);
+    std::vector<std::uint8_t> near(n);  // per sorted place, counted below
     {
         auto t = timer.scope("statistics");
-        stats = computeNeighbourhoodStats(volumes, grid, o);
-    }
-    throwIfInterrupted(interrupt, "statistics");
-    // 3. Classification (Wang only; Yu & Turk treat every particle as near-surface).
-    std::vector<std::uint8_t> near(n, 1);
-    if (s.method == SurfaceMethod::Wang) {
-        auto t = timer.scope("classification");
-        near = classifyParticles(stats, s.eta, s.nEps);
-    }
-    // 4. Kernel matrices, in cell order.
-    {
-        auto t = timer.scope("kernels");
-        const auto& order = grid.cellOrder();
-        out.splats.resize(n);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t q = r.begin(); q < r.end(); ++q) {
+        const std::vector<double> volumes = sortedParticleVolumes(frame, s, order);
+        forEachStatsBlock(volumes, grid, o, [&](std::uint32_t begin, std::uint32_t end, const NeighbourhoodStats* stats) {
+            for (std::uint32_t q = begin; q < end; ++q) {
                 const std::uint32_t i = order[q];
-                const NeighbourhoodStats& st = stats[i];
+                const NeighbourhoodStats& st = stats[q - begin];
+                near[q] = s.method == SurfaceMethod::Wang ? std::uint8_t(isNearSurface(st, s.eta, s.nEps)) : 1;
                 if (s.method == SurfaceMethod::YuTurk) {
-                    out.splats[q] = kernelSplat(st.smoothedCentre, yuTurkKernel(st, s), volumes[i]);
-                } else if (near[i] || !s.wang.interiorFill) {
+                    out.splats[q] = kernelSplat(st.smoothedCentre, yuTurkKernel(st, s), volumes[q]);
+                } else if (near[q] || !s.wang.interiorFill) {
                     const KernelMatrix k = s.wang.primeMatrix ? wangKernel(st, s) : yuTurkKernel(st, s);
-                    out.splats[q] = kernelSplat(near[i] ? st.smoothedCentre : frame.position[i], k, volumes[i]);
+                    out.splats[q] = kernelSplat(near[q] ? st.smoothedCentre : frame.position[i], k, volumes[q]);
                 } else {
                     out.splats[q] = constantSplat(frame.position[i], s.kernelRadius,
                                                   st.colourValue / double(st.neighboursH));
                 }
             }
         });
+    }
+    throwIfInterrupted(interrupt, "statistics");
+    if (s.method == SurfaceMethod::Wang) {
+        auto t = timer.scope("classification");
         out.nearSurface = std::size_t(std::count(near.begin(), near.end(), std::uint8_t(1)));
+    } else {
+        out.nearSurface = n;
+    }
+    {
+        auto t = timer.scope("kernels");
         out.interior = n - out.nearSurface;
     }
     return out;

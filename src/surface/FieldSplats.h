@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace aniso {
@@ -36,6 +37,10 @@ struct FieldSplats {
 /// Per-particle volumes V_j: m_j / rho_j where the frame has both (positive, finite), else
 /// settings.particleVolume = (2r)^3.
 std::vector<double> particleVolumes(const ParticleFrame& frame, const ResolvedSettings& settings);
+/// The same volumes in the order `order` (a neighbour grid's cellOrder()): element q is V of
+/// particle order[q].
+std::vector<double> sortedParticleVolumes(const ParticleFrame& frame, const ResolvedSettings& settings,
+                                          const std::vector<std::uint32_t>& order);
 
 /// The lattice of the neighbour grid: cells of `cellSize` world units from `origin`.
 struct SplatLattice {

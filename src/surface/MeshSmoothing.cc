@@ -172,18 +172,18 @@ void numberVertices(const Buffer<std::uint32_t>& valence, bool byValence, Fans& 
     }
 }
 
-/// f.next and f.previous, each fan in the order of mesh.triangles: every part of the triangles
-/// (countCorners) fills from where the parts before it end at each vertex, in parallel;
+/// f.next (withNext) and f.previous, each fan in the order of mesh.triangles: every part of the
+/// triangles (countCorners) fills from where the parts before it end at each vertex, in parallel;
 /// `count` becomes those starts. fromMesh: mesh vertex -> index in the fans (empty: the same).
 void fillFans(const TriangleMesh& mesh, std::vector<std::vector<std::uint32_t>>& count,
-              const Buffer<std::uint32_t>& fromMesh, Fans& f) {
+              const Buffer<std::uint32_t>& fromMesh, Fans& f, bool withNext = true) {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), parts = count.size();
     const auto here = [&](std::uint32_t v) { return fromMesh.empty() ? v : fromMesh[v]; };
     forEach(nv, [&](std::size_t v) {
         std::uint32_t at = f.offsets[here(std::uint32_t(v))];
         for (auto& c : count) at += std::exchange(c[v], at);
     });
-    f.next.resize(f.offsets[nv]);
+    if (withNext) f.next.resize(f.offsets[nv]);
     f.previous.resize(f.offsets[nv]);
     tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
         std::uint32_t* at = count[part].data();
@@ -191,7 +191,7 @@ void fillFans(const TriangleMesh& mesh, std::vector<std::vector<std::uint32_t>>&
             const auto& tri = mesh.triangles[t];
             for (std::size_t corner = 0; corner < 3; ++corner) {
                 const std::uint32_t k = at[tri[corner]]++;
-                f.next[k] = here(tri[(corner + 1) % 3]);
+                if (withNext) f.next[k] = here(tri[(corner + 1) % 3]);
                 f.previous[k] = here(tri[(corner + 2) % 3]);
             }
         }
@@ -258,6 +258,19 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     fillFans(mesh, count, fromMesh, f);
     if (withFixed) markFixed(f);
     return f;
+}
+
+/// f.previous again, as buildFans made it: the smoothing's passes read the next corners only, so
+/// the previous ones (4 bytes per corner, 24 per vertex) are freed during them and refilled for
+/// the normals.
+void refillPrevious(const TriangleMesh& mesh, Fans& f) {
+    std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
+    Buffer<std::uint32_t> fromMesh;
+    if (!f.toMesh.empty()) {
+        fromMesh.resize(f.toMesh.size());
+        forEach(f.toMesh.size(), [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
+    }
+    fillFans(mesh, count, fromMesh, f, /*withNext=*/false);
 }
 
 /// body(run) for every run of the fans, tile by tile in parallel.
@@ -518,7 +531,8 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
         return;
     }
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
-    const Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
+    Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
+    Buffer<std::uint32_t>().swap(fans.previous);  // refilled for the normals (refillPrevious)
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
     Field work[3];  // the positions x in work[0] until the first pass of the low-pass reads them
     Field& x = work[0];
@@ -533,6 +547,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
         const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, preWork) : x;
         for (Field& w : preWork)
             if (&w != &delta) release(w);
+        refillPrevious(mesh, fans);
         std::vector<Vec3f> normals(nv);
         vertexNormals(
             fans,
@@ -541,6 +556,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
             },
             [&](std::size_t v, const Vec3f& n) { normals[v] = n; });
         for (Field& w : preWork) release(w);
+        Buffer<std::uint32_t>().swap(fans.previous);
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
     throwIfInterrupted(interrupt, "smooth mesh");
@@ -560,6 +576,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
     for (Field& w : work)
         if (&w != &y) release(w);
     L = Umbrella{&fans, {}, {}, {}};
+    refillPrevious(mesh, fans);
     mesh.normals.resize(nv);
     vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec4f(y[u] - y[v]); },
                   [&](std::size_t v, const Vec3f& n) { mesh.normals[toMesh[v]] = n; });

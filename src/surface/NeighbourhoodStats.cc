@@ -47,22 +47,16 @@ struct WorkItem {
 
 }  // namespace
 
-std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<double>& volumes,
-                                                          const NeighbourGrid& grid,
-                                                          const StatsOptions& o) {
-    const std::size_t n = grid.size();
-    std::vector<NeighbourhoodStats> out(n);
-    if (n == 0) return out;
+void forEachStatsBlock(const std::vector<double>& sortedVolumes, const NeighbourGrid& grid, const StatsOptions& o,
+                       const StatsBlockVisitor& visit) {
+    if (grid.size() == 0) return;
     const SumRadii radii(o.neighbourRadius, o.kernelRadius);
     const double h = o.kernelRadius;
     const double wIsoH = 8.0 / (kPi * h * h * h);
     const CellStencil stencil(grid.cellSize(), radii.R);
     const SumsCode code = usableSumsCode(o.sumsCode);
-    const auto& order = grid.cellOrder();
     const auto& pos = grid.sortedPositions();
 
-    std::vector<double> sortedVolumes(n);
-    for (std::size_t s = 0; s < n; ++s) sortedVolumes[s] = volumes[order[s]];
     std::vector<WorkItem> items;
     for (std::size_t c = 0; c < grid.occupiedCells(); ++c) {
         const NeighbourGrid::Cell cell = grid.cell(c);
@@ -72,16 +66,20 @@ std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<doub
 
     // Parallel over work items; a thread gathers the candidates of an item's cell once, then sums
     // them for each particle of the item.
-    tbb::enumerable_thread_specific<CellCandidates> candidates;
+    struct Local {
+        CellCandidates candidates;
+        NeighbourhoodStats block[kChunk];
+    };
+    tbb::enumerable_thread_specific<Local> locals;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
-        CellCandidates& cand = candidates.local();
+        Local& local = locals.local();
         for (std::size_t it = r.begin(); it < r.end(); ++it) {
             const WorkItem& item = items[it];
-            cand.gather(grid, stencil, item.cell, sortedVolumes, radii);
+            local.candidates.gather(grid, stencil, item.cell, sortedVolumes, radii);
             for (std::uint32_t self = item.begin; self < item.end; ++self) {
                 const Vec3d& xi = pos[self];
-                const NeighbourSums sum = cand.sum(xi, radii, code);
-                NeighbourhoodStats& st = out[order[self]];
+                const NeighbourSums sum = local.candidates.sum(xi, radii, code);
+                NeighbourhoodStats& st = local.block[self - item.begin];
                 st.neighboursL = sum.inL - 1;  // minus i itself
                 st.neighboursH = sum.inH - 1;
                 st.colourValue = wIsoH * sum.colour;
@@ -92,7 +90,21 @@ std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<doub
                 cov = 0.5 * (cov + cov.transpose());
                 symmetricEigen(cov, o.eigenSolver, st.eigenvalues, st.eigenvectors);
             }
+            visit(item.begin, item.end, local.block);
         }
+    });
+}
+
+std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<double>& volumes,
+                                                          const NeighbourGrid& grid,
+                                                          const StatsOptions& o) {
+    const std::size_t n = grid.size();
+    std::vector<NeighbourhoodStats> out(n);
+    const auto& order = grid.cellOrder();
+    std::vector<double> sortedVolumes(n);
+    for (std::size_t s = 0; s < n; ++s) sortedVolumes[s] = volumes[order[s]];
+    forEachStatsBlock(sortedVolumes, grid, o, [&](std::uint32_t begin, std::uint32_t end, const NeighbourhoodStats* st) {
+        for (std::uint32_t s = begin; s < end; ++s) out[order[s]] = st[s - begin];
     });
     return out;
 }

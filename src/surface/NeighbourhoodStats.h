@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace aniso {
@@ -52,9 +53,22 @@ double statsCellSize(const StatsOptions& options);
 
 /// Computes stage 1 for every particle of `grid` (parallel), in the particles' order: a grid built
 /// with any cell size of at least max(l, h) / 64 (statsCellSize() is fastest). `volumes` are V_j
-/// in world units^3 (one per particle).
+/// in world units^3 (one per particle). 136 bytes per particle: callers that need only what
+/// follows from the statistics use forEachStatsBlock, which keeps none of them.
 std::vector<NeighbourhoodStats> computeNeighbourhoodStats(const std::vector<double>& volumes,
                                                           const NeighbourGrid& grid,
                                                           const StatsOptions& options);
+
+/// The statistics of one block: particles grid.cellOrder()[begin .. end) (at most 64, of one
+/// cell), stats[k] for the particle in sorted place begin + k. Valid during the call only.
+using StatsBlockVisitor =
+    std::function<void(std::uint32_t begin, std::uint32_t end, const NeighbourhoodStats* stats)>;
+
+/// The same statistics as computeNeighbourhoodStats (the same bits), handed to `visit` block by
+/// block, from several threads at once and in no fixed order, and not kept: the memory is what
+/// `visit` keeps (8 KiB of statistics per thread here). `sortedVolumes[s]` is V_j of particle
+/// grid.cellOrder()[s], world units^3.
+void forEachStatsBlock(const std::vector<double>& sortedVolumes, const NeighbourGrid& grid,
+                       const StatsOptions& options, const StatsBlockVisitor& visit);
 
 }  // namespace aniso

@@ -1,6 +1,7 @@
 #include "vdb/SurfacePipeline.h"
 
 #include "core/Errors.h"
+#include "core/FreedMemory.h"
 
 #include "surface/EdgeSharpening.h"
 #include "surface/FieldSplats.h"
@@ -37,6 +38,7 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& 
         result.mesh = meshIsoSurfaceInIndexSpace(*field, isoValue, s.adaptivity, origin);
     }
     if (!s.buildLevelSet) field.reset();
+    returnFreedMemory();  // the mesher's freed pages (and the field's): not on top of the smoothing's
     throwIfInterrupted(interrupt, "mesh");
     smoothMesh(result.mesh, s.meshSmoothing, timer, interrupt);  // and the normals
     sharpenEdges(result.mesh, s.edgeSharpening, timer);

@@ -9,6 +9,7 @@
 #include "../common/InterruptHandler.h"
 
 #include "core/Errors.h"
+#include "core/FreedMemory.h"
 #include "vdb/VdbPointsReader.h"
 
 #include <tbb/global_control.h>
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
     using namespace aniso;
     tool::releaseLoaderPages();  // ~25 MiB of libopenvdb's symbol tables, read once by the loader
     tool::installInterruptHandlers();
+    setReturnFreedMemory(true);  // the heap's free pages back to the system between stages (core/FreedMemory.h)
     tool::Options options;  // options.progressFormat is set once the command line is parsed
     const ProgressFormat& format = options.progressFormat;
     try {
