@@ -8,6 +8,7 @@
 #include "surface/Classification.h"
 #include "surface/FieldSplats.h"
 #include "surface/NeighbourhoodStats.h"
+#include "support/SplatSettings.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -37,17 +38,6 @@ ParticleFrame ballFrame(double r) {
         f.mass.push_back(float(1000.0 * 8 * r * r * r));
     }
     return f;
-}
-
-ResolvedSettings settingsFor(SurfaceMethod m, double r) {
-    ResolvedSettings s;
-    s.method = m;
-    s.particleRadius = r;
-    s.particleVolume = 8 * r * r * r;
-    s.voxelSize = 0.5 * r;
-    s.kernelRadius = 4 * r;
-    s.neighbourRadius = 8 * r;
-    return s;
 }
 
 /// The splats stage by stage: every particle's statistics, then the classification, then the
@@ -98,7 +88,7 @@ bool sameBits(const Splat& a, const Splat& b) {
 TEST(BlockSplats, EveryParticleVisitedOnceWithItsStatistics) {
     const double r = 0.01;
     const ParticleFrame f = ballFrame(r);
-    const ResolvedSettings s = settingsFor(SurfaceMethod::Wang, r);
+    const ResolvedSettings s = shapes::splatSettings(SurfaceMethod::Wang, r);
     StatsOptions o;
     o.neighbourRadius = s.neighbourRadius;
     o.kernelRadius = s.kernelRadius;
@@ -137,7 +127,7 @@ TEST(BlockSplats, SplatsEqualTheStageByStagePathBitForBit) {
                                 {"wang: no fill, G", SurfaceMethod::Wang, {false, false, false, false}},
                                 {"wang: no fill, G'", SurfaceMethod::Wang, {true, false, false, false}}};
     for (const Variant& v : variants) {
-        ResolvedSettings s = settingsFor(v.method, r);
+        ResolvedSettings s = shapes::splatSettings(v.method, r);
         s.wang = v.parts;
         const std::vector<Splat> expected = stagewiseSplats(f, s);
         for (int threads : {1, 2}) {

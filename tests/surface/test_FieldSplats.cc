@@ -1,22 +1,14 @@
 // The splats of every method: counts, volumes, and the field's integral.
 #include "surface/FieldSplats.h"
 #include "support/Lattice.h"
+#include "support/SplatSettings.h"
 
 #include <gtest/gtest.h>
 
 using namespace aniso;
 
 namespace {
-ResolvedSettings defaults(SurfaceMethod m, double r) {
-    ResolvedSettings s;
-    s.method = m;
-    s.particleRadius = r;
-    s.particleVolume = 8 * r * r * r;
-    s.voxelSize = 0.5 * r;
-    s.kernelRadius = 4 * r;
-    s.neighbourRadius = 8 * r;
-    return s;
-}
+ResolvedSettings defaults(SurfaceMethod m, double r) { return shapes::splatSettings(m, r); }
 }  // namespace
 
 // A single particle: isotropic fallback, a droplet whose field peaks above the iso value.
