@@ -4,6 +4,7 @@ aniso_add_library(aniso_core core
   CellStencil.cc
   StageTimer.cc
   ResourceUsage.cc
+  ResidentPeak.cc
   MemoryBudget.cc
   FileProblem.cc
   ParticleValidation.cc

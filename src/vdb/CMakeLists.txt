@@ -11,6 +11,7 @@ aniso_add_library(aniso_vdb vdb
   ZhuBridson.cc
   SurfacePipeline.cc
   TiledSurface.cc
+  TileChoice.cc
   ReconstructSurface.cc
   TilePartial.cc
   MergeTiles.cc

@@ -46,10 +46,14 @@ struct Tile {
     }
     /// Whether world position x lies within `halo` world units of the box (voxel i centred at i voxel).
     bool near(const Vec3d& x, double voxel, double halo) const {
-        for (int a = 0; a < 3; ++a) {
-            if (lo[a] > -kOpen && x[a] < (double(lo[a]) - 0.5) * voxel - halo) return false;
-            if (hi[a] < kOpen && x[a] > (double(hi[a]) - 0.5) * voxel + halo) return false;
-        }
+        for (int a = 0; a < 3; ++a)
+            if (!nearOnAxis(a, x[a], voxel, halo)) return false;
+        return true;
+    }
+    /// Whether coordinate x along axis a lies within `halo` world units of the box's extent on it.
+    bool nearOnAxis(int a, double x, double voxel, double halo) const {
+        if (lo[a] > -kOpen && x < (double(lo[a]) - 0.5) * voxel - halo) return false;
+        if (hi[a] < kOpen && x > (double(hi[a]) - 0.5) * voxel + halo) return false;
         return true;
     }
 };
@@ -72,6 +76,9 @@ std::int64_t voxelOf(double x, double voxel);
 /// The tiles of `frame` (x fastest): the leaves its particles' voxels span, cut into counts.n[a]
 /// runs of whole leaves along each axis, the outermost sides open.
 std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const TileCounts& counts);
+
+/// Bytes of the frame's arrays (they stay resident while the tiles run).
+double frameBytes(const ParticleFrame& frame);
 
 /// Copies the leaves of `src` whose origin lies in `box` (a box of whole leaves) into `dst`, and,
 /// with `tiles`, its tiles clipped to `box` (those holding the background inactive excepted).

@@ -3,6 +3,7 @@
 #include "vdb/TileStages.h"
 
 #include "core/Errors.h"
+#include "core/ResidentPeak.h"
 #include "core/ResourceUsage.h"
 #include "surface/FieldSplats.h"
 #include "surface/EdgeSharpening.h"
@@ -12,6 +13,7 @@
 #include "vdb/MeshLevelSet.h"
 #include "vdb/RasteriseField.h"
 #include "vdb/SurfaceGrids.h"
+#include "vdb/TileChoice.h"
 #include "vdb/VelocityField.h"
 
 #include <openvdb/tools/Prune.h>
@@ -151,7 +153,6 @@ double stretchBound(const ResolvedSettings& s) {
     return std::max({t, s.kn, 1.0});
 }
 
-/// Bytes of the frame's arrays (they stay resident while the tiles run).
 double frameBytes(const ParticleFrame& f) {
     return double(f.position.size()) * sizeof(Vec3d) + double(f.velocity.size()) * sizeof(Vec3f) +
            double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
@@ -320,10 +321,12 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     for (std::size_t i = 0; i < tiles.size(); ++i) {
         throwIfInterrupted(interrupt, "tile");
         const auto start = Clock::now();
+        ResidentPeak peak;
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
         fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         if (rep[i].estimatedBytes > result.estimatedBytes) {
             result.estimatedBytes = rep[i].estimatedBytes;
             result.size.particles = rep[i].fieldParticles;
@@ -342,8 +345,10 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     for (std::size_t i = 0; i < tiles.size(); ++i) {
         throwIfInterrupted(interrupt, "tile");
         const auto start = Clock::now();
+        ResidentPeak peak;
         meshOfTile(density, s, tiles[i], int(i), origin, halo, timer, merged, result.grids->surface);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+        rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
     }
     if (s.buildLevelSet) {
         auto scope = timer.scope("level set");
@@ -364,8 +369,10 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         for (std::size_t i = 0; i < tiles.size(); ++i) {
             throwIfInterrupted(interrupt, "tile");
             const auto start = Clock::now();
+            ResidentPeak peak;
             velocityOfTile(frame, s, tiles[i], int(i), halo, merged, result.grids->surface.get(), timer, result, rep[i]);
             rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
+            rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         }
     }
     if (reports) *reports = std::move(rep);
@@ -376,21 +383,26 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
                                              const InterruptQuery* interrupt) {
     reports.clear();
-    try {
-        return reconstructSurface(frame, s, timer, interrupt);
-    } catch (const MemoryLimitError&) {
-        // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
-        const bool tileable = s.method != SurfaceMethod::ZhuBridson &&
-                              s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume;
-        if (!tileable || maxTilesPerAxis < 2) throw;
-        for (int k = 2;; ++k) {
-            try {
-                TileCounts counts;
-                counts.n = {k, k, k};
-                return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt);
-            } catch (const MemoryLimitError&) {
-                if (k >= maxTilesPerAxis) throw;
-            }
+    // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
+    const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
+                          maxTilesPerAxis >= 2;
+    // Before stage 1: a frame too big whole goes to tiles without running its statistics whole.
+    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis).perAxis : 1;
+    if (k == 1) {
+        try {
+            return reconstructSurface(frame, s, timer, interrupt);
+        } catch (const MemoryLimitError&) {  // a later guard (the rasteriser's counts, the voxel cap)
+            if (!tileable) throw;
+            k = 2;
+        }
+    }
+    for (;; ++k) {
+        try {
+            TileCounts counts;
+            counts.n = {k, k, k};
+            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt);
+        } catch (const MemoryLimitError&) {
+            if (k >= maxTilesPerAxis) throw;
         }
     }
 }

@@ -66,6 +66,7 @@ struct TileReport {
     double estimatedBytes = 0;                  ///< memory model of stage A (surface/SurfaceMemory.h)
     double seconds = 0;                         ///< wall clock, stages A-C
     double rssMiB = 0;                          ///< resident set after stage A of the tile
+    double peakMiB = 0;                         ///< the largest resident set during stages A-C of the tile (core/ResidentPeak.h)
 };
 
 /// reconstructSurface(frame, settings, timer) computed tile by tile (see the file comment):
@@ -79,12 +80,13 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
                                       std::vector<TileReport>* reports = nullptr,
                                       const InterruptQuery* interrupt = nullptr);
 
-/// The frame whole (reconstructSurface) or, when the memory guard refuses it
-/// (MemoryLimitError: the estimate exceeds settings.memoryLimitBytes), tile by tile: k x k x k
-/// tiles for k = 2 .. maxTilesPerAxis, the first whose every tile fits (its estimate plus the
-/// frame's particles and the merged colour field, which stay resident). `reports` is left empty
-/// for a frame done whole. Rethrows the last MemoryLimitError when no tiling fits, and for
-/// zhu-bridson (not tiled).
+/// The frame whole (reconstructSurface) or tile by tile, k x k x k tiles for k = 2 ..
+/// maxTilesPerAxis: the first k that the estimate before stage 1 (vdb/TileChoice.h) finds within
+/// settings.memoryLimitBytes, so a frame too big whole never runs its statistics whole; then, when
+/// a stage's guard still refuses (MemoryLimitError: its later counts exceed the limit, with the
+/// frame's particles and the merged colour field resident), the next k. `reports` is left empty
+/// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
+/// tiled) the whole frame's.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
                                              int maxTilesPerAxis = 8, const InterruptQuery* interrupt = nullptr);

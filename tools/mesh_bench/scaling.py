@@ -160,7 +160,7 @@ def tiles_table(a):
                     filecmp.cmp(out["whole"] + ".obj", out[c] + ".obj", shallow=False)) for c in configs}
     print(f"{scene} of {n:,} particles, `--vdb --obj`, {a.runs} run(s) alternated\n")
     print("| run | tiles | seconds (median) | / whole | peak MiB | .vdb == whole | .obj == whole | "
-          "sum of tiles' field particles / frame | largest tile: field particles, seconds, RSS MiB |")
+          "sum of tiles' field particles / frame | largest tile: field particles, seconds, RSS MiB; the tiles' largest peak MiB |")
     print("|---|---|---|---|---|---|---|---|---|")
     for c in configs:
         ratio = statistics.median(t / w for t, w in zip(times[c], times["whole"]))
@@ -169,7 +169,8 @@ def tiles_table(a):
         print(f"| {c} | {len(tiles) or 1} | {statistics.median(times[c]):.2f} | {ratio:.2f} | "
               f"{statistics.median(peaks[c]):.0f} | {same[c][0]} | {same[c][1]} | "
               f"{sum(x['field_particles'] for x in tiles) / n if tiles else 1:.2f} | "
-              + (f"{big['field_particles']:,}, {big['seconds']:.1f}, {big['rss_mib']:.0f} |" if big else "- |"))
+              + (f"{big['field_particles']:,}, {big['seconds']:.1f}, {big['rss_mib']:.0f}; "
+                 f"{max(x.get('peak_mib', 0) for x in tiles):.0f} |" if big else "- |"))
     for c in configs:
         print(f"\n{c} stage seconds: {json.dumps({k: round(v, 2) for k, v in stats[c]['stage_seconds'].items()})}")
 

@@ -1,0 +1,105 @@
+#include "vdb/TileChoice.h"
+
+#include "core/MemoryBudget.h"
+#include "vdb/TileStages.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace aniso {
+
+namespace {
+
+using namespace tiles;
+
+/// The leaves a box of half width `halfVoxels` around index-space point c touches, as the
+/// rasteriser counts a splat's (vdb/LeafBins.cc: splatBox, leavesOf).
+double leavesOfCube(const Vec3d& c, double halfVoxels) {
+    double count = 1;
+    for (int a = 0; a < 3; ++a) {
+        const std::int64_t lo = std::int64_t(std::ceil(c[a] - halfVoxels)), hi = std::int64_t(std::floor(c[a] + halfVoxels));
+        count *= double((hi >> 3) - (lo >> 3) + 1);
+    }
+    return count;
+}
+
+struct Counts {
+    std::vector<std::size_t> particles;
+    std::vector<double> visits;  // whole numbers: sums exact to 2^53, the same in any order
+    explicit Counts(std::size_t n = 0) : particles(n, 0), visits(n, 0.0) {}
+};
+
+}  // namespace
+
+std::vector<SurfaceSize> tileSizesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s,
+                                                   const TileCounts& counts) {
+    const std::vector<Tile> tiles = counts.total() == 1 ? std::vector<Tile>{wholeSpace()}
+                                                        : makeTiles(frame, s.voxelSize, counts);
+    const double halo = tileHalo(s).fieldWorld, invVoxel = 1.0 / s.voxelSize, half = double(float(s.kernelRadius)) * invVoxel;  // as the splat's float half extent
+    const int stride[3] = {1, counts.n[0], counts.n[0] * counts.n[1]};
+    const std::size_t n = frame.size();
+    const Counts sums = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 1 << 14), Counts(tiles.size()),
+        [&](const tbb::blocked_range<std::size_t>& r, Counts c) {
+            for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                const Vec3d& p = frame.position[i];
+                int first[3], last[3];
+                for (int a = 0; a < 3; ++a) {  // the run of tiles along axis a near p
+                    first[a] = counts.n[a], last[a] = -1;
+                    for (int k = 0; k < counts.n[a]; ++k)
+                        if (tiles[std::size_t(k * stride[a])].nearOnAxis(a, p[a], s.voxelSize, halo))
+                            first[a] = std::min(first[a], k), last[a] = k;
+                }
+                const double leaves = leavesOfCube(p * invVoxel, half);
+                for (int z = first[2]; z <= last[2]; ++z)
+                    for (int y = first[1]; y <= last[1]; ++y)
+                        for (int x = first[0]; x <= last[0]; ++x) {
+                            const std::size_t t = std::size_t(x * stride[0] + y * stride[1] + z * stride[2]);
+                            ++c.particles[t];
+                            c.visits[t] += leaves;
+                        }
+            }
+            return c;
+        },
+        [](Counts a, const Counts& b) {
+            for (std::size_t t = 0; t < a.particles.size(); ++t) a.particles[t] += b.particles[t], a.visits[t] += b.visits[t];
+            return a;
+        });
+    std::vector<SurfaceSize> sizes(tiles.size());
+    for (std::size_t t = 0; t < tiles.size(); ++t) {
+        sizes[t].particles = sums.particles[t];
+        sizes[t].leafVisits = sums.visits[t];
+        sizes[t].levelSet = s.buildLevelSet;
+    }
+    return sizes;
+}
+
+TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s, int maxTilesPerAxis) {
+    TileChoice choice;
+    if (frame.empty()) return choice;
+    SurfaceSize largest;
+    for (int k = 1; k <= std::max(1, maxTilesPerAxis); ++k) {
+        TileCounts counts;
+        counts.n = {k, k, k};
+        const std::vector<SurfaceSize> sizes = tileSizesBeforeStatistics(frame, s, counts);
+        choice.perAxis = k;
+        choice.estimatedBytes = 0;
+        for (const SurfaceSize& size : sizes) {
+            const double need = estimateSurfaceBytes(size) + (k > 1 ? frameBytes(frame) : 0.0);
+            if (need > choice.estimatedBytes) choice.estimatedBytes = need, largest = size;
+        }
+        if (!(choice.estimatedBytes > s.memoryLimitBytes)) return choice;
+    }
+    char detail[200];
+    std::snprintf(detail, sizeof detail, "the largest of %d^3 tiles: %zu particles, %.3g leaf visits, and the frame's arrays",
+                  choice.perAxis, largest.particles, largest.leafVisits);
+    requireMemory(choice.estimatedBytes, s.memoryLimitBytes, "the frame", detail);
+    return choice;
+}
+
+}  // namespace aniso
