@@ -29,3 +29,6 @@ target_include_directories(test_tiled_surface PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 # The library's entry points (vdb/ReconstructSurface.h, job/MeshFrame.h): no OpenVDB tools here.
 aniso_add_test(test_reconstruct SOURCES test_ReconstructSurface.cc LIBS aniso_job)
 target_include_directories(test_reconstruct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# The tiling chosen before stage 1 under a memory limit (vdb/TileChoice.h).
+aniso_add_test(test_tile_choice SOURCES test_TileChoice.cc LIBS aniso_vdb)
+target_include_directories(test_tile_choice PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
