@@ -28,6 +28,7 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
           ${name})
       set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600 LABELS cli)
     endforeach()
+    set_tests_properties(cli_tiles-peak PROPERTIES TIMEOUT 1800)  # a 1e6-particle frame, twice
     # Farm tiles: --tile I/N tasks, then --merge == the untiled frame (tile_farm_test.py).
     foreach(name IN ITEMS merge-equals-untiled merge-refusals)
       add_test(NAME tile_farm_${name}
