@@ -17,7 +17,7 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
     set(cli_tests
       help help-golden version usage-errors missing-input unwritable-output mesh-lattice
       frame-pattern multistep-file skip-existing stats-json stats-on-failure empty-frame
-      missing-radius interrupt deterministic progress-format tiles)
+      missing-radius interrupt deterministic progress-format tiles tiles-peak)
     foreach(name IN LISTS cli_tests)
       add_test(NAME cli_${name}
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
@@ -28,6 +28,7 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
           ${name})
       set_tests_properties(cli_${name} PROPERTIES TIMEOUT 600 LABELS cli)
     endforeach()
+    set_tests_properties(cli_tiles-peak PROPERTIES TIMEOUT 1800)  # a 1e6-particle frame, twice
     # Farm tiles: --tile I/N tasks, then --merge == the untiled frame (tile_farm_test.py).
     foreach(name IN ITEMS merge-equals-untiled merge-refusals)
       add_test(NAME tile_farm_${name}
