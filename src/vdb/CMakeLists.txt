@@ -8,6 +8,7 @@ aniso_add_library(aniso_vdb vdb
   MeshField.cc
   LeafBuckets.cc
   MeshLevelSet.cc
+  ShellBlocks.cc
   ZhuBridson.cc
   SurfacePipeline.cc
   TiledSurface.cc

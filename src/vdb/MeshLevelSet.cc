@@ -1,11 +1,10 @@
 #include "vdb/MeshLevelSet.h"
 
 #include "vdb/LeafBuckets.h"
+#include "vdb/ShellBlocks.h"
 
-#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
-#include <openvdb/tree/LeafManager.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -24,10 +23,7 @@ namespace {
 
 using openvdb::Coord;
 using openvdb::Vec3d;
-using CpTree = openvdb::Vec3STree;  // closest point on the mesh, local index coordinates
-using CpLeaf = CpTree::LeafNodeType;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
-using MaskLeaf = openvdb::MaskTree::LeafNodeType;
 constexpr double kSeedRadius = 1.0;  // voxels: seeds take their closest point from the triangles
 
 /// Triangle abc prepared for many closest-point queries (Ericson, "Real-Time Collision
@@ -132,39 +128,6 @@ struct SideSign {
     bool inside(float v) const { return levelSet ? v < iso : v > iso; }
 };
 
-/// The nearest of the closest points held by the 26 neighbours of voxel l (local coordinates
-/// in the middle leaf of `around`, 3 x 3 x 3 leaves, null where none) to p, if nearer than
-/// sqrt(bound). Returns false when none is.
-bool nearestOfNeighbours(const CpLeaf* const around[27], const Coord& l, const Vec3d& p, double bound,
-                         openvdb::Vec3s& nearest) {
-    const bool interior = l.x() > 0 && l.x() < 7 && l.y() > 0 && l.y() < 7 && l.z() > 0 && l.z() < 7;
-    const CpLeaf* middle = around[13];
-    const int centre = int(CpLeaf::coordToOffset(l));
-    double best = bound;
-    bool found = false;
-    for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dz = -1; dz <= 1; ++dz) {
-                const CpLeaf* leaf = middle;
-                int o = centre + 64 * dx + 8 * dy + dz;
-                if (!interior) {
-                    const int x = l.x() + dx, y = l.y() + dy, z = l.z() + dz;
-                    leaf = around[((x + 8) >> 3) * 9 + ((y + 8) >> 3) * 3 + ((z + 8) >> 3)];
-                    if (!leaf) continue;
-                    o = ((x & 7) << 6) | ((y & 7) << 3) | (z & 7);
-                }
-                if (!leaf->isValueOn(openvdb::Index(o))) continue;  // (the voxel itself is off)
-                const openvdb::Vec3s& q = leaf->getValue(openvdb::Index(o));
-                const double d2 = (p - Vec3d(q)).lengthSqr();
-                if (d2 < best) {
-                    best = d2;
-                    nearest = q;
-                    found = true;
-                }
-            }
-    return found;
-}
-
 }  // namespace
 
 openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Coord& origin, const openvdb::FloatGrid& side,
@@ -186,24 +149,26 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     //    each leaf from the triangles whose range meets it, with the signed distance (voxels).
     const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return seeding.voxelRange(t); });
     const std::size_t leafCount = buckets.leafCount();
-    std::vector<std::unique_ptr<CpLeaf>> cpLeaves(leafCount);
-    std::vector<std::unique_ptr<FloatLeaf>> seedLeaves(leafCount);
+    std::vector<std::unique_ptr<SeedLeaf>> seeds(leafCount);
     struct Nearest {  // the closest point found so far, valid where `reached` is on
         PreparedTriangle::Query query;
-        std::uint32_t triangle;
+        std::uint32_t triangle;  ///< its position in the leaf's bucket
     };
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
         throwIfInterrupted(interrupt, "level set");  // the leaves are owned: nothing leaks
         auto sideAcc = side.getConstAccessor();
         std::vector<Nearest> best(FloatLeaf::SIZE);
+        std::vector<PreparedTriangle> prepared;
         for (std::size_t g = r.begin(); g != r.end(); ++g) {
             const Coord leafOrigin = buckets.leafOrigins[g];
             const openvdb::CoordBBox leafBox(leafOrigin, leafOrigin.offsetBy(FloatLeaf::DIM - 1));
             FloatLeaf::NodeMaskType reached;
+            prepared.clear();
             for (std::size_t i = buckets.start[g]; i < buckets.start[g + 1]; ++i) {
                 const std::uint32_t t = buckets.items[i];
                 const auto& tri = mesh.triangles[t];
-                const PreparedTriangle prepared(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
+                prepared.emplace_back(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
+                const PreparedTriangle& triangle = prepared.back();
                 openvdb::CoordBBox box = seeding.voxelRange(t);
                 box.intersect(leafBox);
                 for (int x = box.min().x(); x <= box.max().x(); ++x)
@@ -213,120 +178,80 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                             const openvdb::Index offset = FloatLeaf::coordToOffset(ijk);
                             const double bound = reached.isOn(offset) ? best[offset].query.distanceSquared
                                                                       : kSeedRadius * kSeedRadius;
-                            const PreparedTriangle::Query q = prepared.query(seeding.local(ijk), bound);
+                            const PreparedTriangle::Query q = triangle.query(seeding.local(ijk), bound);
                             if (q.distanceSquared < bound) {
-                                best[offset] = {q, t};
+                                best[offset] = {q, std::uint32_t(prepared.size() - 1)};
                                 reached.setOn(offset);
                             }
                         }
             }
-            auto cpLeaf = std::make_unique<CpLeaf>(leafOrigin, openvdb::Vec3s(0.0f), false);
-            auto seedLeaf = std::make_unique<FloatLeaf>(leafOrigin, 0.0f, false);
+            auto seedLeaf = std::make_unique<SeedLeaf>();
+            seedLeaf->origin = leafOrigin;
+            seedLeaf->on = reached;
             for (auto it = reached.beginOn(); it; ++it) {
                 const openvdb::Index offset = it.pos();
                 const PreparedTriangle::Query& q = best[offset].query;
-                const auto& tri = mesh.triangles[best[offset].triangle];
-                const PreparedTriangle prepared(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
-                const Coord ijk = cpLeaf->offsetToGlobalCoord(offset);
+                const std::uint32_t k = best[offset].triangle;
+                const auto& tri = mesh.triangles[buckets.items[buckets.start[g] + k]];
+                const PreparedTriangle& triangle = prepared[k];
+                const Coord ijk = leafOrigin + FloatLeaf::offsetToLocalCoord(offset);
                 const Vec3d p = seeding.local(ijk);
-                const Vec3d closest = prepared.point(q);
+                const Vec3d closest = triangle.point(q);
                 const Vec3d towards = p - closest;
                 // Sign: the face normal in the interior (exact); on an edge or a corner the vertex
                 // normals at the closest point, unless nearly tangent there; else the side field.
                 double s = 0;
                 if (q.interior) {
-                    s = towards.dot(prepared.unitNormal());
+                    s = towards.dot(triangle.unitNormal());
                 } else if (haveNormals) {
                     Vec3d n(0.0);
                     const double weight[3] = {1 - q.v - q.w, q.v, q.w};
-                    for (int k = 0; k < 3; ++k) {
-                        const auto& nk = mesh.normals[tri[k]];
-                        n += weight[k] * Vec3d(nk.x(), nk.y(), nk.z());
+                    for (int j = 0; j < 3; ++j) {
+                        const auto& nj = mesh.normals[tri[j]];
+                        n += weight[j] * Vec3d(nj.x(), nj.y(), nj.z());
                     }
                     const double along = towards.dot(n);
                     if (along * along >= 0.04 * towards.lengthSqr() * n.lengthSqr()) s = along;
                 }
                 if (s == 0) s = sideSign.inside(sideAcc.getValue(ijk)) ? -1 : 1;
                 const double d = std::sqrt(q.distanceSquared);
-                seedLeaf->setValueOn(offset, float(s < 0 ? -d : d));
-                cpLeaf->setValueOn(offset, openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z())));
+                seedLeaf->distance[offset] = float(s < 0 ? -d : d);
+                seedLeaf->closest[offset] = openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z()));
             }
-            cpLeaves[g] = std::move(cpLeaf);
-            seedLeaves[g] = std::move(seedLeaf);
+            seeds[g] = std::move(seedLeaf);
         }
     });
-    CpTree cpTree(openvdb::Vec3s(0.0f));
-    openvdb::FloatTree seedTree(0.0f);
-    for (std::size_t g = 0; g < leafCount; ++g) {
-        cpTree.addLeaf(cpLeaves[g].release());
-        seedTree.addLeaf(seedLeaves[g].release());
-    }
 
     // 2. Outwards: ceil(halfWidth - 1) shells (a voxel at distance d < halfWidth has one within
     //    d - shells < 1 of the mesh, a seed, that many voxels towards it), each voxel taking the
-    //    nearest of its 26 neighbours' closest points (those of earlier shells only: deterministic).
+    //    nearest of its 26 neighbours' closest points (those of earlier shells only: deterministic),
+    //    in padded blocks a leaf (vdb/ShellBlocks).
+    // 3. The level set: seeds signed by the mesh, the rest by the side field; |d| >= w off at +-w.
+    throwIfInterrupted(interrupt, "level set");
     const int shells = std::max(1, int(std::ceil(halfWidthVoxels - kSeedRadius)));
     const double reachSquared = halfWidthVoxels * halfWidthVoxels;  // farther: off the band anyway
-    // Only the voxels next to the shell before (its frontier) can change; the others keep
-    // what their neighbours offered them before.
-    auto frontier = std::make_unique<openvdb::MaskTree>(cpTree, false, openvdb::TopologyCopy());
-    for (int shell = 0; shell < shells; ++shell) {
-        throwIfInterrupted(interrupt, "level set");
-        openvdb::MaskTree open(*frontier);
-        openvdb::tools::dilateActiveValues(open, 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
-        for (auto it = open.cbeginLeaf(); it; ++it) cpTree.touchLeaf(it->origin());
-        openvdb::tree::LeafManager<const openvdb::MaskTree> openLeaves(open);
-        std::vector<std::unique_ptr<MaskLeaf>> filled(openLeaves.leafCount());  // this shell's voxels
-        std::vector<std::vector<std::pair<openvdb::Index, openvdb::Vec3s>>> found(openLeaves.leafCount());
-        openLeaves.foreach([&](const MaskLeaf& openLeaf, std::size_t n) {
-            openvdb::tree::ValueAccessor<const CpTree> acc(cpTree);
-            const CpLeaf* around[27];
-            for (int i = 0; i < 27; ++i)
-                around[i] = acc.probeConstLeaf(openLeaf.origin().offsetBy(8 * (i / 9 - 1), 8 * (i / 3 % 3 - 1), 8 * (i % 3 - 1)));
-            const CpLeaf& leaf = *around[13];
-            const auto candidates = openLeaf.getValueMask() & !leaf.getValueMask();
-            openvdb::Vec3s nearest;
-            for (auto it = candidates.beginOn(); it; ++it) {
-                const Coord l = CpLeaf::offsetToLocalCoord(it.pos());
-                if (nearestOfNeighbours(around, l, seeding.local(leaf.origin() + l), reachSquared, nearest))
-                    found[n].emplace_back(it.pos(), nearest);
-            }
-        });
-        tbb::parallel_for(std::size_t(0), openLeaves.leafCount(), [&](std::size_t n) {
-            if (found[n].empty()) return;
-            CpLeaf* leaf = cpTree.probeLeaf(openLeaves.leaf(n).origin());
-            filled[n] = std::make_unique<MaskLeaf>(leaf->origin(), false);
-            for (const auto& [offset, q] : found[n]) {
-                leaf->setValueOn(offset, q);
-                filled[n]->setValueOn(offset);
-            }
-        });
-        frontier = std::make_unique<openvdb::MaskTree>(false);
-        for (auto& f : filled)
-            if (f) frontier->addLeaf(f.release());
-    }
-
-    // 3. The level set: seeds signed by the mesh, the rest by the side field; |d| >= w off at +-w.
-    tree->topologyUnion(cpTree);
-    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(*tree);
-    leaves.foreach([&](FloatLeaf& leaf, std::size_t) {
-        const CpLeaf* cpLeaf = cpTree.probeConstLeaf(leaf.origin());
-        const FloatLeaf* seedLeaf = seedTree.probeConstLeaf(leaf.origin());
-        const FloatLeaf* sideLeaf = side.tree().probeConstLeaf(leaf.origin());
-        const float sideTile = sideLeaf ? 0.0f : side.tree().getValue(leaf.origin());
+    auto leaves = shellLeaves(seeds, shells, reachSquared, origin, [&](const Coord& leafOrigin, const ShellLeafValues& in) {
+        throwIfInterrupted(interrupt, "level set");  // (the leaves are owned: nothing leaks)
+        auto leaf = std::make_unique<FloatLeaf>(leafOrigin, w, false);
+        const FloatLeaf* sideLeaf = side.tree().probeConstLeaf(leafOrigin);
+        const float sideTile = sideLeaf ? 0.0f : side.tree().getValue(leafOrigin);
         for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
             const bool inside = sideSign.inside(sideLeaf ? sideLeaf->getValue(offset) : sideTile);
             float v = inside ? -w : w;
-            if (seedLeaf && seedLeaf->isValueOn(offset)) {
-                v = float(double(seedLeaf->getValue(offset)) * voxel);
-            } else if (cpLeaf && cpLeaf->isValueOn(offset)) {
-                const double d = (seeding.local(leaf.offsetToGlobalCoord(offset)) - Vec3d(cpLeaf->getValue(offset))).length();
+            if (in.seeds && in.seeds->on.isOn(offset)) {
+                v = float(double(in.seeds->distance[offset]) * voxel);
+            } else if (in.reached.isOn(offset)) {
+                const Vec3d p = seeding.local(leafOrigin + FloatLeaf::offsetToLocalCoord(offset));
+                const double d = (p - Vec3d(in.closest[offset])).length();
                 v = float((inside ? -d : d) * voxel);
             }
-            if (std::fabs(v) < w) leaf.setValueOn(offset, v);
-            else leaf.setValueOff(offset, v > 0 ? w : -w);
+            if (std::fabs(v) < w) leaf->setValueOn(offset, v);
+            else leaf->setValueOff(offset, v > 0 ? w : -w);
         }
+        return leaf;
     });
+    seeds.clear();
+    for (auto& leaf : leaves) tree->addLeaf(leaf.release());
     openvdb::tools::signedFloodFill(*tree);
     openvdb::tools::pruneLevelSet(*tree);
     return grid;

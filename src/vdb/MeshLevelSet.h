@@ -23,14 +23,15 @@ namespace aniso {
 ///  1. seeds: every voxel within 1 voxel of a triangle gets its exact closest point on the mesh
 ///     (Ericson's closest point on a triangle, over the triangles near the voxel's leaf);
 ///  2. a vector distance transform outwards, ceil(halfWidth - 1) shells: a voxel takes the
-///     nearest of its 26 neighbours' closest points (within 0.35 voxel of the Euclidean distance
+///     nearest of its 26 neighbours' closest points (vdb/ShellBlocks: a leaf at a time in a
+///     padded dense block) (within 0.35 voxel of the Euclidean distance
 ///     on a sphere of 22.5 voxels; |grad| within 10 % of 1 on 97-99 % of the band);
 ///  3. the sign: for seeds from the mesh (the face normal, or the vertex normals interpolated at
 ///     the closest point on an edge or corner), for the rest (and ambiguous seeds) from `side`:
 ///     inside where side > isoValue for a fog volume, side < isoValue for a level set (the
 ///     field the mesh came from; the smoothing moves the surface well under a voxel from it).
 /// An empty mesh gives an empty level set (background +w). `interrupt` (optional) is asked per
-/// range of leaves of the seeds and per shell: throws Interrupted.
+/// range of leaves of the seeds and per leaf of the shells: throws Interrupted.
 openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& indexMesh, const openvdb::Coord& origin,
                                               const openvdb::FloatGrid& side, double isoValue,
                                               double halfWidthVoxels, const InterruptQuery* interrupt = nullptr);
