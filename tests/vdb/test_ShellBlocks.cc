@@ -1,0 +1,155 @@
+// shellLeaves (vdb/ShellBlocks): the padded per-leaf vector distance transform gives every voxel
+// the closest point and the leaves a brute-force Jacobi transform over the whole set gives, for
+// 1 to 3 shells, far from the origin, and the same for any thread count.
+#include "vdb/ShellBlocks.h"
+
+#include <tbb/global_control.h>
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <mutex>
+#include <random>
+#include <set>
+#include <vector>
+
+using namespace aniso;
+using openvdb::Coord;
+using openvdb::Vec3d;
+using openvdb::Vec3s;
+
+namespace {
+
+using Points = std::map<Coord, Vec3s>;  // voxel (global) -> closest point (local coordinates)
+
+/// Seeds scattered on a slanted sheet across leaf borders: voxel -> a point within 1 voxel.
+Points randomSeeds(const Coord& origin, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    Points seeds;
+    for (int x = -12; x < 20; ++x)
+        for (int y = -12; y < 20; ++y) {
+            const int z = (x + 2 * y) / 5 + (rng() % 2);
+            if (rng() % 5 == 0) continue;  // holes
+            const Coord g = origin.offsetBy(x, y, z);
+            seeds[g] = Vec3s(float(x + u(rng)), float(y + u(rng)), float(z + u(rng)));
+        }
+    return seeds;
+}
+
+std::vector<std::unique_ptr<SeedLeaf>> seedLeaves(const Points& seeds) {
+    std::map<Coord, std::unique_ptr<SeedLeaf>> byLeaf;
+    for (const auto& [g, q] : seeds) {
+        const Coord o((g.x() >> 3) * 8, (g.y() >> 3) * 8, (g.z() >> 3) * 8);
+        auto& leaf = byLeaf[o];
+        if (!leaf) {
+            leaf = std::make_unique<SeedLeaf>();
+            leaf->origin = o;
+        }
+        const auto offset = openvdb::FloatTree::LeafNodeType::coordToOffset(g);
+        leaf->on.setOn(offset);
+        leaf->closest[offset] = q;
+        leaf->distance[offset] = 0.5f;
+    }
+    std::vector<std::unique_ptr<SeedLeaf>> out;
+    for (auto& [o, leaf] : byLeaf) out.push_back(std::move(leaf));
+    return out;
+}
+
+Coord leafOf(const Coord& g) { return Coord((g.x() >> 3) * 8, (g.y() >> 3) * 8, (g.z() >> 3) * 8); }
+
+struct Expected {
+    Points reached;
+    std::set<Coord> leaves;
+};
+
+/// The definition, voxel by voxel over the whole set: shell k gives each voxel not reached the
+/// nearest (strictly below reachSquared, first in dx, dy, dz order) of its neighbours' points;
+/// the leaves are the seeds' leaves and those the 26-neighbourhoods of shells 0 .. n - 1 meet.
+Expected reference(const Points& seeds, int shells, double reachSquared, const Coord& origin) {
+    Expected e;
+    e.reached = seeds;
+    Points frontier = seeds;
+    for (const auto& [g, q] : seeds) e.leaves.insert(leafOf(g));
+    for (int k = 1; k <= shells; ++k) {
+        std::set<Coord> candidates;
+        for (const auto& [g, q] : frontier)
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        candidates.insert(g.offsetBy(dx, dy, dz));
+                        e.leaves.insert(leafOf(g.offsetBy(dx, dy, dz)));
+                    }
+        Points found;
+        for (const Coord& c : candidates) {
+            if (e.reached.count(c)) continue;
+            const Vec3d p(c.x() - origin.x(), c.y() - origin.y(), c.z() - origin.z());
+            double best = reachSquared;
+            for (int dx = -1; dx <= 1; ++dx)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        const auto it = e.reached.find(c.offsetBy(dx, dy, dz));
+                        if (it == e.reached.end()) continue;
+                        const double d2 = (p - Vec3d(it->second)).lengthSqr();
+                        if (d2 < best) {
+                            best = d2;
+                            found[c] = it->second;
+                        }
+                    }
+        }
+        for (const auto& f : found) e.reached.insert(f);
+        frontier = found;
+    }
+    return e;
+}
+
+Expected blocks(const Points& seeds, int shells, double reachSquared, const Coord& origin) {
+    Expected e;
+    std::mutex m;
+    const auto leaves = shellLeaves(seedLeaves(seeds), shells, reachSquared, origin,
+                                    [&](const Coord& o, const ShellLeafValues& v) {
+                                        std::lock_guard<std::mutex> lock(m);
+                                        e.leaves.insert(o);
+                                        for (auto it = v.reached.beginOn(); it; ++it)
+                                            e.reached[o + openvdb::FloatTree::LeafNodeType::offsetToLocalCoord(it.pos())] =
+                                                v.closest[it.pos()];
+                                        return std::make_unique<openvdb::FloatTree::LeafNodeType>(o, 0.0f);
+                                    });
+    EXPECT_EQ(leaves.size(), e.leaves.size());
+    return e;
+}
+
+}  // namespace
+
+TEST(ShellBlocks, MatchTheWholeSetTransformVoxelForVoxel) {
+    for (const Coord origin : {Coord(0, 0, 0), Coord(800003, -400005, 240001)})
+        for (int shells = 1; shells <= 3; ++shells) {
+            const Points seeds = randomSeeds(origin, unsigned(shells));
+            const double reach = (shells + 1.0) * (shells + 1.0);
+            const Expected want = reference(seeds, shells, reach, origin);
+            const Expected got = blocks(seeds, shells, reach, origin);
+            EXPECT_GT(want.reached.size(), 2 * seeds.size());
+            EXPECT_EQ(got.leaves, want.leaves) << shells << " shells";
+            ASSERT_EQ(got.reached.size(), want.reached.size()) << shells << " shells";
+            for (const auto& [g, q] : want.reached) {
+                const auto it = got.reached.find(g);
+                ASSERT_NE(it, got.reached.end()) << g;
+                EXPECT_EQ(it->second, q) << g << " " << shells << " shells";
+            }
+        }
+}
+
+TEST(ShellBlocks, SameForAnyThreadCount) {
+    const Points seeds = randomSeeds(Coord(-37, 5, 91), 9);
+    Expected one, two;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = blocks(seeds, 2, 9.0, Coord(-37, 5, 91));
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = blocks(seeds, 2, 9.0, Coord(-37, 5, 91));
+    }
+    EXPECT_EQ(one.leaves, two.leaves);
+    EXPECT_EQ(one.reached, two.reached);
+}
