@@ -2,12 +2,13 @@
 
 #include "core/Errors.h"
 #include "core/CubicSpline.h"
+#include "vdb/LeafBuckets.h"
+#include "vdb/ShepardRow.h"
 
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -31,9 +32,10 @@ constexpr int kLeafDim = 8;  // voxels along a leaf's axis (FloatTree and MaskTr
 
 /// W_n and S_n of one node (see the header): the kernel-weighted sums, dimensionless and world
 /// units per second.
+/// Trivial (no initialisers: scratch arrays of them cost no memset); NodeSum{} is zero.
 struct NodeSum {
-    double w = 0;
-    double s[3] = {0, 0, 0};
+    double w;
+    double s[3];
 };
 
 /// The particles bucketed by node leaf (8^3 nodes, 8 s voxels wide: bucket floor(x / (8 s voxel)))
@@ -58,51 +60,71 @@ struct BucketedParticles {
     }
 };
 
+/// The order of a bucket's particles: by the bits of their position, then of their velocity.
+bool bitsLess(const ParticleFrame& f, std::uint32_t a, std::uint32_t b) {
+    std::uint64_t pa[3], pb[3];
+    std::memcpy(pa, f.position[a].data(), sizeof pa);
+    std::memcpy(pb, f.position[b].data(), sizeof pb);
+    for (int k = 0; k < 3; ++k)
+        if (pa[k] != pb[k]) return pa[k] < pb[k];
+    std::uint32_t va[3], vb[3];
+    std::memcpy(va, f.velocity[a].data(), sizeof va);
+    std::memcpy(vb, f.velocity[b].data(), sizeof vb);
+    for (int k = 0; k < 3; ++k)
+        if (va[k] != vb[k]) return va[k] < vb[k];
+    return false;
+}
+
+/// Buckets by a counting sort (LeafBuckets, a bucket one leaf), no global sort: only the
+/// buckets (ascending) and the particles within each bucket are sorted.
 BucketedParticles bucketedParticles(const ParticleFrame& f, double bucketWorld) {
     const std::size_t n = f.size();
+    constexpr double kMaxBucket = double(1 << 27);  // bucket * 8 stays in the int range of Coord
     std::vector<Coord> bucketOf(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i)
             for (int a = 0; a < 3; ++a) {
                 const double b = std::floor(f.position[i][a] / bucketWorld);
-                if (!(std::fabs(b) < 1e9))
+                if (!(std::fabs(b) < kMaxBucket))
                     throw UsageError("velocity interpolation: particle " + std::to_string(i) + " at " +
                                      std::to_string(f.position[i][a]) + " (axis " + std::to_string(a) +
                                      ") is not finite or beyond the VDB index range");
                 bucketOf[i][a] = int(b);
             }
     });
-    std::vector<std::uint32_t> order(n);
-    std::iota(order.begin(), order.end(), 0u);
-    tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-        if (bucketOf[a] != bucketOf[b]) return BucketedParticles::coordLess(bucketOf[a], bucketOf[b]);
-        std::uint64_t pa[3], pb[3];
-        std::memcpy(pa, f.position[a].data(), sizeof pa);
-        std::memcpy(pb, f.position[b].data(), sizeof pb);
-        for (int k = 0; k < 3; ++k)
-            if (pa[k] != pb[k]) return pa[k] < pb[k];
-        std::uint32_t va[3], vb[3];
-        std::memcpy(va, f.velocity[a].data(), sizeof va);
-        std::memcpy(vb, f.velocity[b].data(), sizeof vb);
-        for (int k = 0; k < 3; ++k)
-            if (va[k] != vb[k]) return va[k] < vb[k];
-        return false;
+    const LeafBuckets groups = bucketByLeaf(n, [&](std::size_t i) {
+        const Coord c(bucketOf[i].x() * kLeafDim, bucketOf[i].y() * kLeafDim, bucketOf[i].z() * kLeafDim);
+        return openvdb::CoordBBox(c, c);
+    });
+    std::vector<std::size_t> ascending(groups.leafCount());
+    std::iota(ascending.begin(), ascending.end(), std::size_t(0));
+    std::sort(ascending.begin(), ascending.end(), [&](std::size_t a, std::size_t b) {
+        return BucketedParticles::coordLess(groups.leafOrigins[a], groups.leafOrigins[b]);
     });
     BucketedParticles p;
     p.position.resize(n);
     p.velocity.resize(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            p.position[i] = f.position[order[i]];
-            p.velocity[i] = f.velocity[order[i]].cast<double>();
+    p.bucket.resize(ascending.size());
+    p.start.assign(ascending.size() + 1, 0);
+    for (std::size_t k = 0; k < ascending.size(); ++k) {
+        const std::size_t g = ascending[k];
+        const Coord& o = groups.leafOrigins[g];
+        p.bucket[k] = Coord(o.x() / kLeafDim, o.y() / kLeafDim, o.z() / kLeafDim);
+        p.start[k + 1] = p.start[k] + std::uint32_t(groups.start[g + 1] - groups.start[g]);
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ascending.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::vector<std::uint32_t> order;
+        for (std::size_t k = r.begin(); k < r.end(); ++k) {
+            const std::size_t g = ascending[k];
+            order.assign(groups.items.begin() + std::ptrdiff_t(groups.start[g]),
+                         groups.items.begin() + std::ptrdiff_t(groups.start[g + 1]));
+            std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return bitsLess(f, a, b); });
+            for (std::size_t i = 0; i < order.size(); ++i) {
+                p.position[p.start[k] + i] = f.position[order[i]];
+                p.velocity[p.start[k] + i] = f.velocity[order[i]].cast<double>();
+            }
         }
     });
-    for (std::size_t i = 0; i < n; ++i)
-        if (i == 0 || bucketOf[order[i]] != bucketOf[order[i - 1]]) {
-            p.bucket.push_back(bucketOf[order[i]]);
-            p.start.push_back(std::uint32_t(i));
-        }
-    p.start.push_back(std::uint32_t(n));
     return p;
 }
 
@@ -190,6 +212,11 @@ struct NodeLattice {
     std::vector<NodeSum> sums;
 };
 
+/// floor(t), or one more, for t in (-2^20, 2^20) (a truncation: std::floor is a call without SSE4.1);
+/// ceilWide: ceil(t) or one less. Node ranges from them are never too narrow.
+inline int floorWide(double t) { return int(t + 1048576.0) - 1048576; }
+inline int ceilWide(double t) { return -floorWide(-t); }
+
 /// Numbers the nodes of `lattice` and sums the particles within h of each: leaf by leaf, each
 /// particle of the leaf's and the neighbouring buckets adds its kernel to the active nodes within
 /// h (in node units relative to the leaf: exact far from the origin). A node's sum runs over the
@@ -200,12 +227,18 @@ void sumNodes(NodeLattice& lattice, const BucketedParticles& p, double h, double
     for (std::size_t l = 0; l < leaves.leafCount(); ++l) first[l + 1] = first[l] + leaves.leaf(l).onVoxelCount();
     lattice.sums.resize(first.back());
     const double hn = h / nodeSpacingWorld, hn2 = hn * hn, perNode = 1.0 / nodeSpacingWorld;  // h in node spacings
+    const bool exactInverse = velocity::hasExactInverse(hn);  // at the defaults hn = 4
+    const double invHn = 1.0 / hn;
     const int reach = std::max(1, int(std::ceil(hn / kLeafDim)));  // buckets on each side
     leaves.foreach([&](IndexTree::LeafNodeType& leaf, std::size_t l) {
         const Coord o = leaf.origin(), b(o.x() >> 3, o.y() >> 3, o.z() >> 3);
         std::uint64_t words[kLeafDim];  // active nodes: bit 8 y + z of word x
         for (int x = 0; x < kLeafDim; ++x) words[x] = leaf.getValueMask().template getWord<openvdb::Index64>(x);
-        NodeSum sum[512];
+        alignas(16) double w[512], sx[512], sy[512], sz[512];  // node 64 x + 8 y + z
+        std::fill(w, w + 512, 0.0);
+        std::fill(sx, sx + 512, 0.0);
+        std::fill(sy, sy + 512, 0.0);
+        std::fill(sz, sz + 512, 0.0);
         for (int bx = -reach; bx <= reach; ++bx)
             for (int by = -reach; by <= reach; ++by)
                 for (int bz = -reach; bz <= reach; ++bz) {
@@ -218,34 +251,24 @@ void sumNodes(NodeLattice& lattice, const BucketedParticles& p, double h, double
                             u[a] = p.position[j][a] * perNode - o[a];
                             misses = !(u[a] > -hn && u[a] < kLeafDim - 1 + hn);
                             if (misses) break;
-                            lo[a] = std::max(0, int(std::ceil(u[a] - hn)));
-                            hi[a] = std::min(kLeafDim - 1, int(std::floor(u[a] + hn)));
+                            lo[a] = std::max(0, ceilWide(std::max(u[a] - hn, -1.0)));
+                            hi[a] = std::min(kLeafDim - 1, floorWide(std::min(u[a] + hn, double(kLeafDim))));
                             misses = lo[a] > hi[a];
                         }
                         if (misses) continue;
-                        const Vec3d& vj = p.velocity[j];
+                        const unsigned zRange = ((2u << hi[2]) - 1u) & ~((1u << lo[2]) - 1u);
+                        velocity::RowParticle row{u[2], 0, hn, hn2, invHn, exactInverse, p.velocity[j].data()};
                         for (int x = lo[0]; x <= hi[0]; ++x) {
                             const double dx2 = (x - u[0]) * (x - u[0]);
                             if (!words[x] || !(dx2 < hn2)) continue;
                             for (int y = lo[1]; y <= hi[1]; ++y) {
-                                unsigned row = unsigned(words[x] >> (8 * y)) & 0xffu;
+                                unsigned bits = unsigned(words[x] >> (8 * y)) & 0xffu;
                                 const double dxy2 = dx2 + (y - u[1]) * (y - u[1]);
-                                if (!row || !(dxy2 < hn2)) continue;
-                                // The row's nodes within the sphere (widened by one: the test below is exact).
-                                const double half = std::sqrt(hn2 - dxy2);
-                                const int zlo = std::max(lo[2], int(std::ceil(u[2] - half)) - 1),
-                                          zhi = std::min(hi[2], int(std::floor(u[2] + half)) + 1);
-                                if (zlo > zhi) continue;
-                                row &= ((2u << zhi) - 1u) & ~((1u << zlo) - 1u);
-                                for (; row; row &= row - 1u) {
-                                    const int z = __builtin_ctz(row);
-                                    const double d2 = dxy2 + (z - u[2]) * (z - u[2]);
-                                    if (!(d2 < hn2)) continue;
-                                    const double w = splineShape(std::sqrt(d2) / hn);
-                                    NodeSum& n = sum[64 * x + 8 * y + z];
-                                    n.w += w;
-                                    for (int a = 0; a < 3; ++a) n.s[a] += w * vj[a];
-                                }
+                                bits &= zRange;  // the row's own test (d < h) is exact
+                                if (!bits || !(dxy2 < hn2)) continue;
+                                row.dxy2 = dxy2;
+                                const int n = 64 * x + 8 * y;
+                                velocity::addShepardRow(row, bits, velocity::RowSums{w + n, {sx + n, sy + n, sz + n}});
                             }
                         }
                     }
@@ -253,7 +276,8 @@ void sumNodes(NodeLattice& lattice, const BucketedParticles& p, double h, double
         std::uint32_t i = first[l];
         for (auto it = leaf.beginValueOn(); it; ++it, ++i) {
             it.setValue(i);
-            lattice.sums[i] = sum[it.pos()];
+            const openvdb::Index n = it.pos();
+            lattice.sums[i] = NodeSum{w[n], {sx[n], sy[n], sz[n]}};
         }
     });
 }
@@ -311,18 +335,28 @@ openvdb::Vec3SGrid::Ptr sampleBand(const NodeLattice& lattice, const openvdb::Fl
         const int m = ((o.x() + kLeafDim - 1) >> log2Spacing) - lo.x() + 2;  // nodes per axis, <= 9
         const AxisPlace px = axisPlace(o.x(), log2Spacing), py = axisPlace(o.y(), log2Spacing),
                         pz = axisPlace(o.z(), log2Spacing);
+        // Only what the active voxels need: the columns (y, z) holding one, their node rows.
+        bool column[kLeafDim][kLeafDim] = {}, nodeX[kLeafDim + 1] = {}, nodeY[kLeafDim + 1] = {};
+        for (auto it = leaf.cbeginValueOn(); it; ++it) {
+            const openvdb::Index n = it.pos();
+            const int x = int(n >> 6), y = int((n >> 3) & 7), z = int(n & 7);
+            column[y][z] = true;
+            nodeX[px.cell[x]] = nodeX[px.cell[x] + 1] = true;
+            nodeY[py.cell[y]] = nodeY[py.cell[y] + 1] = true;
+        }
         NodeSum alongZ[kLeafDim + 1][kLeafDim + 1][kLeafDim];  // [node x][node y][voxel z]
         for (int x = 0; x < m; ++x)
-            for (int y = 0; y < m; ++y) {
+            for (int y = 0; y < m && nodeX[x]; ++y) {
+                if (!nodeY[y]) continue;
                 const NodeSum* row[kLeafDim + 1];
                 for (int z = 0; z < m; ++z) row[z] = &nodeSum(lattice, index, lo.offsetBy(x, y, z));
                 for (int z = 0; z < kLeafDim; ++z) alongZ[x][y][z] = lerp(*row[pz.cell[z]], *row[pz.cell[z] + 1], pz.t[z]);
             }
         NodeSum alongY[kLeafDim + 1][kLeafDim][kLeafDim];  // [node x][voxel y][voxel z]
         for (int x = 0; x < m; ++x)
-            for (int y = 0; y < kLeafDim; ++y)
+            for (int y = 0; y < kLeafDim && nodeX[x]; ++y)
                 for (int z = 0; z < kLeafDim; ++z)
-                    alongY[x][y][z] = lerp(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
+                    if (column[y][z]) alongY[x][y][z] = lerp(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Index n = it.pos();
             const int x = int(n >> 6), y = int((n >> 3) & 7), z = int(n & 7);

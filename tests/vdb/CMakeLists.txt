@@ -29,3 +29,6 @@ target_include_directories(test_tiled_surface PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 # The library's entry points (vdb/ReconstructSurface.h, job/MeshFrame.h): no OpenVDB tools here.
 aniso_add_test(test_reconstruct SOURCES test_ReconstructSurface.cc LIBS aniso_job)
 target_include_directories(test_reconstruct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# The velocity lattice's row kernel: SSE2 and scalar bit for bit (no OpenVDB).
+aniso_add_test(test_shepard_row SOURCES test_ShepardRow.cc LIBS aniso_core)
+target_include_directories(test_shepard_row PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
