@@ -82,6 +82,18 @@ std::vector<SurfaceSize> tileSizesBeforeStatistics(const ParticleFrame& frame, c
 TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s, int maxTilesPerAxis) {
     TileChoice choice;
     if (frame.empty()) return choice;
+    // Most frames fit whole by far: bound the pass's count from above (every splat at its
+    // most leaves) and skip the pass when even that fits.
+    {
+        const double halfVoxels = double(float(s.kernelRadius)) / s.voxelSize;
+        const double leavesPerAxis = std::floor(2.0 * halfVoxels / 8.0) + 2.0;
+        SurfaceSize bound;
+        bound.particles = frame.size();
+        bound.leafVisits = double(frame.size()) * leavesPerAxis * leavesPerAxis * leavesPerAxis;
+        bound.levelSet = s.buildLevelSet;
+        choice.estimatedBytes = estimateSurfaceBytes(bound);
+        if (!(choice.estimatedBytes > s.memoryLimitBytes)) return choice;
+    }
     SurfaceSize largest;
     for (int k = 1; k <= std::max(1, maxTilesPerAxis); ++k) {
         TileCounts counts;
