@@ -160,6 +160,7 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::write(const void* data, std::size_t size) {
+    mSynced = false;
     const char* p = static_cast<const char*>(data);
     while (size > 0) {
         const ssize_t n = ::write(mFd, p, size);
@@ -170,9 +171,14 @@ void AtomicFile::write(const void* data, std::size_t size) {
     }
 }
 
+void AtomicFile::sync() {
+    if (mDirect || mSynced) return;
+    if (::fsync(mFd) != 0) throw OutputError(mFinalPath + ": cannot flush to disk: " + errorText(errno));
+    mSynced = true;
+}
+
 void AtomicFile::commit() {
-    if (!mDirect && ::fsync(mFd) != 0)
-        throw OutputError(mFinalPath + ": cannot flush to disk: " + errorText(errno));
+    sync();
     const int fd = mFd;
     mFd = -1;
     if (::close(fd) != 0) throw OutputError(mFinalPath + ": cannot write: " + errorText(errno));

@@ -49,8 +49,14 @@ public:
     /// `<final path>: cannot write: <reason>` (no space left on device, file too large (the
     /// RLIMIT_FSIZE of the task, with SIGXFSZ ignored), disk quota exceeded, ...).
     void write(const void* data, std::size_t size);
-    /// Flushes to disk (fsync), closes and renames the temporary over the target, then syncs
-    /// the folder; direct targets are only closed. Throws OutputError; the target is then untouched.
+    /// Flushes the bytes written so far to disk (fsync) now, so that a later commit() only
+    /// closes and renames: several outputs of one frame are flushed while the others are still
+    /// being written, then renamed together (job/MeshFrame.cc). Direct targets: nothing to do.
+    /// Throws OutputError; the target is untouched.
+    void sync();
+    /// Flushes to disk (fsync, unless sync() did since the last write), closes and renames the
+    /// temporary over the target, then syncs the folder; direct targets are only closed. Throws
+    /// OutputError; the target is then untouched.
     void commit();
 
 private:
@@ -60,6 +66,7 @@ private:
     int mFd = -1;
     bool mDirect = false;
     bool mCommitted = false;
+    bool mSynced = false;  ///< no write since the last sync()
 };
 
 /// Whether AtomicFile writes `path` in place (a device, FIFO or descriptor of this process)

@@ -8,6 +8,8 @@
 
 namespace aniso {
 
+class AtomicFile;
+
 /// Writes Wavefront OBJ (v, vn, f v//vn), atomically (temporary name, then rename). Vertices are
 /// the shortest text that reads back as the same number: of the float vertex for a mesh whose
 /// origin is zero, of the double worldVertex otherwise (exact to the computation far out).
@@ -20,6 +22,12 @@ void writeObj(const TriangleMesh& mesh, const std::string& path);
 /// could exceed `maxVertexError` world units (a mesh far from the origin); the rest float32.
 /// Throws OutputError.
 void writePly(const TriangleMesh& mesh, const std::string& path,
+              double maxVertexError = std::numeric_limits<double>::infinity());
+
+/// The same bytes into an open AtomicFile, without committing it (the caller commits: several
+/// outputs of a frame are written at once and renamed together). Messages name out.finalPath().
+void writeObj(const TriangleMesh& mesh, AtomicFile& out);
+void writePly(const TriangleMesh& mesh, AtomicFile& out,
               double maxVertexError = std::numeric_limits<double>::infinity());
 
 }  // namespace aniso

@@ -157,6 +157,12 @@ void checkMesh(const TriangleMesh& mesh, const std::string& path) {
 void writeObj(const TriangleMesh& mesh, const std::string& path) {
     checkMesh(mesh, path);
     AtomicFile atomic(path);
+    writeObj(mesh, atomic);
+    atomic.commit();
+}
+
+void writeObj(const TriangleMesh& mesh, AtomicFile& atomic) {
+    checkMesh(mesh, atomic.finalPath());
     {
         ObjFile file(atomic);
         const bool withNormals = !mesh.normals.empty();
@@ -190,7 +196,6 @@ void writeObj(const TriangleMesh& mesh, const std::string& path) {
             out.put('\n');
         });
     }
-    atomic.commit();
 }
 
 }  // namespace aniso

@@ -72,6 +72,14 @@ std::size_t firstBadTriangle(const TriangleMesh& mesh) {
 }  // namespace
 
 void writePly(const TriangleMesh& mesh, const std::string& path, double maxVertexError) {
+    ensureParentDirectory(path);
+    AtomicFile out(path);
+    writePly(mesh, out, maxVertexError);
+    out.commit();
+}
+
+void writePly(const TriangleMesh& mesh, AtomicFile& out, double maxVertexError) {
+    const std::string& path = out.finalPath();
     if (!hostIsLittleEndian()) throw OutputError(path + ": PLY output needs a little-endian host");
     const bool withNormals = mesh.normals.size() == mesh.vertices.size();
     const bool withVelocity = mesh.velocities.size() == mesh.vertices.size() && !mesh.vertices.empty();
@@ -90,8 +98,6 @@ void writePly(const TriangleMesh& mesh, const std::string& path, double maxVerte
 
     const std::size_t positionBytes = doublePositions ? 24 : 12;
     const std::size_t bytesPerVertex = positionBytes + (withNormals ? 12 : 0) + (withVelocity ? 12 : 0);
-    ensureParentDirectory(path);
-    AtomicFile out(path);
     out.write(header.data(), header.size());  // all of it, or OutputError (disk full, file size limit)
     writeRecords(out, mesh.vertices.size(), bytesPerVertex, [&](std::size_t i, unsigned char* p) {
         const Eigen::Vector3d world = mesh.worldVertex(i);
@@ -109,7 +115,6 @@ void writePly(const TriangleMesh& mesh, const std::string& path, double maxVerte
         p[0] = 3;
         std::memcpy(p + 1, mesh.triangles[t].data(), 12);
     });
-    out.commit();
 }
 
 }  // namespace aniso

@@ -4,12 +4,17 @@
 #include "core/FileProblem.h"
 #include "core/ParticleValidation.h"
 #include "formats/ParticleFileReader.h"
+#include "io/AtomicFile.h"
 #include "io/MeshWriter.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
+#include <memory>
+
+#include <tbb/task_group.h>
 
 namespace aniso {
 
@@ -56,6 +61,64 @@ ParticleFrame read(const MeshFrameJob& job, StageTimer& timer) {
     return readParticleFile(job.input, options);
 }
 
+/// One output file of the frame: its path, its name in the stage table and what fills it.
+struct Output {
+    std::string path;
+    std::string kind;  ///< "vdb", "obj", "ply": the stage "write <kind>"
+    std::function<void(AtomicFile&)> fill;
+};
+
+/// Writes the outputs. Several regular files are written at once (the .vdb's serial encoding
+/// and flush beside the OBJ's formatting), each flushed to disk (fsync) as soon as it is whole,
+/// then all renamed into place in order: the frame's files appear together, and one that fails
+/// leaves none of them written. One stage, "write vdb+obj" (the kinds joined by "+"), times
+/// that. Outputs written in place (a device, a FIFO, stdout) are written one after the other,
+/// in order, as they may share a descriptor, each its own stage.
+void writeOutputs(const std::vector<Output>& outputs, const std::function<void(const std::string&)>& before,
+                  StageTimer& timer) {
+    const bool together = outputs.size() > 1 && std::none_of(outputs.begin(), outputs.end(), [](const Output& o) {
+                              return isWrittenInPlace(o.path);
+                          });
+    if (!together) {
+        for (const Output& output : outputs) {
+            auto scope = timer.scope("write " + output.kind);
+            before(output.path);
+            ensureParentDirectory(output.path);
+            AtomicFile file(output.path);
+            output.fill(file);
+            file.commit();
+        }
+        return;
+    }
+    std::string stage = "write ";
+    for (const Output& output : outputs) stage += (&output == &outputs.front() ? "" : "+") + output.kind;
+    auto scope = timer.scope(stage);
+    std::vector<std::unique_ptr<AtomicFile>> files;
+    for (const Output& output : outputs) {
+        before(output.path);
+        ensureParentDirectory(output.path);
+        files.push_back(std::make_unique<AtomicFile>(output.path));
+    }
+    tbb::task_group group;  // outputs 1.. as tasks, output 0 on this thread
+    for (std::size_t k = 1; k < outputs.size(); ++k)
+        group.run([&outputs, &files, k] {
+            outputs[k].fill(*files[k]);
+            files[k]->sync();
+        });
+    try {
+        outputs[0].fill(*files[0]);
+        files[0]->sync();
+    } catch (...) {
+        try {
+            group.wait();
+        } catch (...) {  // the first error is the one reported
+        }
+        throw;
+    }
+    group.wait();  // rethrows a task's error: nothing is renamed, the temporaries go
+    for (auto& file : files) file->commit();
+}
+
 void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, double framesPerSecond,
            StageTimer& timer) {
     const auto before = [&](const std::string& path) {
@@ -63,23 +126,18 @@ void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrame
     };
     VdbWriteOptions o = job.vdb;
     o.densityIso = r.settings.isoValue;
-    if (!job.vdbPath.empty()) {
-        auto scope = timer.scope("write vdb");
-        before(job.vdbPath);
-        if (job.vdbMetadata)
-            for (auto& entry : job.vdbMetadata(r.settings)) o.metadata.push_back(std::move(entry));
-        writeVdb(r.surface, job.vdbPath, o);
-    }
-    if (!job.objPath.empty()) {
-        auto scope = timer.scope("write obj");
-        before(job.objPath);
-        writeObj(r.surface.mesh, job.objPath);
-    }
-    if (!job.plyPath.empty()) {
-        auto scope = timer.scope("write ply");
-        before(job.plyPath);
-        writePly(r.surface.mesh, job.plyPath, job.maxPlyVertexErrorInRadii * r.settings.particleRadius);
-    }
+    if (!job.vdbPath.empty() && job.vdbMetadata)
+        for (auto& entry : job.vdbMetadata(r.settings)) o.metadata.push_back(std::move(entry));
+    std::vector<Output> outputs;
+    if (!job.vdbPath.empty())
+        outputs.push_back({job.vdbPath, "vdb", [&](AtomicFile& file) { writeVdb(r.surface, file, o); }});
+    if (!job.objPath.empty())
+        outputs.push_back({job.objPath, "obj", [&](AtomicFile& file) { writeObj(r.surface.mesh, file); }});
+    if (!job.plyPath.empty())
+        outputs.push_back({job.plyPath, "ply", [&](AtomicFile& file) {
+                               writePly(r.surface.mesh, file, job.maxPlyVertexErrorInRadii * r.settings.particleRadius);
+                           }});
+    writeOutputs(outputs, before, timer);
     if (!job.usdPath.empty()) {
         auto scope = timer.scope("write usd");
         before(job.usdPath);

@@ -149,6 +149,14 @@ std::vector<VdbGridInfo> vdbGrids(const SurfaceResult& result, const VdbWriteOpt
 }
 
 void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWriteOptions& options) {
+    ensureParentDirectory(path);
+    AtomicFile out(path);
+    writeVdb(result, out, options);
+    out.commit();
+}
+
+void writeVdb(const SurfaceResult& result, AtomicFile& out, const VdbWriteOptions& options) {
+    const std::string& path = out.finalPath();
     if (result.grids && result.grids->density && !result.grids->surface)
         throw std::logic_error(path + ": writeVdb needs the level set: reconstruct with buildLevelSet");
     for (const auto& entry : options.metadata)
@@ -174,10 +182,7 @@ void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWri
     } catch (const openvdb::Exception& e) {
         throw OutputError(path + ": cannot write: " + e.what());
     }
-    ensureParentDirectory(path);
-    AtomicFile out(path);
     out.write(bytes.data(), bytes.size());  // all of it, or OutputError (disk full, file size limit)
-    out.commit();
 }
 
 }  // namespace aniso

@@ -10,6 +10,8 @@
 
 namespace aniso {
 
+class AtomicFile;
+
 struct SurfaceResult;
 
 /// How the grids' voxel buffers are compressed on disk (OpenVDB's io::COMPRESS_* flags; every
@@ -51,6 +53,9 @@ std::vector<VdbGridInfo> vdbGrids(const SurfaceResult& result, const VdbWriteOpt
 /// on the surface's band, world units per second) when the particles had velocities. Built in
 /// memory, then written atomically (AtomicFile). Throws OutputError.
 void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWriteOptions& options);
+/// The same bytes into an open AtomicFile, without committing it (the caller commits: several
+/// outputs of a frame are written at once and renamed together). Messages name out.finalPath().
+void writeVdb(const SurfaceResult& result, AtomicFile& out, const VdbWriteOptions& options);
 
 /// Whether the file is byte for byte a .vdb as writeVdb left it: writeVdb replaces OpenVDB's
 /// random UUID in the header by a hash of every byte after it, so any truncation or damage

@@ -72,6 +72,31 @@ TEST_F(AtomicFileTest, WithoutCommitTheTargetIsUntouchedAndTheTemporaryRemoved) 
     EXPECT_EQ(listing(), std::vector<std::string>{"a.txt"});
 }
 
+// sync() flushes without publishing: the target keeps its old bytes until commit(), and what
+// is written after a sync still reaches the target (commit flushes it again).
+TEST_F(AtomicFileTest, SyncFlushesWithoutPublishingAndLaterWritesStillCount) {
+    writeText(file("a.txt"), "old");
+    {
+        AtomicFile out(file("a.txt"));
+        out.write("first ", 6);
+        out.sync();
+        out.sync();
+        EXPECT_EQ(readBytes(file("a.txt")), "old");
+        EXPECT_EQ(readBytes(out.tempPath()), "first ");
+        out.write("second", 6);
+        out.commit();
+    }
+    EXPECT_EQ(readBytes(file("a.txt")), "first second");
+    EXPECT_EQ(listing(), std::vector<std::string>{"a.txt"});
+    {
+        AtomicFile out(file("a.txt"));  // synced, never committed: removed, the target kept
+        out.write("third", 5);
+        out.sync();
+    }
+    EXPECT_EQ(readBytes(file("a.txt")), "first second");
+    EXPECT_EQ(listing(), std::vector<std::string>{"a.txt"});
+}
+
 TEST_F(AtomicFileTest, TemporariesAreUniqueHiddenAndCreatedExclusively) {
     std::set<std::string> names;
     std::vector<std::unique_ptr<AtomicFile>> open;

@@ -271,5 +271,50 @@ TEST(MeshFrame, WritesTheFramesFilesAndNothingWhenInterrupted) {
     }
 }
 
+// Several outputs are written at once and renamed together: each has the bytes it has when
+// written alone, and when one cannot be written (its target is a folder) the others keep their
+// old contents and no temporary is left.
+TEST(MeshFrame, WritesItsOutputsTogetherOrNotAtAll) {
+    const double r = 0.025;
+    const ParticleFrame f = ballFrame(r);
+    ScratchDir dir("mesh_frame_together");
+    const std::string input = dir.path() + "/ball.vtk";
+    {
+        std::ofstream out(input);
+        out << "# vtk DataFile Version 3.0\nball\nASCII\nDATASET POLYDATA\nPOINTS " << f.size() << " double\n";
+        out.precision(17);
+        for (const Vec3d& q : f.position) out << q.x() << " " << q.y() << " " << q.z() << "\n";
+    }
+    const SurfaceSettings s = settingsFor(r);
+    MeshFrameJob all;
+    all.input = input;
+    all.vdbPath = dir.path() + "/all.vdb";
+    all.objPath = dir.path() + "/all.obj";
+    all.plyPath = dir.path() + "/all.ply";
+    StageTimer timer;
+    MeshFrameHooks hooks;
+    hooks.reconstruct.timer = &timer;
+    meshFrame(all, s, hooks);
+    EXPECT_GT(timer.seconds("write vdb+obj+ply"), 0.0);  // one stage for the three
+    for (const std::string kind : {"vdb", "obj", "ply"}) {
+        MeshFrameJob one;
+        one.input = input;
+        const std::string path = dir.path() + "/one." + kind;
+        (kind == "vdb" ? one.vdbPath : kind == "obj" ? one.objPath : one.plyPath) = path;
+        meshFrame(one, s, MeshFrameHooks{});
+        EXPECT_EQ(bytesOf(path), bytesOf(dir.path() + "/all." + kind)) << kind;
+    }
+
+    MeshFrameJob failing = all;
+    failing.plyPath = dir.path() + "/a_folder";
+    fs::create_directory(failing.plyPath);
+    for (const std::string& path : {all.vdbPath, all.objPath}) std::ofstream(path) << "an older frame\n";
+    EXPECT_THROW(meshFrame(failing, s, MeshFrameHooks{}), OutputError);
+    EXPECT_EQ(bytesOf(all.vdbPath), "an older frame\n");
+    EXPECT_EQ(bytesOf(all.objPath), "an older frame\n");
+    for (const auto& entry : fs::directory_iterator(dir.path()))
+        EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+}
+
 }  // namespace
 }  // namespace aniso
