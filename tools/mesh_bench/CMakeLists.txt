@@ -5,3 +5,6 @@ target_include_directories(mesh_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 # raster_rows: the rasterise stage's CPU seconds per row code (scalar, SSE2, AVX2), one thread.
 add_executable(raster_rows raster_rows.cc)
 target_link_libraries(raster_rows PRIVATE aniso_vdb aniso_formats)
+# smooth_stage: the smooth mesh stage's seconds alone on a frame's mesh, with a hash of its result.
+add_executable(smooth_stage smooth_stage.cc)
+target_link_libraries(smooth_stage PRIVATE aniso_vdb aniso_formats)
