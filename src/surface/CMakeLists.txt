@@ -10,7 +10,6 @@ aniso_add_library(aniso_surface surface
   Classification.cc
   FieldSplats.cc
   MeshSmoothing.cc
-  SpatialOrder.cc
   EdgeSharpening.cc)
 target_link_libraries(aniso_surface PUBLIC aniso_core)
 

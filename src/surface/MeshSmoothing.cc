@@ -1,7 +1,5 @@
 #include "surface/MeshSmoothing.h"
 
-#include "surface/SpatialOrder.h"
-
 #include <Eigen/Geometry>
 
 #if defined(EIGEN_VECTORIZE_SSE)
@@ -140,11 +138,9 @@ std::vector<std::vector<std::uint32_t>> countCorners(const TriangleMesh& mesh) {
     return count;
 }
 
-/// f.toMesh, f.runs and f.tileRuns (see Fans) from the valences of the mesh vertices: tiles of
-/// kGrain consecutive vertices of `order` (mesh vertices; empty: mesh order) grouped by valence
-/// within each tile, or in the mesh's numbering (one run of any valence per tile).
-void numberVertices(const Buffer<std::uint32_t>& valence, const std::vector<std::uint32_t>& order, bool byValence,
-                    Fans& f) {
+/// f.toMesh, f.runs and f.tileRuns (see Fans) from the valences of the mesh vertices: grouped
+/// by valence within each tile, or in the mesh's numbering (one run of any valence per tile).
+void numberVertices(const Buffer<std::uint32_t>& valence, bool byValence, Fans& f) {
     const std::size_t nv = valence.size(), tiles = (nv + kGrain - 1) / kGrain;
     constexpr std::uint32_t kClasses = 9;  // runValence: 0, 3 .. 8
     std::vector<std::array<std::uint32_t, kClasses>> size(tiles);  // vertices per class and tile
@@ -158,11 +154,10 @@ void numberVertices(const Buffer<std::uint32_t>& valence, const std::vector<std:
             n[0] = end - begin;
             return;
         }
-        const auto vertex = [&](std::uint32_t i) { return order.empty() ? i : order[i]; };
-        for (std::uint32_t i = begin; i < end; ++i) ++n[runValence(valence[vertex(i)])];
-        std::array<std::uint32_t, kClasses> at;  // a counting sort, stable: `order` per class
+        for (std::uint32_t v = begin; v < end; ++v) ++n[runValence(valence[v])];
+        std::array<std::uint32_t, kClasses> at;  // a counting sort, stable: mesh order per class
         for (std::uint32_t c = 0, sum = begin; c < kClasses; ++c) at[c] = sum, sum += n[c];
-        for (std::uint32_t i = begin; i < end; ++i) f.toMesh[at[runValence(valence[vertex(i)])]++] = vertex(i);
+        for (std::uint32_t v = begin; v < end; ++v) f.toMesh[at[runValence(valence[v])]++] = v;
     });
     f.tileRuns.assign(1, 0);
     f.runs.clear();
@@ -251,8 +246,7 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
         valence[v] = sum;
     });
     Fans f;
-    // The passes in the order of a Morton curve: a vertex's one-ring is near it in memory.
-    numberVertices(valence, byValence ? mortonOrder(mesh.vertices) : std::vector<std::uint32_t>(), byValence, f);
+    numberVertices(valence, byValence, f);
     Buffer<std::uint32_t> fromMesh;
     if (byValence) {
         fromMesh.resize(nv);
