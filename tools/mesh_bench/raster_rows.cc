@@ -3,6 +3,7 @@
 // alternated run by run in one invocation, median and minimum of the runs.
 //
 //   raster_rows FILE [--radius R] [--runs 7]
+#include "CpuSeconds.h"
 #include "formats/ParticleFileReader.h"
 #include "surface/FieldSplats.h"
 #include "vdb/RasteriseField.h"
@@ -18,11 +19,7 @@
 using namespace aniso;
 
 namespace {
-double threadCpuSeconds() {
-    timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+double threadCpuSeconds() { return cpuSeconds(CLOCK_THREAD_CPUTIME_ID); }
 const char* nameOf(RowCode c) { return c == RowCode::Avx2 ? "AVX2" : c == RowCode::Sse2 ? "SSE2" : "scalar"; }
 }  // namespace
 

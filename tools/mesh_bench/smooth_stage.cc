@@ -6,6 +6,7 @@
 // shared machine; run two builds' binaries alternately to compare them.
 //
 //   smooth_stage FILE [--radius R] [--runs 7] [--threads 1]
+#include "CpuSeconds.h"
 #include "formats/ParticleFileReader.h"
 #include "surface/FieldSplats.h"
 #include "surface/MeshSmoothing.h"
@@ -19,17 +20,12 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
-#include <ctime>
 #include <vector>
 
 using namespace aniso;
 
 namespace {
-double processCpuSeconds() {
-    timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
+double processCpuSeconds() { return cpuSeconds(CLOCK_PROCESS_CPUTIME_ID); }
 
 /// FNV-1a, 64 bits, over the bytes of `values`, continuing from `h`.
 template <typename T>
