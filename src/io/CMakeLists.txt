@@ -2,6 +2,7 @@
 aniso_add_library(aniso_io io
   AtomicFile.cc
   ObjWriter.cc
+  MeshSpill.cc
   PlyWriter.cc
   UsdaWriter.cc)
 target_link_libraries(aniso_io PUBLIC aniso_surface aniso_core)

@@ -6,6 +6,7 @@
 #include "io/MeshWriter.h"
 
 #include "io/AtomicFile.h"
+#include "io/MeshSource.h"
 #include "core/Errors.h"
 
 #include <tbb/parallel_for.h>
@@ -19,6 +20,7 @@
 #include <cstdio>
 #include <cstring>
 #include <future>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -140,55 +142,85 @@ void putWorldVertex(LineBuffer& out, const Eigen::Vector3d& origin, const Eigen:
     out.put('\n');
 }
 
-void checkMesh(const TriangleMesh& mesh, const std::string& path) {
-    if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
-        throw std::invalid_argument(path + ": mesh has " + std::to_string(mesh.normals.size()) + " normals for " +
-                                    std::to_string(mesh.vertices.size()) + " vertices");
-    const std::size_t n = mesh.vertices.size();
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-        for (std::uint32_t i : mesh.triangles[t])
-            if (i >= n)
+/// Writes the lines of `count` elements in ranges of at most `maxRange` (writeLines each) of
+/// [0, count): `get(begin, end)` gives the range, `format(out, element)` a line of each element.
+template <class T, class Get, class Format>
+void writeRanges(ObjFile& file, std::size_t count, std::size_t maxRange, const Get& get, const Format& format) {
+    for (std::size_t begin = 0; begin < count;) {
+        const std::size_t end = begin + std::min(maxRange, count - begin);
+        const T* first = get(begin, end);
+        writeLines(file, end - begin, [&](LineBuffer& out, std::size_t i) { format(out, first[i]); });
+        begin = end;
+    }
+}
+
+void checkTriangles(const std::array<std::uint32_t, 3>* triangles, std::size_t begin, std::size_t end, std::size_t vertices,
+                    const std::string& path) {
+    for (std::size_t t = begin; t < end; ++t)
+        for (std::uint32_t i : triangles[t - begin])
+            if (i >= vertices)
                 throw std::invalid_argument(path + ": triangle " + std::to_string(t) + " refers to vertex " +
-                                            std::to_string(i) + " of " + std::to_string(n));
+                                            std::to_string(i) + " of " + std::to_string(vertices));
 }
 
 }  // namespace
 
 void writeObj(const TriangleMesh& mesh, const std::string& path) {
-    checkMesh(mesh, path);
+    if (!mesh.normals.empty() && mesh.normals.size() != mesh.vertices.size())
+        throw std::invalid_argument(path + ": mesh has " + std::to_string(mesh.normals.size()) + " normals for " +
+                                    std::to_string(mesh.vertices.size()) + " vertices");
+    checkTriangles(mesh.triangles.data(), 0, mesh.triangles.size(), mesh.vertices.size(), path);
+    writeObj(TriangleMeshSource(mesh), path);
+}
+
+void writeObj(const MeshSource& mesh, const std::string& path) {
+    const std::size_t vertices = mesh.vertexCount(), triangles = mesh.triangleCount(), range = mesh.maxRange();
     AtomicFile atomic(path);
     {
         ObjFile file(atomic);
-        const bool withNormals = !mesh.normals.empty();
-        if (mesh.triangles.empty() && mesh.vertices.empty()) {
+        const bool withNormals = mesh.hasNormals();
+        if (triangles == 0 && vertices == 0) {
             file.write("# vdb_aniso_mesh: empty mesh (0 vertices, 0 triangles)\n");
         } else {
-            file.write("# vdb_aniso_mesh: " + std::to_string(mesh.vertices.size()) + " vertices, " +
-                       std::to_string(mesh.triangles.size()) + " triangles\n");
+            file.write("# vdb_aniso_mesh: " + std::to_string(vertices) + " vertices, " + std::to_string(triangles) +
+                       " triangles\n");
         }
-        if (mesh.origin.isZero())  // the float vertices are world positions: as they always were
-            writeLines(file, mesh.vertices.size(),
-                       [&](LineBuffer& out, std::size_t i) { putVector(out, "v ", 2, mesh.vertices[i], false); });
+        const auto getVertices = [&](std::size_t b, std::size_t e) { return mesh.vertices(b, e); };
+        const Eigen::Vector3d origin = mesh.origin();
+        if (origin.isZero())  // the float vertices are world positions: as they always were
+            writeRanges<Eigen::Vector3f>(file, vertices, range, getVertices, [](LineBuffer& out, const Eigen::Vector3f& v) {
+                putVector(out, "v ", 2, v, false);
+            });
         else
-            writeLines(file, mesh.vertices.size(),
-                       [&](LineBuffer& out, std::size_t i) { putWorldVertex(out, mesh.origin, mesh.vertices[i]); });
+            writeRanges<Eigen::Vector3f>(file, vertices, range, getVertices, [&](LineBuffer& out, const Eigen::Vector3f& v) {
+                putWorldVertex(out, origin, v);
+            });
         if (withNormals)
-            writeLines(file, mesh.normals.size(),
-                       [&](LineBuffer& out, std::size_t i) { putVector(out, "vn ", 3, mesh.normals[i], true); });
-        writeLines(file, mesh.triangles.size(), [&](LineBuffer& out, std::size_t t) {
-            out.put('f');
-            for (std::uint32_t i : mesh.triangles[t]) {
-                out.put(' ');
-                char* index = out.end();
-                out.putIndex(std::uint64_t(i) + 1);  // OBJ indices are 1-based
-                if (withNormals) {
-                    const std::size_t digits = static_cast<std::size_t>(out.end() - index);
-                    out.put("//", 2);
-                    out.put(index, digits);
+            writeRanges<Eigen::Vector3f>(
+                file, vertices, range, [&](std::size_t b, std::size_t e) { return mesh.normals(b, e); },
+                [](LineBuffer& out, const Eigen::Vector3f& n) { putVector(out, "vn ", 3, n, true); });
+        using Triangle = std::array<std::uint32_t, 3>;
+        writeRanges<Triangle>(
+            file, triangles, range,
+            [&](std::size_t b, std::size_t e) {
+                const Triangle* t = mesh.triangles(b, e);
+                if (range != std::numeric_limits<std::size_t>::max()) checkTriangles(t, b, e, vertices, path);
+                return t;
+            },
+            [&](LineBuffer& out, const Triangle& tri) {
+                out.put('f');
+                for (std::uint32_t i : tri) {
+                    out.put(' ');
+                    char* index = out.end();
+                    out.putIndex(std::uint64_t(i) + 1);  // OBJ indices are 1-based
+                    if (withNormals) {
+                        const std::size_t digits = static_cast<std::size_t>(out.end() - index);
+                        out.put("//", 2);
+                        out.put(index, digits);
+                    }
                 }
-            }
-            out.put('\n');
-        });
+                out.put('\n');
+            });
     }
     atomic.commit();
 }

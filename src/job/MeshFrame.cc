@@ -4,12 +4,17 @@
 #include "core/FileProblem.h"
 #include "core/ParticleValidation.h"
 #include "formats/ParticleFileReader.h"
+#include "io/AtomicFile.h"
+#include "io/MeshSpill.h"
 #include "io/MeshWriter.h"
+
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 
 namespace aniso {
 
@@ -56,8 +61,25 @@ ParticleFrame read(const MeshFrameJob& job, StageTimer& timer) {
     return readParticleFile(job.input, options);
 }
 
-void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, double framesPerSecond,
-           StageTimer& timer) {
+/// The scratch files for the merged mesh of a tiled frame (io/MeshSpill.h) beside the .obj, when
+/// the frame may be tiled and only the .obj holds the mesh (the PLY's and USD's need it whole,
+/// with velocities), the .obj is a file written through a temporary and its folder exists.
+std::unique_ptr<MeshSpill> meshSpill(const MeshFrameJob& job, const MeshFrameHooks& hooks, const ReconstructOptions& options,
+                                     const ResolvedSettings& settings) {
+    const bool mayTile = options.tiles != std::array<int, 3>{1, 1, 1} ||
+                         (options.tileWhenOverMemory && std::isfinite(settings.memoryLimitBytes));
+    if (!mayTile || hooks.surface || job.objPath.empty() || !job.plyPath.empty() || !job.usdPath.empty() ||
+        isWrittenInPlace(job.objPath))
+        return nullptr;
+    const std::size_t slash = job.objPath.find_last_of('/');
+    const std::string folder = slash == std::string::npos ? "." : job.objPath.substr(0, slash + 1);
+    struct stat st;
+    if (::stat(folder.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return nullptr;
+    return std::make_unique<MeshSpill>(job.objPath);
+}
+
+void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, const MeshSpill* spill,
+           double framesPerSecond, StageTimer& timer) {
     const auto before = [&](const std::string& path) {
         if (hooks.beforeWrite) hooks.beforeWrite(path);
     };
@@ -73,7 +95,8 @@ void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrame
     if (!job.objPath.empty()) {
         auto scope = timer.scope("write obj");
         before(job.objPath);
-        writeObj(r.surface.mesh, job.objPath);
+        if (spill && spill->finished()) writeObj(*spill, job.objPath);
+        else writeObj(r.surface.mesh, job.objPath);
     }
     if (!job.plyPath.empty()) {
         auto scope = timer.scope("write ply");
@@ -127,6 +150,8 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     options.buildLevelSet = r.settings.buildLevelSet;
     options.buildVelocities = r.settings.buildVelocities;
     options.tileReports = &r.tiles;
+    const std::unique_ptr<MeshSpill> spill = meshSpill(job, hooks, options, r.settings);
+    options.meshSpill = spill.get();
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before reconstruct");
     try {
         if (hooks.surface) {
@@ -142,7 +167,10 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     }
     progressed(MeshFrameHooks::Step::Surfaced);
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before writing");
-    write(job, hooks, r, frame.fps, timer);
+    const bool streamed = spill && spill->finished();
+    r.meshVertices = streamed ? spill->vertexCount() : r.surface.mesh.vertices.size();
+    r.meshTriangles = streamed ? spill->triangleCount() : r.surface.mesh.triangles.size();
+    write(job, hooks, r, spill.get(), frame.fps, timer);
     return r;
 }
 

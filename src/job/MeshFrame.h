@@ -78,6 +78,9 @@ struct MeshFrameResult {
     bool radiusBorrowed = false;  ///< an empty frame without a radius: emptyFrameRadius was used
     SurfaceResult surface;
     std::vector<TileReport> tiles;  ///< one a tile when the frame was tiled, else empty
+    /// The mesh's vertices and triangles. A tiled frame whose only mesh output is the .obj has
+    /// its mesh written there tile by tile (io/MeshSpill.h), not held: surface.mesh is then empty.
+    std::size_t meshVertices = 0, meshTriangles = 0;
 };
 
 /// Does the job. Throws InputError (missing, unreadable or invalid input; names the file and

@@ -115,27 +115,37 @@ TriangleMesh meshIsoSurfaceInIndexSpace(const openvdb::FloatGrid& grid, double i
     return volumeTriangles(*grid.copyReplacingMetadataAndTransform(grid, local), isoValue, adaptivity);
 }
 
-void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin) {
-    const openvdb::Vec3d o = origin.asVec3d();
+Eigen::Vector3d meshWorldShift(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, const openvdb::math::Transform& transform,
+                               const openvdb::Coord& origin) {
     // The world origin of the mesh (TriangleMesh::origin): zero when the mesh reaches within
     // twice its extent of the world origin (float32 world vertices are then as fine as local
     // ones), else the world position of `origin`, and the float vertices relative to it.
-    Eigen::Vector3f lo = Eigen::Vector3f::Constant(0), hi = Eigen::Vector3f::Constant(0);
-    if (!mesh.vertices.empty()) lo = hi = mesh.vertices[0];
-    for (const Eigen::Vector3f& v : mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+    const openvdb::Vec3d o = origin.asVec3d();
     const openvdb::Vec3d centre = transform.indexToWorld(o);
     const openvdb::Vec3d extentWorld = transform.indexToWorld(o + openvdb::Vec3d((hi - lo).maxCoeff())) - centre;
     const double extent = std::fabs(extentWorld.x()), farthest = std::max({std::fabs(centre.x()), std::fabs(centre.y()), std::fabs(centre.z())}) + extent;
     const bool local = farthest > 2 * extent + transform.voxelSize()[0];
-    const openvdb::Vec3d shift = local ? centre : openvdb::Vec3d(0.0);
-    mesh.origin = Eigen::Vector3d(shift.x(), shift.y(), shift.z());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.vertices.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+    return local ? Eigen::Vector3d(centre.x(), centre.y(), centre.z()) : Eigen::Vector3d::Zero();
+}
+
+void indexVerticesToWorld(Eigen::Vector3f* vertices, std::size_t n, const openvdb::math::Transform& transform,
+                          const openvdb::Coord& origin, const Eigen::Vector3d& shift) {
+    const openvdb::Vec3d o = origin.asVec3d(), s(shift.x(), shift.y(), shift.z());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            Eigen::Vector3f& v = mesh.vertices[i];
-            const openvdb::Vec3d p = transform.indexToWorld(o + openvdb::Vec3d(v.x(), v.y(), v.z())) - shift;
+            Eigen::Vector3f& v = vertices[i];
+            const openvdb::Vec3d p = transform.indexToWorld(o + openvdb::Vec3d(v.x(), v.y(), v.z())) - s;
             v = Eigen::Vector3f(float(p.x()), float(p.y()), float(p.z()));
         }
     });
+}
+
+void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin) {
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(0), hi = Eigen::Vector3f::Constant(0);
+    if (!mesh.vertices.empty()) lo = hi = mesh.vertices[0];
+    for (const Eigen::Vector3f& v : mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+    mesh.origin = meshWorldShift(lo, hi, transform, origin);
+    indexVerticesToWorld(mesh.vertices.data(), mesh.vertices.size(), transform, origin, mesh.origin);
 }
 
 }  // namespace aniso

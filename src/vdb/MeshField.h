@@ -44,4 +44,13 @@ TriangleMesh meshIsoSurfaceInIndexSpace(const openvdb::FloatGrid& grid, double i
 /// Normals and velocities stay.
 void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin);
 
+/// indexMeshToWorld in two parts, for a mesh not held whole (io/MeshSpill.h): the mesh.origin of
+/// an index-space mesh whose vertices span [lo, hi] (component-wise least and greatest; zero
+/// for no vertices), world units ...
+Eigen::Vector3d meshWorldShift(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, const openvdb::math::Transform& transform,
+                               const openvdb::Coord& origin);
+/// ... and n vertices moved in place: float32(transform.indexToWorld(origin + vertex) - shift).
+void indexVerticesToWorld(Eigen::Vector3f* vertices, std::size_t n, const openvdb::math::Transform& transform,
+                          const openvdb::Coord& origin, const Eigen::Vector3d& shift);
+
 }  // namespace aniso

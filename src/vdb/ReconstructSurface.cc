@@ -112,8 +112,8 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s,
         std::vector<TileReport> reports;
         SurfaceResult result =
             options.tiles != std::array<int, 3>{1, 1, 1}
-                ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt)
-            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt)
+                ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt, options.meshSpill)
+            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, options.meshSpill)
                                          : reconstructSurface(frame, s, timer, interrupt);
         if (options.tileReports) *options.tileReports = std::move(reports);
         if (interrupter) interrupter->end();

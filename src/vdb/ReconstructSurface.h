@@ -103,6 +103,9 @@ struct ReconstructOptions {
     bool tileWhenOverMemory = true;
     /// One report per tile when the frame was tiled (emptied when it was not). Optional.
     std::vector<TileReport>* tileReports = nullptr;
+    /// When the frame is tiled, its merged mesh goes here tile by tile instead of into the
+    /// result (vdb/TiledSurface.h, io/MeshSpill.h: finished() then). Optional.
+    MeshSpill* meshSpill = nullptr;
 };
 
 /// The stages' names in the order they run for `settings` (what `progress` counts).

@@ -4,6 +4,7 @@
 
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
+#include "io/MeshSpill.h"
 #include "surface/FieldSplats.h"
 #include "surface/Mesh.h"
 #include "surface/SurfaceSettings.h"
@@ -128,6 +129,9 @@ struct MergedMesh {
     TriangleMesh mesh;
     std::vector<int> vertexTile;
     std::unordered_map<VertexKey, std::uint32_t, VertexKeyHash> index;  ///< unsmoothed bits -> vertex
+    /// Vertices moved out of `mesh` (to a MeshSpill, io/MeshSpill.h): mesh.vertices[i] is vertex
+    /// flushedVertices + i, and the triangles of `mesh` are those added since.
+    std::size_t flushedVertices = 0;
 };
 
 /// Stage A on the particles near box `t` (box + halo): the colour field's leaves and tiles of
@@ -153,6 +157,14 @@ void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const
 /// Throws UsageError for what is not tiled: zhu-bridson (one level set per particle sphere) and
 /// voxels below OpenVDB's smallest.
 void requireTileable(const ResolvedSettings& settings);
+
+/// Appends the mesh of `merged` to `spill` and empties it (keeping the weld index: later tiles
+/// refer to its vertices by their merged number).
+void flushToSpill(MergedMesh& merged, MeshSpill& spill);
+
+/// Ends `spill` (an index-space mesh relative to `origin`): its vertices read back in world
+/// units as indexMeshToWorld (vdb/MeshField.h) would move them.
+void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, const openvdb::Coord& origin);
 
 /// The frame's neighbour lattice, shared by every tile (surface/FieldSplats.h). Throws InputError.
 SplatLattice frameLattice(const ParticleFrame& frame, const ResolvedSettings& settings);

@@ -9,6 +9,7 @@
 #include "surface/EdgeSharpening.h"
 #include "surface/MeshSmoothing.h"
 #include "surface/SurfaceMemory.h"
+#include "io/MeshSpill.h"
 #include "vdb/MeshField.h"
 #include "vdb/MeshLevelSet.h"
 #include "vdb/RasteriseField.h"
@@ -104,7 +105,8 @@ void addOwnedTriangles(const TriangleMesh& tile, const std::vector<Vec3f>& unsmo
         for (int k = 0; k < 3; ++k) {
             const std::uint32_t v = tri[k];
             if (map[v] == UINT32_MAX) {
-                const auto [it, added] = out.index.emplace(keyOf(unsmoothed[v]), std::uint32_t(out.mesh.vertices.size()));
+                const auto [it, added] =
+                    out.index.emplace(keyOf(unsmoothed[v]), std::uint32_t(out.flushedVertices + out.mesh.vertices.size()));
                 if (added) {
                     out.mesh.vertices.push_back(tile.vertices[v]);
                     if (!tile.normals.empty()) out.mesh.normals.push_back(tile.normals[v]);
@@ -264,6 +266,21 @@ void requireTileable(const ResolvedSettings& s) {
                          " world units is below the smallest voxel OpenVDB accepts (1.44e-5): mesh the frame whole");
 }
 
+void flushToSpill(MergedMesh& merged, MeshSpill& spill) {
+    spill.append(merged.mesh);
+    merged.flushedVertices += merged.mesh.vertices.size();
+    merged.mesh.vertices.clear();
+    merged.mesh.normals.clear();
+    merged.mesh.triangles.clear();
+    merged.vertexTile.clear();  // only stage C's vertex velocities read it (not with a spill)
+}
+
+void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, const Coord& origin) {
+    const Eigen::Vector3d shift = meshWorldShift(spill.lowest(), spill.highest(), transform, origin);
+    const openvdb::math::Transform::Ptr t = transform.copy();
+    spill.finish(shift, [t, origin, shift](Eigen::Vector3f* v, std::size_t n) { indexVerticesToWorld(v, n, *t, origin, shift); });
+}
+
 SplatLattice frameLattice(const ParticleFrame& frame, const ResolvedSettings& s) {
     try {
         return fieldSplatLattice(frame.position, s);
@@ -304,7 +321,7 @@ TileHalo tileHalo(const ResolvedSettings& s) {
 
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                                       StageTimer& timer, std::vector<TileReport>* reports,
-                                      const InterruptQuery* interrupt) {
+                                      const InterruptQuery* interrupt, MeshSpill* spill) {
     requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
     openvdb::initialize();
@@ -347,6 +364,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         const auto start = Clock::now();
         ResidentPeak peak;
         meshOfTile(density, s, tiles[i], int(i), origin, halo, timer, merged, result.grids->surface);
+        if (spill) flushToSpill(merged, *spill);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
     }
@@ -357,8 +375,12 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         openvdb::tools::signedFloodFill(result.grids->surface->tree());
         openvdb::tools::pruneLevelSet(result.grids->surface->tree());
     }
-    result.mesh = std::move(merged.mesh);
-    {
+    if (spill) {  // the mesh stays on disk: no vertex velocities (what the spill's .obj does not hold)
+        finishSpill(*spill, density.transform(), origin);
+        result.mesh.origin = spill->origin();
+        merged = MergedMesh();  // frees the weld index
+    } else {
+        result.mesh = std::move(merged.mesh);
         auto scope = timer.scope("mesh");
         indexMeshToWorld(result.mesh, density.transform(), origin);
     }
@@ -381,7 +403,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt) {
+                                             const InterruptQuery* interrupt, MeshSpill* spill) {
     reports.clear();
     // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
     const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
@@ -400,7 +422,7 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
         try {
             TileCounts counts;
             counts.n = {k, k, k};
-            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt);
+            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill);
         } catch (const MemoryLimitError&) {
             if (k >= maxTilesPerAxis) throw;
         }

@@ -37,6 +37,8 @@
 
 namespace aniso {
 
+class MeshSpill;
+
 /// Tiles along x, y, z (each >= 1).
 struct TileCounts {
     std::array<int, 3> n{1, 1, 1};
@@ -75,10 +77,13 @@ struct TileReport {
 /// and inside their stages (throws Interrupted). Throws UsageError for zhu-bridson (one level set
 /// per particle sphere, not tiled) and for voxels below OpenVDB's smallest, and what
 /// reconstructSurface throws.
+/// With `spill` (io/MeshSpill.h), the merged mesh goes to it tile by tile (OutputError when it
+/// cannot) and is not held: the result's mesh has no vertices, only its origin (the spill's,
+/// finished), and no vertex velocities are computed (the grids are the same).
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& settings,
                                       const TileCounts& tiles, StageTimer& timer,
                                       std::vector<TileReport>* reports = nullptr,
-                                      const InterruptQuery* interrupt = nullptr);
+                                      const InterruptQuery* interrupt = nullptr, MeshSpill* spill = nullptr);
 
 /// The frame whole (reconstructSurface) or tile by tile, k x k x k tiles for k = 2 ..
 /// maxTilesPerAxis: the first k that the estimate before stage 1 (vdb/TileChoice.h) finds within
@@ -86,9 +91,11 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 /// a stage's guard still refuses (MemoryLimitError: its later counts exceed the limit, with the
 /// frame's particles and the merged colour field resident), the next k. `reports` is left empty
 /// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
-/// tiled) the whole frame's.
+/// tiled) the whole frame's. `spill` as reconstructSurfaceTiled's, used (finished) only when the
+/// frame is tiled.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
-                                             int maxTilesPerAxis = 8, const InterruptQuery* interrupt = nullptr);
+                                             int maxTilesPerAxis = 8, const InterruptQuery* interrupt = nullptr,
+                                             MeshSpill* spill = nullptr);
 
 }  // namespace aniso

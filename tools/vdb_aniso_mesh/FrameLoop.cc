@@ -244,8 +244,8 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     record.allocatedVoxels = result.size.allocatedVoxels;
     record.kernelVoxels = result.size.kernelVoxels;
     record.estimatedMemoryMiB = result.estimatedBytes / (1024.0 * 1024.0);
-    record.vertices = result.mesh.vertices.size();
-    record.triangles = result.mesh.triangles.size();
+    record.vertices = r.meshVertices;
+    record.triangles = r.meshTriangles;
 }
 
 void FrameRunner::reportFrame(std::size_t k, const FrameRecord& record, double elapsed, std::size_t worked) const {
