@@ -162,6 +162,16 @@ void requireTileable(const ResolvedSettings& settings);
 /// refer to its vertices by their merged number).
 void flushToSpill(MergedMesh& merged, MeshSpill& spill);
 
+/// How far (voxels, per axis) a vertex lies at most from the cell of the centroid of a triangle
+/// it belongs to (unsmoothed: volumeToMesh's polygons, within a leaf even when adaptive), with slack.
+constexpr std::int64_t kWeldReachVoxels = 16;
+
+/// Drops from merged.index the vertices that no tile after tile `done` can weld to: those whose
+/// cell lies farther than kWeldReachVoxels from the box of every later tile (of `tiles`, the
+/// counts.n grid of makeTiles). What stays is the vertices near the faces still to be meshed.
+void pruneWeldIndex(MergedMesh& merged, const std::vector<Tile>& tiles, const TileCounts& counts, std::size_t done,
+                    const openvdb::Coord& origin);
+
 /// Ends `spill` (an index-space mesh relative to `origin`): its vertices read back in world
 /// units as indexMeshToWorld (vdb/MeshField.h) would move them.
 void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, const openvdb::Coord& origin);

@@ -275,6 +275,25 @@ void flushToSpill(MergedMesh& merged, MeshSpill& spill) {
     merged.vertexTile.clear();  // only stage C's vertex velocities read it (not with a spill)
 }
 
+void pruneWeldIndex(MergedMesh& merged, const std::vector<Tile>& tiles, const TileCounts& counts, std::size_t done,
+                    const Coord& origin) {
+    // Per axis, the tiles' extents along it (tile (x, y, z) is x + nx (y + ny z), makeTiles).
+    std::array<std::vector<std::int64_t>, 3> lo;
+    for (int a = 0, stride = 1; a < 3; stride *= counts.n[a], ++a)
+        for (int k = 0; k < counts.n[a]; ++k) lo[a].push_back(tiles[std::size_t(k * stride)].lo[a]);
+    for (auto it = merged.index.begin(); it != merged.index.end();) {
+        Vec3f v;
+        std::memcpy(v.data(), it->first.b, sizeof it->first.b);
+        const std::array<std::int64_t, 3> c = cellOf(v, origin);
+        // The last tile whose box grown by the reach holds the vertex's cell, per axis, then overall.
+        std::array<std::size_t, 3> last{};
+        for (int a = 0; a < 3; ++a)
+            last[a] = std::size_t(std::upper_bound(lo[a].begin() + 1, lo[a].end(), c[a] + kWeldReachVoxels) - lo[a].begin()) - 1;
+        const std::size_t latest = last[0] + std::size_t(counts.n[0]) * (last[1] + std::size_t(counts.n[1]) * last[2]);
+        it = latest > done ? std::next(it) : merged.index.erase(it);
+    }
+}
+
 void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, const Coord& origin) {
     const Eigen::Vector3d shift = meshWorldShift(spill.lowest(), spill.highest(), transform, origin);
     const openvdb::math::Transform::Ptr t = transform.copy();
@@ -364,7 +383,10 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         const auto start = Clock::now();
         ResidentPeak peak;
         meshOfTile(density, s, tiles[i], int(i), origin, halo, timer, merged, result.grids->surface);
-        if (spill) flushToSpill(merged, *spill);
+        if (spill) {
+            flushToSpill(merged, *spill);
+            pruneWeldIndex(merged, tiles, counts, i, origin);
+        }
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
     }
