@@ -9,12 +9,17 @@
 namespace aniso {
 
 class AtomicFile;
+class MeshSource;
 
 /// Writes Wavefront OBJ (v, vn, f v//vn), atomically (temporary name, then rename). Vertices are
 /// the shortest text that reads back as the same number: of the float vertex for a mesh whose
 /// origin is zero, of the double worldVertex otherwise (exact to the computation far out).
 /// An empty mesh writes a valid empty OBJ with a comment. Throws OutputError.
 void writeObj(const TriangleMesh& mesh, const std::string& path);
+
+/// The same for a mesh read a range at a time (io/MeshSource.h, io/MeshSpill.h): the bytes
+/// writeObj writes for the TriangleMesh of the same arrays, holding at most a range in memory.
+void writeObj(const MeshSource& mesh, const std::string& path);
 
 /// Writes binary little-endian PLY: vertex x y z nx ny nz (and vx vy vz when the mesh has
 /// velocities, world units per second), face vertex_indices (uchar count, uint indices),
@@ -27,6 +32,7 @@ void writePly(const TriangleMesh& mesh, const std::string& path,
 /// The same bytes into an open AtomicFile, without committing it (the caller commits: several
 /// outputs of a frame are written at once and renamed together). Messages name out.finalPath().
 void writeObj(const TriangleMesh& mesh, AtomicFile& out);
+void writeObj(const MeshSource& mesh, AtomicFile& out);
 void writePly(const TriangleMesh& mesh, AtomicFile& out,
               double maxVertexError = std::numeric_limits<double>::infinity());
 
