@@ -26,7 +26,8 @@ constexpr int kLeafDim = 8;
 class Block {
 public:
     explicit Block(int pad)
-        : mPad(pad), mD(kLeafDim + 2 * pad), mN(std::size_t(mD) * mD * mD), mClosest(mN), mReached(mN), mA(mN), mB(mN) {
+        : mPad(pad), mD(kLeafDim + 2 * pad), mN(std::size_t(mD) * mD * mD), mClosest(mN, kUnreached), mReached(mN),
+          mA(mN), mB(mN) {
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dz = -1; dz <= 1; ++dz)
@@ -36,10 +37,9 @@ public:
     /// Loads the seeds of the leaves the block meets; returns how many there are.
     template <typename FindSeeds>
     std::size_t load(const Coord& leafOrigin, FindSeeds&& findSeeds) {
-        std::memset(mReached.data(), 0, mN);
+        clear();
         mLow = leafOrigin.offsetBy(-mPad);
         const openvdb::CoordBBox block(mLow, mLow.offsetBy(mD - 1));
-        std::size_t count = 0;
         const Coord first = block.min() >> 3, last = block.max() >> 3;
         for (int cx = first.x(); cx <= last.x(); ++cx)
             for (int cy = first.y(); cy <= last.y(); ++cy)
@@ -48,18 +48,9 @@ public:
                     if (!s || s->on.isOff()) continue;
                     openvdb::CoordBBox overlap(s->origin, s->origin.offsetBy(kLeafDim - 1));
                     overlap.intersect(block);
-                    for (int x = overlap.min().x(); x <= overlap.max().x(); ++x)
-                        for (int y = overlap.min().y(); y <= overlap.max().y(); ++y)
-                            for (int z = overlap.min().z(); z <= overlap.max().z(); ++z) {
-                                const openvdb::Index o = FloatLeaf::coordToOffset(Coord(x, y, z));
-                                if (!s->on.isOn(o)) continue;
-                                const std::size_t i = index(x - mLow.x(), y - mLow.y(), z - mLow.z());
-                                mReached[i] = 1;
-                                mClosest[i] = s->closest[o];
-                                ++count;
-                            }
+                    loadOverlap(*s, overlap.min() - s->origin, overlap.max() - s->origin);
                 }
-        return count;
+        return mWritten.size();
     }
 
     /// Shell k (1 .. pad): the voxels of the block shrunk by k that no closest point reached
@@ -78,24 +69,13 @@ public:
                     const Vec3d p(double(std::int64_t(mLow.x()) + x - localOrigin.x()),
                                   double(std::int64_t(mLow.y()) + y - localOrigin.y()),
                                   double(std::int64_t(mLow.z()) + z - localOrigin.z()));
-                    double best = reachSquared;
-                    int winner = -1;
-                    for (int n = 0; n < mNeighbours; ++n) {
-                        const std::size_t j = std::size_t(std::ptrdiff_t(i) + mNeighbour[n]);
-                        if (!mReached[j]) continue;
-                        const double d2 = (p - Vec3d(mClosest[j])).lengthSqr();
-                        if (d2 < best) {
-                            best = d2;
-                            winner = int(j);
-                        }
-                    }
+                    const int winner = nearestNeighbour(i, p, reachSquared);
                     if (winner >= 0) mFound.emplace_back(i, mClosest[std::size_t(winner)]);
                 }
             }
         bool nearLeaf = false;
         for (const auto& [i, q] : mFound) {
-            mReached[i] = 1;
-            mClosest[i] = q;
+            set(i, q);
             nearLeaf = nearLeaf || withinOneOfLeaf(i);
         }
         any = !mFound.empty();
@@ -129,7 +109,64 @@ public:
     }
 
 private:
+    /// The closest point of a voxel no point reached: so far that its squared distance (about
+    /// 1e60 voxels^2) is never below `reachSquared`, so the scan needs no test of `mReached`.
+    static constexpr float kFar = 1e30f;
+    inline static const openvdb::Vec3s kUnreached{kFar, kFar, kFar};
+
     std::size_t index(int x, int y, int z) const { return (std::size_t(x) * mD + std::size_t(y)) * mD + std::size_t(z); }
+
+    void set(std::size_t i, const openvdb::Vec3s& q) {
+        mReached[i] = 1;
+        mClosest[i] = q;
+        mWritten.push_back(std::uint32_t(i));
+    }
+
+    /// Undoes the previous leaf's writes (instead of clearing the whole block).
+    void clear() {
+        for (const std::uint32_t i : mWritten) {
+            mReached[i] = 0;
+            mClosest[i] = kUnreached;
+        }
+        mWritten.clear();
+    }
+
+    /// Copies the seeds of `s` in its local box [lo, hi] (offsets 0 .. 7 in the leaf) into the
+    /// block: the leaf mask's 64-bit word x holds (y, z) at bit 8 y + z, so each x of the box
+    /// is one word masked to the box's rows and columns, visited bit by bit.
+    void loadOverlap(const SeedLeaf& s, const Coord& lo, const Coord& hi) {
+        std::uint64_t yz = 0;
+        const std::uint64_t zBits = ((std::uint64_t(2) << hi.z()) - 1) & ~((std::uint64_t(1) << lo.z()) - 1);
+        for (int y = lo.y(); y <= hi.y(); ++y) yz |= zBits << (8 * y);
+        const Coord shift = s.origin - mLow;
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+            std::uint64_t word = s.on.template getWord<std::uint64_t>(openvdb::Index(x)) & yz;
+            while (word) {
+                const int bit = __builtin_ctzll(word);
+                word &= word - 1;
+                const openvdb::Index o = openvdb::Index((x << 6) | bit);
+                set(index(x + shift.x(), (bit >> 3) + shift.y(), (bit & 7) + shift.z()), s.closest[o]);
+            }
+        }
+    }
+
+    /// The block index of the nearest of voxel i's 26 neighbours' closest points to `p` (squared
+    /// distance in double, strictly below `reachSquared`, ties to the first neighbour), or -1.
+    /// Branch-free: unreached neighbours hold kUnreached, which never wins.
+    int nearestNeighbour(std::size_t i, const Vec3d& p, double reachSquared) const {
+        double best = reachSquared;
+        int winner = -1;
+        const openvdb::Vec3s* c = mClosest.data() + i;
+        for (int n = 0; n < 26; ++n) {
+            const openvdb::Vec3s& q = c[mNeighbour[n]];
+            const double ex = p[0] - double(q[0]), ey = p[1] - double(q[1]), ez = p[2] - double(q[2]);
+            const double d2 = ex * ex + ey * ey + ez * ez;
+            const bool nearer = d2 < best;
+            best = nearer ? d2 : best;
+            winner = nearer ? n : winner;
+        }
+        return winner < 0 ? -1 : int(std::ptrdiff_t(i) + mNeighbour[std::size_t(winner)]);
+    }
 
     bool withinOneOfLeaf(std::size_t i) const {
         const int z = int(i % mD), y = int(i / mD % mD), x = int(i / (std::size_t(mD) * mD));
@@ -170,6 +207,7 @@ private:
     std::array<std::ptrdiff_t, 26> mNeighbour{};
     int mNeighbours = 0;
     std::vector<std::pair<std::size_t, openvdb::Vec3s>> mFound;
+    std::vector<std::uint32_t> mWritten;  ///< block voxels set since the last clear()
 };
 
 }  // namespace
