@@ -1,5 +1,7 @@
 #include "vdb/ShellBlocks.h"
 
+#include "core/Errors.h"
+
 #include <openvdb/tools/Morphology.h>
 
 #include <tbb/blocked_range.h>
@@ -9,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <string>
 #include <utility>
 
 namespace aniso {
@@ -20,26 +23,32 @@ using openvdb::Vec3d;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafDim = 8;
 
-/// One thread's padded block: D = 8 + 2 pad voxels a side around a leaf, x-major with z
-/// fastest (index (x D + y) D + z, the order of a leaf's offsets), block voxel (pad, pad, pad)
-/// the leaf's origin.
+/// One thread's padded block: D = 8 + 2 pad voxels a side around a leaf, block voxel
+/// (pad, pad, pad) the leaf's origin. The reached voxels are bit rows along z (row x D + y, bit
+/// z), so the dilation, the candidates and the neighbour masks are word operations; the closest
+/// points are a dense array, index (x D + y) D + z, read only where a row's bit is set.
 class Block {
 public:
+    static constexpr int kMaxPad = (64 - kLeafDim) / 2;  ///< D <= 64: one word a row
+
     explicit Block(int pad)
-        : mPad(pad), mD(kLeafDim + 2 * pad), mN(std::size_t(mD) * mD * mD), mClosest(mN, kUnreached), mReached(mN),
-          mA(mN), mB(mN) {
+        : mPad(pad), mD(kLeafDim + 2 * pad), mClosest(std::size_t(mD) * mD * mD), mRows(std::size_t(mD) * mD),
+          mA(mRows.size()), mB(mRows.size()) {
+        // Neighbour t = 9 (dx + 1) + 3 (dy + 1) + (dz + 1): bit t of the 27-bit masks, the
+        // dx, dy, dz order of the scan; t = 13 is the voxel itself.
         for (int dx = -1; dx <= 1; ++dx)
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dz = -1; dz <= 1; ++dz)
-                    if (dx || dy || dz) mNeighbour[mNeighbours++] = (dx * mD + dy) * mD + dz;
+                    mNeighbour[std::size_t(9 * (dx + 1) + 3 * (dy + 1) + dz + 1)] = (dx * mD + dy) * mD + dz;
     }
 
     /// Loads the seeds of the leaves the block meets; returns how many there are.
     template <typename FindSeeds>
     std::size_t load(const Coord& leafOrigin, FindSeeds&& findSeeds) {
-        clear();
+        std::fill(mRows.begin(), mRows.end(), 0);
         mLow = leafOrigin.offsetBy(-mPad);
         const openvdb::CoordBBox block(mLow, mLow.offsetBy(mD - 1));
+        std::size_t count = 0;
         const Coord first = block.min() >> 3, last = block.max() >> 3;
         for (int cx = first.x(); cx <= last.x(); ++cx)
             for (int cy = first.y(); cy <= last.y(); ++cy)
@@ -48,9 +57,9 @@ public:
                     if (!s || s->on.isOff()) continue;
                     openvdb::CoordBBox overlap(s->origin, s->origin.offsetBy(kLeafDim - 1));
                     overlap.intersect(block);
-                    loadOverlap(*s, overlap.min() - s->origin, overlap.max() - s->origin);
+                    count += loadOverlap(*s, overlap.min() - s->origin, overlap.max() - s->origin);
                 }
-        return mWritten.size();
+        return count;
     }
 
     /// Shell k (1 .. pad): the voxels of the block shrunk by k that no closest point reached
@@ -59,24 +68,29 @@ public:
     bool shell(int k, const Coord& localOrigin, double reachSquared, bool& any) {
         dilateReached(k);
         mFound.clear();
-        const int lo = k, hi = mD - k;
-        for (int x = lo; x < hi; ++x)
-            for (int y = lo; y < hi; ++y) {
-                const std::size_t row = index(x, y, 0);
-                for (int z = lo; z < hi; ++z) {
-                    const std::size_t i = row + std::size_t(z);
-                    if (!mA[i] || mReached[i]) continue;
+        const std::uint64_t inside = span(k, mD - 1 - k);
+        for (int x = k; x < mD - k; ++x)
+            for (int y = k; y < mD - k; ++y) {
+                const std::size_t row = rowIndex(x, y);
+                std::uint64_t candidates = mA[row] & ~mRows[row] & inside;
+                while (candidates) {
+                    const int z = __builtin_ctzll(candidates);
+                    candidates &= candidates - 1;
                     const Vec3d p(double(std::int64_t(mLow.x()) + x - localOrigin.x()),
                                   double(std::int64_t(mLow.y()) + y - localOrigin.y()),
                                   double(std::int64_t(mLow.z()) + z - localOrigin.z()));
-                    const int winner = nearestNeighbour(i, p, reachSquared);
-                    if (winner >= 0) mFound.emplace_back(i, mClosest[std::size_t(winner)]);
+                    const std::size_t i = row * std::size_t(mD) + std::size_t(z);
+                    const int winner = nearestNeighbour(i, neighbourMask(x, y, z), p, reachSquared);
+                    if (winner >= 0) mFound.push_back({i, mClosest[std::size_t(winner)]});
                 }
             }
         bool nearLeaf = false;
-        for (const auto& [i, q] : mFound) {
-            set(i, q);
-            nearLeaf = nearLeaf || withinOneOfLeaf(i);
+        for (const Found& f : mFound) {
+            mClosest[f.index] = f.closest;
+            const int z = int(f.index % std::size_t(mD));
+            const std::size_t row = f.index / std::size_t(mD);
+            mRows[row] |= std::uint64_t(1) << z;
+            nearLeaf = nearLeaf || withinOneOfLeaf(int(row / std::size_t(mD)), int(row % std::size_t(mD)), z);
         }
         any = !mFound.empty();
         return nearLeaf;
@@ -84,13 +98,11 @@ public:
 
     /// Whether a seed lies within 1 voxel of the leaf.
     bool seedNearLeaf() const {
-        const int lo = mPad - 1, hi = mD - mPad + 1;
-        for (int x = lo; x < hi; ++x)
-            for (int y = lo; y < hi; ++y) {
-                const std::size_t row = index(x, y, 0);
-                for (int z = lo; z < hi; ++z)
-                    if (mReached[row + std::size_t(z)]) return true;
-            }
+        const int lo = mPad - 1, hi = mD - mPad;  // inclusive
+        const std::uint64_t zs = span(lo, hi);
+        for (int x = lo; x <= hi; ++x)
+            for (int y = lo; y <= hi; ++y)
+                if (mRows[rowIndex(x, y)] & zs) return true;
         return false;
     }
 
@@ -98,116 +110,122 @@ public:
     void leafValues(ShellLeafValues& out) const {
         out.reached.setOff();
         for (int x = 0; x < kLeafDim; ++x)
-            for (int y = 0; y < kLeafDim; ++y)
-                for (int z = 0; z < kLeafDim; ++z) {
-                    const std::size_t i = index(x + mPad, y + mPad, z + mPad);
-                    if (!mReached[i]) continue;
+            for (int y = 0; y < kLeafDim; ++y) {
+                const std::size_t row = rowIndex(x + mPad, y + mPad);
+                std::uint64_t bits = (mRows[row] >> mPad) & 0xffu;
+                while (bits) {
+                    const int z = __builtin_ctzll(bits);
+                    bits &= bits - 1;
                     const openvdb::Index o = openvdb::Index((x << 6) | (y << 3) | z);
                     out.reached.setOn(o);
-                    out.closest[o] = mClosest[i];
+                    out.closest[o] = mClosest[row * std::size_t(mD) + std::size_t(z + mPad)];
                 }
+            }
     }
 
 private:
-    /// The closest point of a voxel no point reached: so far that its squared distance (about
-    /// 1e60 voxels^2) is never below `reachSquared`, so the scan needs no test of `mReached`.
-    static constexpr float kFar = 1e30f;
-    inline static const openvdb::Vec3s kUnreached{kFar, kFar, kFar};
+    struct Found {
+        std::size_t index;
+        openvdb::Vec3s closest;
+    };
 
-    std::size_t index(int x, int y, int z) const { return (std::size_t(x) * mD + std::size_t(y)) * mD + std::size_t(z); }
-
-    void set(std::size_t i, const openvdb::Vec3s& q) {
-        mReached[i] = 1;
-        mClosest[i] = q;
-        mWritten.push_back(std::uint32_t(i));
+    /// Bits lo .. hi (inclusive) of a row.
+    static std::uint64_t span(int lo, int hi) {
+        return (hi >= 63 ? ~std::uint64_t(0) : (std::uint64_t(2) << hi) - 1) & ~((std::uint64_t(1) << lo) - 1);
     }
 
-    /// Undoes the previous leaf's writes (instead of clearing the whole block).
-    void clear() {
-        for (const std::uint32_t i : mWritten) {
-            mReached[i] = 0;
-            mClosest[i] = kUnreached;
-        }
-        mWritten.clear();
-    }
+    std::size_t rowIndex(int x, int y) const { return std::size_t(x) * std::size_t(mD) + std::size_t(y); }
 
-    /// Copies the seeds of `s` in its local box [lo, hi] (offsets 0 .. 7 in the leaf) into the
-    /// block: the leaf mask's 64-bit word x holds (y, z) at bit 8 y + z, so each x of the box
-    /// is one word masked to the box's rows and columns, visited bit by bit.
-    void loadOverlap(const SeedLeaf& s, const Coord& lo, const Coord& hi) {
-        std::uint64_t yz = 0;
-        const std::uint64_t zBits = ((std::uint64_t(2) << hi.z()) - 1) & ~((std::uint64_t(1) << lo.z()) - 1);
-        for (int y = lo.y(); y <= hi.y(); ++y) yz |= zBits << (8 * y);
-        const Coord shift = s.origin - mLow;
-        for (int x = lo.x(); x <= hi.x(); ++x) {
-            std::uint64_t word = s.on.template getWord<std::uint64_t>(openvdb::Index(x)) & yz;
-            while (word) {
-                const int bit = __builtin_ctzll(word);
-                word &= word - 1;
-                const openvdb::Index o = openvdb::Index((x << 6) | bit);
-                set(index(x + shift.x(), (bit >> 3) + shift.y(), (bit & 7) + shift.z()), s.closest[o]);
-            }
-        }
-    }
-
-    /// The block index of the nearest of voxel i's 26 neighbours' closest points to `p` (squared
-    /// distance in double, strictly below `reachSquared`, ties to the first neighbour), or -1.
-    /// Branch-free: unreached neighbours hold kUnreached, which never wins.
-    int nearestNeighbour(std::size_t i, const Vec3d& p, double reachSquared) const {
-        double best = reachSquared;
-        int winner = -1;
-        const openvdb::Vec3s* c = mClosest.data() + i;
-        for (int n = 0; n < 26; ++n) {
-            const openvdb::Vec3s& q = c[mNeighbour[n]];
-            const double ex = p[0] - double(q[0]), ey = p[1] - double(q[1]), ez = p[2] - double(q[2]);
-            const double d2 = ex * ex + ey * ey + ez * ez;
-            const bool nearer = d2 < best;
-            best = nearer ? d2 : best;
-            winner = nearer ? n : winner;
-        }
-        return winner < 0 ? -1 : int(std::ptrdiff_t(i) + mNeighbour[std::size_t(winner)]);
-    }
-
-    bool withinOneOfLeaf(std::size_t i) const {
-        const int z = int(i % mD), y = int(i / mD % mD), x = int(i / (std::size_t(mD) * mD));
+    bool withinOneOfLeaf(int x, int y, int z) const {
         const int lo = mPad - 1, hi = mD - mPad + 1;
         return x >= lo && x < hi && y >= lo && y < hi && z >= lo && z < hi;
     }
 
-    /// mA = the reached voxels dilated by one (26 neighbours), on the block shrunk by k.
+    /// Copies the seeds of `s` in its local box [lo, hi] (offsets 0 .. 7 in the leaf) into the
+    /// block: the leaf mask's 64-bit word x holds (y, z) at bit 8 y + z, so each x of the box
+    /// is one word masked to the box's rows and columns, visited bit by bit. Returns the count.
+    std::size_t loadOverlap(const SeedLeaf& s, const Coord& lo, const Coord& hi) {
+        std::uint64_t yz = 0;
+        for (int y = lo.y(); y <= hi.y(); ++y) yz |= span(lo.z(), hi.z()) << (8 * y);
+        const Coord shift = s.origin - mLow;
+        std::size_t count = 0;
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+            std::uint64_t word = s.on.getWord<std::uint64_t>(openvdb::Index(x)) & yz;
+            while (word) {
+                const int bit = __builtin_ctzll(word);
+                word &= word - 1;
+                const int bx = x + shift.x(), by = (bit >> 3) + shift.y(), bz = (bit & 7) + shift.z();
+                const std::size_t row = rowIndex(bx, by);
+                mRows[row] |= std::uint64_t(1) << bz;
+                mClosest[row * std::size_t(mD) + std::size_t(bz)] = s.closest[(x << 6) | bit];
+                ++count;
+            }
+        }
+        return count;
+    }
+
+    /// The reached voxels among the 27 of (x, y, z) and its neighbours, bit t as mNeighbour.
+    std::uint32_t neighbourMask(int x, int y, int z) const {
+        std::uint32_t mask = 0;
+        for (int dx = 0; dx < 3; ++dx)
+            for (int dy = 0; dy < 3; ++dy) {
+                const std::uint64_t row = mRows[rowIndex(x + dx - 1, y + dy - 1)];
+                mask |= std::uint32_t((row >> (z - 1)) & 7u) << (9 * dx + 3 * dy);
+            }
+        return mask & ~(std::uint32_t(1) << 13);
+    }
+
+    /// The block index of the nearest of voxel i's reached neighbours' (`reached`, bits as
+    /// mNeighbour) closest points to `p` (squared distance in double, strictly below
+    /// `reachSquared`, ties to the first in dx, dy, dz order: lowest bit first), or -1.
+    int nearestNeighbour(std::size_t i, std::uint32_t reached, const Vec3d& p, double reachSquared) const {
+        double best = reachSquared;
+        int winner = -1;
+        while (reached) {
+            const int t = __builtin_ctz(reached);
+            reached &= reached - 1;
+            const int j = int(std::ptrdiff_t(i) + mNeighbour[std::size_t(t)]);
+            const openvdb::Vec3s& q = mClosest[std::size_t(j)];
+            const double d2 = (p - Vec3d(q)).lengthSqr();
+            const bool nearer = d2 < best;
+            best = nearer ? d2 : best;
+            winner = nearer ? j : winner;
+        }
+        return winner;
+    }
+
+    /// mA = the reached voxels dilated by one (26 neighbours), on the rows of the block shrunk
+    /// by k (bits outside it are masked off by the caller).
     void dilateReached(int k) {
         const int lo = k, hi = mD - k;
-        const std::ptrdiff_t dy = mD, dx = std::ptrdiff_t(mD) * mD;
-        const std::uint8_t* r = mReached.data();
-        std::uint8_t* a = mA.data();
-        std::uint8_t* b = mB.data();
+        const std::uint64_t* r = mRows.data();
+        std::uint64_t* a = mA.data();
+        std::uint64_t* b = mB.data();
         for (int x = lo - 1; x < hi + 1; ++x)  // along z
             for (int y = lo - 1; y < hi + 1; ++y) {
-                const std::size_t row = index(x, y, 0);
-                for (int z = lo; z < hi; ++z) b[row + z] = r[row + z - 1] | r[row + z] | r[row + z + 1];
+                const std::size_t row = rowIndex(x, y);
+                b[row] = r[row] | (r[row] << 1) | (r[row] >> 1);
             }
         for (int x = lo - 1; x < hi + 1; ++x)  // along y
             for (int y = lo; y < hi; ++y) {
-                const std::size_t row = index(x, y, 0);
-                for (int z = lo; z < hi; ++z) a[row + z] = b[row + z - dy] | b[row + z] | b[row + z + dy];
+                const std::size_t row = rowIndex(x, y);
+                a[row] = b[row - 1] | b[row] | b[row + 1];
             }
+        const std::size_t dx = std::size_t(mD);
         for (int x = lo; x < hi; ++x)  // along x
             for (int y = lo; y < hi; ++y) {
-                const std::size_t row = index(x, y, 0);
-                for (int z = lo; z < hi; ++z) b[row + z] = a[row + z - dx] | a[row + z] | a[row + z + dx];
+                const std::size_t row = rowIndex(x, y);
+                b[row] = a[row - dx] | a[row] | a[row + dx];
             }
         std::swap(mA, mB);
     }
 
     int mPad, mD;
-    std::size_t mN;
-    Coord mLow;  ///< global index coordinates of block voxel (0, 0, 0)
-    std::vector<openvdb::Vec3s> mClosest;
-    std::vector<std::uint8_t> mReached, mA, mB;
-    std::array<std::ptrdiff_t, 26> mNeighbour{};
-    int mNeighbours = 0;
-    std::vector<std::pair<std::size_t, openvdb::Vec3s>> mFound;
-    std::vector<std::uint32_t> mWritten;  ///< block voxels set since the last clear()
+    Coord mLow;                              ///< global index coordinates of block voxel (0, 0, 0)
+    std::vector<openvdb::Vec3s> mClosest;    ///< local index coordinates, valid where reached
+    std::vector<std::uint64_t> mRows, mA, mB;  ///< reached; dilation scratch
+    std::array<std::ptrdiff_t, 27> mNeighbour{};
+    std::vector<Found> mFound;
 };
 
 }  // namespace
@@ -217,6 +235,9 @@ std::vector<std::unique_ptr<FloatLeaf>> shellLeaves(
     const std::function<std::unique_ptr<FloatLeaf>(const Coord&, const ShellLeafValues&)>& leaf) {
     std::vector<std::unique_ptr<FloatLeaf>> out;
     if (seeds.empty()) return out;
+    if (shells > Block::kMaxPad)
+        throw UsageError("level set: at most " + std::to_string(Block::kMaxPad) + " shells (a half width of " +
+                         std::to_string(Block::kMaxPad + 1) + " voxels), not " + std::to_string(shells));
     // The seed leaves by coarse coordinate (one a leaf), and the leaves the shells can reach:
     // those within `shells` voxels, i.e. ceil(shells / 8) leaves, of a seed leaf.
     openvdb::Int32Tree index(-1);
