@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <mutex>
 #include <random>
@@ -56,6 +57,26 @@ std::vector<std::unique_ptr<SeedLeaf>> seedLeaves(const Points& seeds) {
     return out;
 }
 
+/// Seeds on a slanted sheet whose closest points sit on a half-voxel lattice (exact in float),
+/// so many voxels see two neighbours' points at exactly the same distance, and every `nudge`-th
+/// point moved by one float ulp, so others see distances a rounding step apart.
+Points tiedSeeds(const Coord& origin, unsigned seed, int nudge) {
+    std::mt19937 rng(seed);
+    Points seeds;
+    int n = 0;
+    for (int x = -12; x < 20; ++x)
+        for (int y = -12; y < 20; ++y) {
+            const int z = (x + y) / 3;
+            if (rng() % 4 == 0) continue;
+            Vec3s q(float(x + 0.5 * int(rng() % 3) - 0.5), float(y + 0.5 * int(rng() % 3) - 0.5),
+                    float(z + 0.5 * int(rng() % 3) - 0.5));
+            const int axis = int(rng() % 3);
+            if (++n % nudge == 0) q[axis] = std::nextafter(q[axis], 1e9f);
+            seeds[origin.offsetBy(x, y, z)] = q;
+        }
+    return seeds;
+}
+
 Coord leafOf(const Coord& g) { return Coord((g.x() >> 3) * 8, (g.y() >> 3) * 8, (g.z() >> 3) * 8); }
 
 struct Expected {
@@ -66,7 +87,8 @@ struct Expected {
 /// The definition, voxel by voxel over the whole set: shell k gives each voxel not reached the
 /// nearest (strictly below reachSquared, first in dx, dy, dz order) of its neighbours' points;
 /// the leaves are the seeds' leaves and those the 26-neighbourhoods of shells 0 .. n - 1 meet.
-Expected reference(const Points& seeds, int shells, double reachSquared, const Coord& origin) {
+/// `ties` (if given) counts the voxels whose nearest distance two neighbours' points share.
+Expected reference(const Points& seeds, int shells, double reachSquared, const Coord& origin, int* ties = nullptr) {
     Expected e;
     e.reached = seeds;
     Points frontier = seeds;
@@ -91,6 +113,7 @@ Expected reference(const Points& seeds, int shells, double reachSquared, const C
                         const auto it = e.reached.find(c.offsetBy(dx, dy, dz));
                         if (it == e.reached.end()) continue;
                         const double d2 = (p - Vec3d(it->second)).lengthSqr();
+                        if (ties && d2 == best) ++*ties;
                         if (d2 < best) {
                             best = d2;
                             found[c] = it->second;
@@ -152,4 +175,26 @@ TEST(ShellBlocks, SameForAnyThreadCount) {
     }
     EXPECT_EQ(one.leaves, two.leaves);
     EXPECT_EQ(one.reached, two.reached);
+}
+
+TEST(ShellBlocks, NearTiesResolveAsTheSequentialDoubleScan) {
+    // Equal and one-ulp-apart distances: the nearest is the first in dx, dy, dz order of those
+    // strictly nearest in double, near and far from the origin, for 1 and 2 threads.
+    for (const Coord origin : {Coord(0, 0, 0), Coord(-900007, 300001, 700003)})
+        for (int shells = 1; shells <= 3; ++shells) {
+            const Points seeds = tiedSeeds(origin, unsigned(10 + shells), 3);
+            const double reach = (shells + 1.0) * (shells + 1.0);
+            int ties = 0;
+            const Expected want = reference(seeds, shells, reach, origin, &ties);
+            EXPECT_GT(ties, 100) << "the sheet must produce ties";
+            for (const int threads : {1, 2}) {
+                tbb::global_control c(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+                const Expected got = blocks(seeds, shells, reach, origin);
+                EXPECT_EQ(got.leaves, want.leaves);
+                ASSERT_EQ(got.reached.size(), want.reached.size());
+                int differing = 0;
+                for (const auto& [g, q] : want.reached) differing += got.reached.count(g) && got.reached.at(g) == q ? 0 : 1;
+                EXPECT_EQ(differing, 0) << shells << " shells, " << threads << " threads, origin " << origin;
+            }
+        }
 }
