@@ -3,6 +3,8 @@
 // 1 to 3 shells, far from the origin, and the same for any thread count.
 #include "vdb/ShellBlocks.h"
 
+#include "core/Errors.h"
+
 #include <tbb/global_control.h>
 
 #include <gtest/gtest.h>
@@ -197,4 +199,15 @@ TEST(ShellBlocks, NearTiesResolveAsTheSequentialDoubleScan) {
                 EXPECT_EQ(differing, 0) << shells << " shells, " << threads << " threads, origin " << origin;
             }
         }
+}
+
+TEST(ShellBlocks, MoreShellsThanABlockRowHoldsIsAUsageError) {
+    // A block row is one 64-bit word: 8 + 2 shells <= 64 voxels.
+    const Points seeds = {{Coord(3, 4, 5), Vec3s(3.2f, 4.1f, 5.3f)}, {Coord(8, 4, 5), Vec3s(8.4f, 4.0f, 5.0f)}};
+    EXPECT_NO_THROW(blocks(seeds, 28, 29.0 * 29.0, Coord(0, 0, 0)));
+    EXPECT_THROW(shellLeaves(seedLeaves(seeds), 29, 30.0 * 30.0, Coord(0, 0, 0),
+                             [](const Coord& o, const ShellLeafValues&) {
+                                 return std::make_unique<openvdb::FloatTree::LeafNodeType>(o, 0.0f);
+                             }),
+                 UsageError);
 }
