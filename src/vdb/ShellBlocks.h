@@ -40,6 +40,7 @@ struct ShellLeafValues {
 /// shells 0 .. shells - 1 meet), possibly from several threads, and returns the leaf of the
 /// level set for it; the leaves are returned in tree order, the same for any thread count.
 /// Local index coordinates are global ones minus `localOrigin` (voxel units, exact in double).
+/// Throws UsageError for more than 28 shells (a block row along z is one 64-bit word).
 std::vector<std::unique_ptr<openvdb::FloatTree::LeafNodeType>> shellLeaves(
     const std::vector<std::unique_ptr<SeedLeaf>>& seeds, int shells, double reachSquared,
     const openvdb::Coord& localOrigin,
