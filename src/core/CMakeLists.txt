@@ -9,7 +9,8 @@ aniso_add_library(aniso_core core
   FileProblem.cc
   ParticleValidation.cc
   Interruption.cc
-  FreedMemory.cc)
+  FreedMemory.cc
+  CpuFeatures.cc)
 target_include_directories(aniso_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
   $<INSTALL_INTERFACE:${ANISO_INSTALL_INCLUDEDIR}>)

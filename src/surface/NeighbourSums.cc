@@ -1,5 +1,7 @@
 #include "surface/NeighbourSums.h"
 
+#include "core/CpuFeatures.h"
+
 #include "surface/SumsKernel.h"
 
 #include <algorithm>
@@ -38,8 +40,7 @@ sums::Output avx2Sums(const sums::Input& in) {
 
 SumsCode fastestSumsCode() {
 #if defined(ANISO_HAVE_AVX2_SUMS)
-    static const bool avx2 = __builtin_cpu_supports("avx2");
-    if (avx2) return SumsCode::Avx2;
+    if (cpuRunsAvx2()) return SumsCode::Avx2;
 #endif
 #if defined(__SSE2__)
     return SumsCode::Sse2;

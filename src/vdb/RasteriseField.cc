@@ -186,6 +186,9 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     }
     // 6. Pass 3: the kernel splats, in index order, on the rows not settled; a leaf settled
     //    whole becomes a tile of its centre value (above iso, like the deep-interior tiles).
+    //    Each kernel splat's setup is made once (vdb/KernelSetup.h), not once per leaf.
+    const KernelSetups setups = kernelSetups(fs, o.voxelSize);
+    const AddKernelFn addKernel = selectAddKernel(o.simdRows);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount, 4), [&](const tbb::blocked_range<std::size_t>& r) {
         if (stopping()) return;
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
@@ -200,7 +203,8 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             }
             const auto [first, last] = splatsOf(L);
             for (const std::uint32_t* i = first; i != last; ++i)
-                if (!fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
+                if (!fs.splats[*i].constant)
+                    addKernel(setups.setup[setups.index[*i]], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
             if (!activatePositive(*leaf)) {
                 delete leaf;
                 leaves[L] = nullptr;

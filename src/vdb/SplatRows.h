@@ -3,6 +3,7 @@
 // the row arithmetic is in vdb/SplatRowKernels.h).
 #pragma once
 
+#include "vdb/KernelSetup.h"
 #include "vdb/LeafBins.h"
 #include "vdb/RowCode.h"
 
@@ -19,6 +20,11 @@ namespace aniso::raster {
 using AddSplatFn = void (*)(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
                             std::uint64_t skipRows, float* buf);
 
+/// A kernel splat from its per-splat setup (vdb/KernelSetup.h, made once per splat at this
+/// `voxel`): the same values as AddSplatFn for that splat, without redoing the setup per leaf.
+using AddKernelFn = void (*)(const KernelSetup& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
+                             std::uint64_t skipRows, float* buf);
+
 /// The rows one voxel at a time (any target).
 void addSplatScalar(const Splat& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
                     std::uint64_t skipRows, float* buf);
@@ -26,5 +32,7 @@ void addSplatScalar(const Splat& s, const IndexBox& box, const openvdb::Coord& o
 /// The rows in the instruction set usableRowCode(code) (vdb/RowCode.h); every version gives the
 /// same bits (tested).
 AddSplatFn selectAddSplat(RowCode code);
+/// The kernel splats alone, in the instruction set usableRowCode(code).
+AddKernelFn selectAddKernel(RowCode code);
 
 }  // namespace aniso::raster
