@@ -43,6 +43,75 @@ inline bool clipToLeaf(const IndexBox& box, const openvdb::Coord& origin, int (&
     return true;
 }
 
+/// The rows of slices x = lo[0] .. hi[0] (leaf-relative) from their ranges [ylo, yhi] (indexed
+/// x - lo[0]), gathered into `rows` (c = |r_xy|^2, b2 = 2 r_xy.g_z at z = 0): those whose line
+/// meets the ellipsoid (b2^2 > 4 gzz (c - 1)) and whose bit 8 x + y of `skipRows` is clear. Along
+/// y by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz, from each
+/// slice's first row. Returns the number of rows. The rows' order does not matter (each is
+/// added to its own voxels); each row's c and b2 are the same floats whatever the order.
+inline int gatherKernelRows(const KernelSetup& s, const Eigen::Vector3f& r0, const int (&lo)[2], const int (&hi)[2],
+                            const int* ylo, const int* yhi, std::uint64_t skipRows, KernelRows& rows) {
+    const float gzz = s.gzz, gyy = s.gyy, db2 = s.db2;
+    const int slices = hi[0] - lo[0] + 1;
+#if defined(__SSE2__)
+    // SSE2: 4 slices a lane each, their recurrences side by side (the same float operations as
+    // the scalar loop below, lane by lane); step t is row ylo + t of every lane's slice.
+    alignas(16) float c0[kLeafDim], dc0[kLeafDim], b20[kLeafDim];
+    int len[kLeafDim], base[kLeafDim];
+    unsigned keep[kLeafDim];
+    for (int slice = 0; slice < kLeafDim; ++slice) {
+        len[slice] = 0, c0[slice] = dc0[slice] = b20[slice] = 0.0f, keep[slice] = 0, base[slice] = 0;
+        if (slice >= slices || ylo[slice] > yhi[slice]) continue;
+        const int x = lo[0] + slice;
+        const Eigen::Vector3f r = (r0 + float(slice) * s.gx) + float(ylo[slice] - lo[1]) * s.gy;
+        c0[slice] = r.squaredNorm(), dc0[slice] = 2.0f * r.dot(s.gy) + gyy, b20[slice] = 2.0f * r.dot(s.gz);
+        len[slice] = yhi[slice] - ylo[slice] + 1;
+        keep[slice] = (~unsigned(skipRows >> (x << 3)) & 0xffu) >> ylo[slice];  // bit t: row ylo + t not settled
+        base[slice] = (x << 6) + (ylo[slice] << 3);
+    }
+    const __m128 step = _mm_set1_ps(2.0f * gyy), vdb2 = _mm_set1_ps(db2), four = _mm_set1_ps(4.0f * gzz),
+                 one = _mm_set1_ps(1.0f);
+    int n = 0;
+    for (int h = 0; h < slices; h += 4) {
+        const int most = std::max(std::max(len[h], len[h + 1]), std::max(len[h + 2], len[h + 3]));
+        __m128 c = _mm_load_ps(c0 + h), dc = _mm_load_ps(dc0 + h), b2 = _mm_load_ps(b20 + h);
+        for (int t = 0; t < most; ++t, c = _mm_add_ps(c, dc), dc = _mm_add_ps(dc, step), b2 = _mm_add_ps(b2, vdb2)) {
+            // meets: not (b2^2 <= 4 gzz (c - 1)), as the scalar test (true for NaN too)
+            const int meets = _mm_movemask_ps(_mm_cmpnle_ps(_mm_mul_ps(b2, b2), _mm_mul_ps(four, _mm_sub_ps(c, one))));
+            alignas(16) float cs[4], bs[4];
+            _mm_store_ps(cs, c);
+            _mm_store_ps(bs, b2);
+            for (int j = 0; j < 4; ++j) {  // branch-free: n <= 64 at every write
+                rows.offset[n] = std::uint16_t(base[h + j] + (t << 3));
+                rows.c[n] = cs[j];
+                rows.b2[n] = bs[j];
+                n += (meets >> j) & int(t < len[h + j]) & int(keep[h + j] >> t);
+            }
+        }
+    }
+    return n;
+#else
+    int n = 0;
+    for (int x = lo[0]; x <= hi[0]; ++x) {
+        const int slice = x - lo[0];
+        if (ylo[slice] > yhi[slice]) continue;
+        const Eigen::Vector3f r = (r0 + float(slice) * s.gx) + float(ylo[slice] - lo[1]) * s.gy;
+        float c = r.squaredNorm(), dc = 2.0f * r.dot(s.gy) + gyy, b2 = 2.0f * r.dot(s.gz);
+        const unsigned keep = ~unsigned(skipRows >> (x << 3)) & 0xffu;  // bit y: row (x, y) not settled
+        // Branch-free: every row is written at n, kept (n advances) when its line meets the
+        // ellipsoid and it is not skipped (at most 64 rows, so n < 64 at every write).
+        for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
+            rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
+            rows.c[n] = c;
+            rows.b2[n] = b2;
+            const bool meets = !(b2 * b2 <= 4.0f * gzz * (c - 1.0f));
+            n += int(meets) & int(keep >> y);
+        }
+    }
+    return n;
+#endif
+}
+
 /// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
@@ -67,30 +136,10 @@ inline void addKernelWith(const KernelSetup& s, const IndexBox& box, const openv
     KernelRows rows;
     rows.amp = s.amp;
     rows.gzz = s.gzz;
-    const float gzz = s.gzz, gyy = s.gyy, db2 = s.db2;
     int ylo[kLeafDim], yhi[kLeafDim];
     sliceRowRanges(s, r0, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
-    int n = 0;
-    for (int x = lo[0]; x <= hi[0]; ++x) {
-        const int slice = x - lo[0];
-        if (ylo[slice] > yhi[slice]) continue;
-        const Eigen::Vector3f rx = r0 + float(slice) * s.gx;
-        // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
-        const Eigen::Vector3f r = rx + float(ylo[slice] - lo[1]) * s.gy;
-        float c = r.squaredNorm(), dc = 2.0f * r.dot(s.gy) + gyy, b2 = 2.0f * r.dot(s.gz);
-        const unsigned keep = ~unsigned(skipRows >> (x << 3)) & 0xffu;  // bit y: row (x, y) not settled
-        // Branch-free: every row is written at n, kept (n advances) when its line meets the
-        // ellipsoid and it is not skipped (at most 64 rows, so n < 64 at every write).
-        for (int y = ylo[slice]; y <= yhi[slice]; ++y, c += dc, dc += 2.0f * gyy, b2 += db2) {
-            rows.offset[n] = std::uint16_t((x << 6) + (y << 3));
-            rows.c[n] = c;
-            rows.b2[n] = b2;
-            const bool meets = !(b2 * b2 <= 4.0f * gzz * (c - 1.0f));
-            n += int(meets) & int(keep >> y);
-        }
-    }
-    rows.count = n;
-    if (n > 0) Kernels::kernel(rows, buf);
+    rows.count = gatherKernelRows(s, r0, lo, hi, ylo, yhi, skipRows, rows);
+    if (rows.count > 0) Kernels::kernel(rows, buf);
 }
 
 /// Adds one constant splat (Wang's interior fill: amplitude inside the sphere of radius
