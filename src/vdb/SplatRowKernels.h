@@ -24,7 +24,6 @@
 namespace aniso::raster {
 
 constexpr int kRowsPerLeaf = 64;  ///< 8 x 8 rows of 8 voxels
-constexpr int kRowSlack = 4;      ///< room for the setup's branch-free writes of 4 rows past the last kept
 
 /// The rows of one kernel splat in one leaf, found by the splat's setup (SplatRows.cc): row k
 /// starts at buf[offset[k]] (offset = 64 x + 8 y) and holds, at voxel z = 0..7,
@@ -33,8 +32,8 @@ constexpr int kRowSlack = 4;      ///< room for the setup's branch-free writes o
 struct KernelRows {
     float gzz = 0, amp = 0;
     int count = 0;
-    std::uint16_t offset[kRowsPerLeaf + kRowSlack];
-    float c[kRowsPerLeaf + kRowSlack], b2[kRowsPerLeaf + kRowSlack];
+    std::uint16_t offset[kRowsPerLeaf];
+    float c[kRowsPerLeaf], b2[kRowsPerLeaf];
 };
 
 /// The rows of one constant splat (a sphere) in one leaf: row k starts at buf[offset[k]] and gets

@@ -43,60 +43,54 @@ inline bool clipToLeaf(const IndexBox& box, const openvdb::Coord& origin, int (&
     return true;
 }
 
+/// Each slice's first row r = r0 + slice gx + (ylo - lo[1]) gy: c = |r|^2, dc = 2 r.gy + |gy|^2,
+/// b2 = 2 r.gz (slices 0 .. slices - 1; the others unset), with Eigen's order of the sums of
+/// Vector3f (a0 + (a1 + a2)), so the floats are those of the Eigen expressions. SSE2: 4 slices
+/// an instruction (the per-slice setup costs more than a slice's rows).
+inline void sliceFirstRows(const KernelSetup& s, const Eigen::Vector3f& r0, int slices, int yLeafLo, const int* ylo,
+                           float* c, float* dc, float* b2) {
+#if defined(__SSE2__)
+    const __m128 two = _mm_set1_ps(2.0f), gyy = _mm_set1_ps(s.gyy);
+    for (int h = 0; h < slices; h += 4) {
+        const __m128 X = _mm_setr_ps(float(h), float(h + 1), float(h + 2), float(h + 3));
+        const __m128 Y = _mm_setr_ps(float(ylo[h] - yLeafLo), float(ylo[h + 1] - yLeafLo), float(ylo[h + 2] - yLeafLo),
+                                     float(ylo[h + 3] - yLeafLo));
+        __m128 r[3];
+        for (int i = 0; i < 3; ++i)
+            r[i] = _mm_add_ps(_mm_add_ps(_mm_set1_ps(r0[i]), _mm_mul_ps(X, _mm_set1_ps(s.gx[i]))),
+                              _mm_mul_ps(Y, _mm_set1_ps(s.gy[i])));
+        auto dot = [&](const __m128* a, const __m128* b) {
+            return _mm_add_ps(_mm_mul_ps(a[0], b[0]), _mm_add_ps(_mm_mul_ps(a[1], b[1]), _mm_mul_ps(a[2], b[2])));
+        };
+        const __m128 gy[3] = {_mm_set1_ps(s.gy[0]), _mm_set1_ps(s.gy[1]), _mm_set1_ps(s.gy[2])};
+        const __m128 gz[3] = {_mm_set1_ps(s.gz[0]), _mm_set1_ps(s.gz[1]), _mm_set1_ps(s.gz[2])};
+        _mm_storeu_ps(c + h, dot(r, r));
+        _mm_storeu_ps(dc + h, _mm_add_ps(_mm_mul_ps(two, dot(r, gy)), gyy));
+        _mm_storeu_ps(b2 + h, _mm_mul_ps(two, dot(r, gz)));
+    }
+#else
+    for (int slice = 0; slice < slices; ++slice) {
+        const Eigen::Vector3f r = (r0 + float(slice) * s.gx) + float(ylo[slice] - yLeafLo) * s.gy;
+        c[slice] = r.squaredNorm(), dc[slice] = 2.0f * r.dot(s.gy) + s.gyy, b2[slice] = 2.0f * r.dot(s.gz);
+    }
+#endif
+}
+
 /// The rows of slices x = lo[0] .. hi[0] (leaf-relative) from their ranges [ylo, yhi] (indexed
 /// x - lo[0]), gathered into `rows` (c = |r_xy|^2, b2 = 2 r_xy.g_z at z = 0): those whose line
-/// meets the ellipsoid (b2^2 > 4 gzz (c - 1)) and whose bit 8 x + y of `skipRows` is clear. Along
-/// y by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz, from each
-/// slice's first row. Returns the number of rows. The rows' order does not matter (each is
-/// added to its own voxels); each row's c and b2 are the same floats whatever the order.
+/// meets the ellipsoid (b2^2 > 4 gzz (c - 1)) and whose bit 8 x + y of `skipRows` is clear.
+/// Returns the number of rows.
 inline int gatherKernelRows(const KernelSetup& s, const Eigen::Vector3f& r0, const int (&lo)[2], const int (&hi)[2],
                             const int* ylo, const int* yhi, std::uint64_t skipRows, KernelRows& rows) {
     const float gzz = s.gzz, gyy = s.gyy, db2 = s.db2;
-    const int slices = hi[0] - lo[0] + 1;
-#if defined(__SSE2__)
-    // SSE2: 4 slices a lane each, their recurrences side by side (the same float operations as
-    // the scalar loop below, lane by lane); step t is row ylo + t of every lane's slice.
     alignas(16) float c0[kLeafDim], dc0[kLeafDim], b20[kLeafDim];
-    int len[kLeafDim], base[kLeafDim];
-    unsigned keep[kLeafDim];
-    for (int slice = 0; slice < kLeafDim; ++slice) {
-        len[slice] = 0, c0[slice] = dc0[slice] = b20[slice] = 0.0f, keep[slice] = 0, base[slice] = 0;
-        if (slice >= slices || ylo[slice] > yhi[slice]) continue;
-        const int x = lo[0] + slice;
-        const Eigen::Vector3f r = (r0 + float(slice) * s.gx) + float(ylo[slice] - lo[1]) * s.gy;
-        c0[slice] = r.squaredNorm(), dc0[slice] = 2.0f * r.dot(s.gy) + gyy, b20[slice] = 2.0f * r.dot(s.gz);
-        len[slice] = yhi[slice] - ylo[slice] + 1;
-        keep[slice] = (~unsigned(skipRows >> (x << 3)) & 0xffu) >> ylo[slice];  // bit t: row ylo + t not settled
-        base[slice] = (x << 6) + (ylo[slice] << 3);
-    }
-    const __m128 step = _mm_set1_ps(2.0f * gyy), vdb2 = _mm_set1_ps(db2), four = _mm_set1_ps(4.0f * gzz),
-                 one = _mm_set1_ps(1.0f);
-    int n = 0;
-    for (int h = 0; h < slices; h += 4) {
-        const int most = std::max(std::max(len[h], len[h + 1]), std::max(len[h + 2], len[h + 3]));
-        __m128 c = _mm_load_ps(c0 + h), dc = _mm_load_ps(dc0 + h), b2 = _mm_load_ps(b20 + h);
-        for (int t = 0; t < most; ++t, c = _mm_add_ps(c, dc), dc = _mm_add_ps(dc, step), b2 = _mm_add_ps(b2, vdb2)) {
-            // meets: not (b2^2 <= 4 gzz (c - 1)), as the scalar test (true for NaN too)
-            const int meets = _mm_movemask_ps(_mm_cmpnle_ps(_mm_mul_ps(b2, b2), _mm_mul_ps(four, _mm_sub_ps(c, one))));
-            alignas(16) float cs[4], bs[4];
-            _mm_store_ps(cs, c);
-            _mm_store_ps(bs, b2);
-            for (int j = 0; j < 4; ++j) {  // branch-free: n <= 64 at every write
-                rows.offset[n] = std::uint16_t(base[h + j] + (t << 3));
-                rows.c[n] = cs[j];
-                rows.b2[n] = bs[j];
-                n += (meets >> j) & int(t < len[h + j]) & int(keep[h + j] >> t);
-            }
-        }
-    }
-    return n;
-#else
+    sliceFirstRows(s, r0, hi[0] - lo[0] + 1, lo[1], ylo, c0, dc0, b20);
     int n = 0;
     for (int x = lo[0]; x <= hi[0]; ++x) {
         const int slice = x - lo[0];
         if (ylo[slice] > yhi[slice]) continue;
-        const Eigen::Vector3f r = (r0 + float(slice) * s.gx) + float(ylo[slice] - lo[1]) * s.gy;
-        float c = r.squaredNorm(), dc = 2.0f * r.dot(s.gy) + gyy, b2 = 2.0f * r.dot(s.gz);
+        // Along y, by differences: c(y + 1) = c(y) + dc, dc += 2 |gy|^2; b2(y + 1) = b2(y) + 2 gy.gz.
+        float c = c0[slice], dc = dc0[slice], b2 = b20[slice];
         const unsigned keep = ~unsigned(skipRows >> (x << 3)) & 0xffu;  // bit y: row (x, y) not settled
         // Branch-free: every row is written at n, kept (n advances) when its line meets the
         // ellipsoid and it is not skipped (at most 64 rows, so n < 64 at every write).
@@ -109,7 +103,6 @@ inline int gatherKernelRows(const KernelSetup& s, const Eigen::Vector3f& r0, con
         }
     }
     return n;
-#endif
 }
 
 /// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
@@ -136,7 +129,7 @@ inline void addKernelWith(const KernelSetup& s, const IndexBox& box, const openv
     KernelRows rows;
     rows.amp = s.amp;
     rows.gzz = s.gzz;
-    int ylo[kLeafDim], yhi[kLeafDim];
+    int ylo[kLeafDim] = {}, yhi[kLeafDim] = {};  // zero past the slices: read, unused, by sliceFirstRows
     sliceRowRanges(s, r0, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
     rows.count = gatherKernelRows(s, r0, lo, hi, ylo, yhi, skipRows, rows);
     if (rows.count > 0) Kernels::kernel(rows, buf);
@@ -186,28 +179,28 @@ void addSplatScalar(const Splat& s, const IndexBox& b, const openvdb::Coord& o, 
     addSplatUsing<ScalarKernels>(s, b, o, v, skip, buf);
 }
 
-AddKernelFn selectAddKernel(RowCode code) {
+namespace {
+/// pick(Kernels{}) for the row kernels that usableRowCode(code) names.
+template <class Pick>
+auto withKernels(RowCode code, Pick pick) {
     switch (usableRowCode(code)) {
 #if defined(ANISO_HAVE_AVX2_ROWS)
-    case RowCode::Avx2: return addKernelWith<Avx2Kernels>;
+    case RowCode::Avx2: return pick(Avx2Kernels{});
 #endif
 #if defined(__SSE2__)
-    case RowCode::Sse2: return addKernelWith<Sse2Kernels>;
+    case RowCode::Sse2: return pick(Sse2Kernels{});
 #endif
-    default: return addKernelWith<ScalarKernels>;
+    default: return pick(ScalarKernels{});
     }
+}
+}  // namespace
+
+AddKernelFn selectAddKernel(RowCode code) {
+    return withKernels(code, [](auto k) -> AddKernelFn { return addKernelWith<decltype(k)>; });
 }
 
 AddSplatFn selectAddSplat(RowCode code) {
-    switch (usableRowCode(code)) {
-#if defined(ANISO_HAVE_AVX2_ROWS)
-    case RowCode::Avx2: return addSplatUsing<Avx2Kernels>;
-#endif
-#if defined(__SSE2__)
-    case RowCode::Sse2: return addSplatUsing<Sse2Kernels>;
-#endif
-    default: return addSplatScalar;
-    }
+    return withKernels(code, [](auto k) -> AddSplatFn { return addSplatUsing<decltype(k)>; });
 }
 
 }  // namespace raster
