@@ -111,8 +111,9 @@ inline int gatherKernelRows(const KernelSetup& s, const Eigen::Vector3f& r0, con
 /// once by Kernels::kernel (vdb/SplatRowKernels.h; every version the same arithmetic):
 ///   r(z) = r_xy + z g_z,  q^2(z) = |r_xy|^2 + z (2 r_xy.g_z + z |g_z|^2),
 ///   value(z) = amplitude P(sqrt(q^2)) where q^2 < 1.
-/// Only the rows' range per x slice is found analytically (the ellipse of the slice); the rows
-/// are gathered first (c = |r_xy|^2, b2 = 2 r_xy.g_z), then added in one call.
+/// Only the rows' range per x slice is found analytically (the ellipse of the slice,
+/// sliceRowRanges); the rows are gathered first (gatherKernelRows), then added in one call. The
+/// per-splat numbers come from the splat's KernelSetup, made once for all its leaves.
 /// Rows whose bit (8 x + y) is set in `skipRows` are left alone (settled voxels, see settledRows).
 template <class Kernels>
 inline void addKernelWith(const KernelSetup& s, const IndexBox& box, const openvdb::Coord& origin, double voxel,
