@@ -114,7 +114,7 @@ std::vector<SettingDescriptor> makeTable() {
         json(real("adaptivity", "adaptivity", "", "", closed(0, 1), "mesh adaptivity",
              "0: uniform triangles, higher: fewer", &S::adaptivity),
              "adaptivity", [](const R& r) { return r.adaptivity; }),
-        json(real("halfWidthVoxels", "halfWidth", "", "voxels", atLeast(1), "narrow-band half width of the level set", "",
+        json(real("halfWidthVoxels", "halfWidth", "", "voxels", closed(1, 29), "narrow-band half width of the level set", "",
              &S::halfWidthVoxels),
              "half_width_voxels", [](const R& r) { return r.halfWidthVoxels; }),
         json(real("maxVoxels", "maxVoxels", "", "", greater(0),
