@@ -132,7 +132,9 @@ def pages(size):
 # --- the tests -------------------------------------------------------------------------------
 
 def test_disk_full_mesh(r):
-    """vdb_aniso_mesh: the disk fills in frame 3; exit 4 naming frame 3, frames 1-2 complete."""
+    """vdb_aniso_mesh: the disk fills in frame 3; exit 4 naming frame 3 and one of its files,
+    frames 1-2 complete, none of frame 3's files in place (they are written at once and renamed
+    together, so the room left decides when the disk fills, not which file reports it)."""
     ref = reference_mesh(r)
     # Frames 1-2, and the statistics twice (the new one is written beside the old, then renamed).
     room = size_of(ref, [f"o.{f}.{k}" for f in (1, 2) for k in MESH_OUTPUTS]) + 2 * size_of(ref, ["stats.json"])
@@ -141,13 +143,13 @@ def test_disk_full_mesh(r):
         with tmpfs(r.path("full"), room + extra + os.path.getsize(os.path.join(ref, f"o.3.{where}")) // 2) as full:
             proc = r.mesh(*r.mesh_args(full))
             check(proc.returncode == 4, f"disk full while writing o.3.{where}: exit {proc.returncode}, expected 4")
-            check("frame 3" in proc.stderr and f"o.3.{where}" in proc.stderr,
+            check("frame 3" in proc.stderr and any(f"o.3.{k}" in proc.stderr for k in MESH_OUTPUTS),
                   "the message names neither the frame nor the file")
             present = check_complete_or_absent(full, ref, mesh_names())
             check(all(f"o.{f}.{k}" in present for f in (1, 2) for k in MESH_OUTPUTS),
                   f"frames 1-2 should be complete: {present}")
-            check(f"o.3.{where}" not in present and not any(n.startswith(("o.4.", "o.5.")) for n in present),
-                  f"frame 3's {where} and frames 4-5 must be absent: {present}")
+            check(not any(n.startswith(("o.3.", "o.4.", "o.5.")) for n in present),
+                  f"frames 3-5 must be absent (full at frame 3's {where}): {present}")
             # A rerun with room and --skip-existing completes the frame range without loss.
             room_dir = r.path("rerun")
             shutil.rmtree(room_dir, ignore_errors=True)
