@@ -227,19 +227,21 @@ TEST(ReconstructSurface, InterrupterStopsAtEveryQuestion) {
     }
 }
 
+/// The frame's positions as a legacy VTK file (a reader without HDF5), doubles in full.
+void writeVtkPoints(const ParticleFrame& f, const std::string& path) {
+    std::ofstream out(path);
+    out << "# vtk DataFile Version 3.0\nball\nASCII\nDATASET POLYDATA\nPOINTS " << f.size() << " double\n";
+    out.precision(17);
+    for (const Vec3d& q : f.position) out << q.x() << " " << q.y() << " " << q.z() << "\n";
+}
+
 // meshFrame: read, check, reconstruct, write; interrupted, it writes nothing.
 TEST(MeshFrame, WritesTheFramesFilesAndNothingWhenInterrupted) {
     const double r = 0.025;
     const ParticleFrame f = ballFrame(r);
     ScratchDir dir("mesh_frame");
-    // The input as a legacy VTK file (a reader without HDF5).
     const std::string input = dir.path() + "/ball.vtk";
-    {
-        std::ofstream out(input);
-        out << "# vtk DataFile Version 3.0\nball\nASCII\nDATASET POLYDATA\nPOINTS " << f.size() << " double\n";
-        out.precision(17);
-        for (const Vec3d& q : f.position) out << q.x() << " " << q.y() << " " << q.z() << "\n";
-    }
+    writeVtkPoints(f, input);
     MeshFrameJob job;
     job.input = input;
     job.objPath = dir.path() + "/ball.obj";
@@ -279,12 +281,7 @@ TEST(MeshFrame, WritesItsOutputsTogetherOrNotAtAll) {
     const ParticleFrame f = ballFrame(r);
     ScratchDir dir("mesh_frame_together");
     const std::string input = dir.path() + "/ball.vtk";
-    {
-        std::ofstream out(input);
-        out << "# vtk DataFile Version 3.0\nball\nASCII\nDATASET POLYDATA\nPOINTS " << f.size() << " double\n";
-        out.precision(17);
-        for (const Vec3d& q : f.position) out << q.x() << " " << q.y() << " " << q.z() << "\n";
-    }
+    writeVtkPoints(f, input);
     const SurfaceSettings s = settingsFor(r);
     MeshFrameJob all;
     all.input = input;
