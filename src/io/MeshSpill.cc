@@ -49,10 +49,8 @@ void MeshSpill::append(const TriangleMesh& piece) {
     if (!piece.normals.empty() && piece.normals.size() != piece.vertices.size())
         throw std::invalid_argument(mVertexFile->file.finalPath() + ": a piece with " + std::to_string(piece.normals.size()) +
                                     " normals for " + std::to_string(piece.vertices.size()) + " vertices");
-    for (const Eigen::Vector3f& v : piece.vertices) {
-        if (mVertices == 0 && &v == piece.vertices.data()) mLowest = mHighest = v;
-        mLowest = mLowest.cwiseMin(v), mHighest = mHighest.cwiseMax(v);
-    }
+    if (mVertices == 0 && !piece.vertices.empty()) mLowest = mHighest = piece.vertices[0];
+    for (const Eigen::Vector3f& v : piece.vertices) mLowest = mLowest.cwiseMin(v), mHighest = mHighest.cwiseMax(v);
     mVertexFile->file.write(piece.vertices.data(), piece.vertices.size() * sizeof(Eigen::Vector3f));
     mNormalFile->file.write(piece.normals.data(), piece.normals.size() * sizeof(Eigen::Vector3f));
     mTriangleFile->file.write(piece.triangles.data(), piece.triangles.size() * sizeof(piece.triangles[0]));

@@ -8,11 +8,10 @@
 #include "io/MeshSpill.h"
 #include "io/MeshWriter.h"
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -82,14 +81,17 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
     const bool together = outputs.size() > 1 && std::none_of(outputs.begin(), outputs.end(), [](const Output& o) {
                               return isWrittenInPlace(o.path);
                           });
+    const auto open = [&](const Output& output) {
+        before(output.path);
+        ensureParentDirectory(output.path);
+        return std::make_unique<AtomicFile>(output.path);
+    };
     if (!together) {
         for (const Output& output : outputs) {
             auto scope = timer.scope("write " + output.kind);
-            before(output.path);
-            ensureParentDirectory(output.path);
-            AtomicFile file(output.path);
-            output.fill(file);
-            file.commit();
+            const std::unique_ptr<AtomicFile> file = open(output);
+            output.fill(*file);
+            file->commit();
         }
         return;
     }
@@ -97,11 +99,7 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
     for (const Output& output : outputs) stage += (&output == &outputs.front() ? "" : "+") + output.kind;
     auto scope = timer.scope(stage);
     std::vector<std::unique_ptr<AtomicFile>> files;
-    for (const Output& output : outputs) {
-        before(output.path);
-        ensureParentDirectory(output.path);
-        files.push_back(std::make_unique<AtomicFile>(output.path));
-    }
+    for (const Output& output : outputs) files.push_back(open(output));
     tbb::task_group group;  // outputs 1.. as tasks, output 0 on this thread
     for (std::size_t k = 1; k < outputs.size(); ++k)
         group.run([&outputs, &files, k] {
@@ -132,14 +130,15 @@ std::unique_ptr<MeshSpill> meshSpill(const MeshFrameJob& job, const MeshFrameHoo
     if (!mayTile || hooks.surface || job.objPath.empty() || !job.plyPath.empty() || !job.usdPath.empty() ||
         isWrittenInPlace(job.objPath))
         return nullptr;
-    const std::size_t slash = job.objPath.find_last_of('/');
-    const std::string folder = slash == std::string::npos ? "." : job.objPath.substr(0, slash + 1);
-    struct stat st;
-    if (::stat(folder.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return nullptr;
+    const std::filesystem::path folder = std::filesystem::path(job.objPath).parent_path();
+    std::error_code error;
+    if (!std::filesystem::is_directory(folder.empty() ? "." : folder, error)) return nullptr;
     return std::make_unique<MeshSpill>(job.objPath);
 }
 
-void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, const MeshSpill* spill,
+/// Writes the frame's outputs; `streamedMesh` (optional): the mesh was not held but spilled
+/// tile by tile (finished), and the .obj is written from it.
+void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, const MeshSpill* streamedMesh,
            double framesPerSecond, StageTimer& timer) {
     const auto before = [&](const std::string& path) {
         if (hooks.beforeWrite) hooks.beforeWrite(path);
@@ -153,7 +152,7 @@ void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrame
         outputs.push_back({job.vdbPath, "vdb", [&](AtomicFile& file) { writeVdb(r.surface, file, o); }});
     if (!job.objPath.empty())
         outputs.push_back({job.objPath, "obj", [&](AtomicFile& file) {
-                               if (spill && spill->finished()) writeObj(*spill, file);
+                               if (streamedMesh) writeObj(*streamedMesh, file);
                                else writeObj(r.surface.mesh, file);
                            }});
     if (!job.plyPath.empty())
@@ -225,10 +224,10 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     }
     progressed(MeshFrameHooks::Step::Surfaced);
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before writing");
-    const bool streamed = spill && spill->finished();
-    r.meshVertices = streamed ? spill->vertexCount() : r.surface.mesh.vertices.size();
-    r.meshTriangles = streamed ? spill->triangleCount() : r.surface.mesh.triangles.size();
-    write(job, hooks, r, spill.get(), frame.fps, timer);
+    const MeshSpill* streamed = spill && spill->finished() ? spill.get() : nullptr;  // the frame was tiled
+    r.meshVertices = streamed ? streamed->vertexCount() : r.surface.mesh.vertices.size();
+    r.meshTriangles = streamed ? streamed->triangleCount() : r.surface.mesh.triangles.size();
+    write(job, hooks, r, streamed, frame.fps, timer);
     return r;
 }
 
