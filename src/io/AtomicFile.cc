@@ -177,7 +177,7 @@ void AtomicFile::sync() {
     mSynced = true;
 }
 
-void AtomicFile::commit() {
+void AtomicFile::commit(FolderSync folderSync) {
     sync();
     const int fd = mFd;
     mFd = -1;
@@ -190,7 +190,16 @@ void AtomicFile::commit() {
         throw OutputError(mFinalPath + ": cannot rename the temporary file into place: " + errorText(errno));
     mCommitted = true;
     // The rename itself on disk (a power cut after commit keeps the new file); a hint only.
+    if (folderSync == FolderSync::Now) syncFolder(targetFolder());
+}
+
+std::string AtomicFile::targetFolder() const {
+    if (mDirect) return {};
     const std::string folder = fs::path(mTargetPath).parent_path().string();
+    return folder.empty() ? "." : folder;
+}
+
+void syncFolder(const std::string& folder) {
     const int dirFd = ::open(folder.empty() ? "." : folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (dirFd >= 0) {
         ::fsync(dirFd);

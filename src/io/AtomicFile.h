@@ -54,10 +54,16 @@ public:
     /// being written, then renamed together (job/MeshFrame.cc). Direct targets: nothing to do.
     /// Throws OutputError; the target is untouched.
     void sync();
+    /// When commit() flushes the folder that the rename changed: at once, or later by the
+    /// caller, who renames several files and then syncs each of their folders once
+    /// (syncFolder(targetFolder()): one folder fsync for a frame's .vdb and .obj, not two).
+    enum class FolderSync { Now, Later };
     /// Flushes to disk (fsync, unless sync() did since the last write), closes and renames the
-    /// temporary over the target, then syncs the folder; direct targets are only closed. Throws
-    /// OutputError; the target is then untouched.
-    void commit();
+    /// temporary over the target, then (FolderSync::Now) syncs the folder; direct targets are
+    /// only closed. Throws OutputError; the target is then untouched.
+    void commit(FolderSync folderSync = FolderSync::Now);
+    /// The folder the target is renamed into ("." for a bare name); empty for direct targets.
+    std::string targetFolder() const;
 
 private:
     std::string mFinalPath;
@@ -68,6 +74,10 @@ private:
     bool mCommitted = false;
     bool mSynced = false;  ///< no write since the last sync()
 };
+
+/// Flushes a folder's entries to disk (fsync of the folder), so that renames into it survive a
+/// power cut. A hint: a folder that cannot be opened or synced is ignored.
+void syncFolder(const std::string& folder);
 
 /// Whether AtomicFile writes `path` in place (a device, FIFO or descriptor of this process)
 /// rather than through a temporary and a rename. Several outputs may share such a path.

@@ -117,7 +117,14 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
         throw;
     }
     group.wait();  // rethrows a task's error: nothing is renamed, the temporaries go
-    for (auto& file : files) file->commit();
+    // All renamed, then each folder flushed once (the .vdb and .obj usually share one).
+    std::vector<std::string> folders;
+    for (auto& file : files) {
+        file->commit(AtomicFile::FolderSync::Later);
+        if (std::find(folders.begin(), folders.end(), file->targetFolder()) == folders.end())
+            folders.push_back(file->targetFolder());
+    }
+    for (const std::string& folder : folders) syncFolder(folder);
 }
 
 /// The scratch files for the merged mesh of a tiled frame (io/MeshSpill.h) beside the .obj, when

@@ -97,6 +97,34 @@ TEST_F(AtomicFileTest, SyncFlushesWithoutPublishingAndLaterWritesStillCount) {
     EXPECT_EQ(listing(), std::vector<std::string>{"a.txt"});
 }
 
+TEST_F(AtomicFileTest, ACommitThatLeavesTheFolderSyncToTheCallerStillPublishes) {
+    // job/MeshFrame.cc renames a frame's files with FolderSync::Later, then syncs each folder
+    // once: the file is in place at commit, and targetFolder() names where the rename went
+    // (the symbolic link's target's folder, not the link's).
+    writeText(file("a.txt"), "old");
+    std::filesystem::create_directories(dir / "real");
+    std::filesystem::create_symlink("real/t.txt", dir / "link.txt");
+    {
+        AtomicFile out(file("a.txt"));
+        AtomicFile linked(file("link.txt"));
+        out.write("new", 3);
+        linked.write("through the link", 16);
+        out.commit(AtomicFile::FolderSync::Later);
+        linked.commit(AtomicFile::FolderSync::Later);
+        EXPECT_EQ(readBytes(file("a.txt")), "new");
+        EXPECT_EQ(readBytes(file("real/t.txt")), "through the link");
+        EXPECT_EQ(std::filesystem::path(out.targetFolder()).lexically_normal(), dir.lexically_normal());
+        EXPECT_EQ(std::filesystem::path(linked.targetFolder()).lexically_normal(), (dir / "real").lexically_normal());
+        aniso::syncFolder(out.targetFolder());
+        aniso::syncFolder(linked.targetFolder());
+    }
+    EXPECT_EQ(listing(), (std::vector<std::string>{"a.txt", "link.txt", "real"}));
+    EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.txt"));
+    aniso::syncFolder(file("missing"));  // a hint: a folder that is not there is ignored
+    AtomicFile device("/dev/null");
+    EXPECT_EQ(device.targetFolder(), "");  // written in place: no rename, no folder
+}
+
 TEST_F(AtomicFileTest, TemporariesAreUniqueHiddenAndCreatedExclusively) {
     std::set<std::string> names;
     std::vector<std::unique_ptr<AtomicFile>> open;
