@@ -7,7 +7,6 @@
 #endif
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -29,7 +28,6 @@ using Vec4f = Eigen::Vector4f;  // x, y, z, 0: one SIMD register per position
 using Field = std::vector<Vec4f>;  // (Eigen's default constructor leaves the values uninitialised)
 
 constexpr std::size_t kGrain = 2048;             // vertices per task and per tile (Fans)
-constexpr std::size_t kBlockTiles = 8;           // tiles per block of the blocked passes (Blocks)
 constexpr std::size_t kCornerParts = 4;          // the counting sort of the corners: up to that many parallel parts
 constexpr std::size_t kPartTriangles = 1 << 16;  // of at least that many triangles each
 constexpr double kPi = 3.14159265358979323846;
@@ -365,168 +363,37 @@ struct Umbrella {
     /// Chebyshev recurrence (without p: p = 0, the first pass). L(y) as sum_j w_vj y_j -
     /// total_v y_v, for displacements (small numbers); the sum in a fixed order per valence: a
     /// tree for 6 (a regular triangulation), else fan order.
-    /// Local: the fields, `next` and the run are in the numbering of a block (Blocks), local
-    /// vertex v being fans vertex global[v], whose weights, scale and total are read; else
-    /// global is not read and every index is the fans'. k: the corner in `next` of r.begin.
-    template <std::uint32_t N, bool Uniform, bool WithP, bool Local = false>
-    void stepRun(const Run& r, std::uint32_t k, const std::uint32_t* next, const std::uint32_t* global, float a,
-                 float b, float c, const Vec4f* y, const Vec4f* s, const Vec4f* p, Vec4f* z) const {
+    template <std::uint32_t N, bool Uniform, bool WithP>
+    void stepRun(const Run& r, float a, float b, float c, const Vec4f* y, const Vec4f* s, const Vec4f* p,
+                 Vec4f* z) const {
         const std::uint32_t* offsets = fans->offsets.data();
+        const std::uint32_t* next = fans->next.data();
         const float* w = weights.data();
         const float* sc = scale.data();
         const float* tot = total.data();
+        std::uint32_t k = offsets[r.begin];
         for (std::uint32_t v = r.begin; v < r.end; ++v) {
-            const std::uint32_t g = Local ? global[v] : v;
-            const std::uint32_t count = N ? N : offsets[g + 1] - offsets[g];
+            const std::uint32_t count = N ? N : offsets[v + 1] - k;
             const std::uint32_t* n = next + k;
-            const float* wk = w + (Local ? offsets[g] : k);
             Vec4f sum;
             if (N == 6 && Uniform) {
-                sum = sc[g] * (((y[n[0]] + y[n[1]]) + (y[n[2]] + y[n[3]])) + (y[n[4]] + y[n[5]]));
+                sum = sc[v] * (((y[n[0]] + y[n[1]]) + (y[n[2]] + y[n[3]])) + (y[n[4]] + y[n[5]]));
             } else if (N == 6) {
+                const float* wk = w + k;
                 sum = ((wk[0] * y[n[0]] + wk[1] * y[n[1]]) + (wk[2] * y[n[2]] + wk[3] * y[n[3]])) +
                       (wk[4] * y[n[4]] + wk[5] * y[n[5]]);
             } else {
                 sum = Vec4f::Zero();
-                for (std::uint32_t m = 0; m < count; ++m) sum += (Uniform ? sc[g] : wk[m]) * y[n[m]];
+                for (std::uint32_t m = 0; m < count; ++m) sum += (Uniform ? sc[v] : w[k + m]) * y[n[m]];
             }
             if (WithP)
-                z[v] = a * y[v] + b * (sum - tot[g] * y[v] + s[v]) - c * p[v];
+                z[v] = a * y[v] + b * (sum - tot[v] * y[v] + s[v]) - c * p[v];
             else  // the same bits as with p = 0: x - c 0 = x for every x (c > 0)
-                z[v] = a * y[v] + b * (sum - tot[g] * y[v] + s[v]);
+                z[v] = a * y[v] + b * (sum - tot[v] * y[v] + s[v]);
             k += count;
         }
     }
 };
-
-/// A run of a block's local vertices (Blocks): Run's begin, end and valence class in the local
-/// numbering, and the local corner of `begin` in Block::next.
-struct LocalRun {
-    Run run;
-    std::uint32_t corner;
-};
-
-/// The temporal blocking of the step passes: the fans' vertices in blocks of kBlockTiles tiles
-/// (level 0), each with the vertices up to `rings` one-rings around it (level t: t edges away),
-/// numbered locally level by level (level 0 in the fans' order, the others by valence class,
-/// then fans index: runs of one valence). m <= rings passes of the recurrence then run on a
-/// copy of a block's levels in cache: pass i on levels < m - i + 1 ... down to level 0 at pass
-/// m, each reading the level around it from pass i - 1. Every vertex of level 0 computes what
-/// it computes in a full pass, the same operations on the same floats, so the same bits; the
-/// levels around it are computed again by the blocks they belong to (redundant work for one
-/// read of the mesh's arrays per round of m passes instead of per pass).
-struct Block {
-    std::uint32_t begin, end;                ///< its level 0: fans vertices [begin, end)
-    Buffer<std::uint32_t> global;            ///< local vertex -> fans vertex; level 0 first
-    std::vector<std::uint32_t> levelEnd;     ///< rings + 1: local vertices of levels <= t
-    Buffer<std::uint32_t> next;              ///< local next corners of the levels < rings
-    std::vector<LocalRun> runs;              ///< levels 0 .. rings - 1, level by level
-};
-struct Blocks {
-    std::uint32_t rings = 0;  ///< 0: no blocks (every pass over the whole mesh)
-    std::vector<Block> blocks;
-};
-
-/// The blocks of the fans (see Block) with `rings` levels around each. Deterministic.
-Blocks buildBlocks(const Fans& f, std::uint32_t rings) {
-    const std::size_t nv = f.offsets.size() - 1, size = kGrain * kBlockTiles;
-    Blocks out;
-    out.rings = rings;
-    out.blocks.resize((nv + size - 1) / size);
-    struct Marks {
-        std::vector<std::uint32_t> stamp, local;  // per fans vertex: block + 1 that holds it, its local index
-    };
-    tbb::enumerable_thread_specific<Marks> marks;
-    const std::uint32_t* offsets = f.offsets.data();
-    const auto valenceClass = [&](std::uint32_t v) { return runValence(offsets[v + 1] - offsets[v]); };
-    tbb::parallel_for(std::size_t(0), out.blocks.size(), [&](std::size_t b) {
-        Marks& m = marks.local();
-        if (m.stamp.size() != nv) m.stamp.assign(nv, 0), m.local.resize(nv);
-        const std::uint32_t id = std::uint32_t(b + 1);
-        Block& k = out.blocks[b];
-        k.begin = std::uint32_t(b * size);
-        k.end = std::uint32_t(std::min(nv, (b + 1) * size));
-        std::vector<std::uint32_t> g;
-        for (std::uint32_t v = k.begin; v < k.end; ++v) m.stamp[v] = id, m.local[v] = v - k.begin, g.push_back(v);
-        k.levelEnd.assign(1, std::uint32_t(g.size()));
-        for (std::uint32_t t = 0; t < rings; ++t) {
-            const std::size_t from = t ? k.levelEnd[t - 1] : 0, to = k.levelEnd[t];
-            for (std::size_t i = from; i < to; ++i)
-                for (std::uint32_t c = offsets[g[i]]; c < offsets[g[i] + 1]; ++c) {
-                    const std::uint32_t u = f.next[c];
-                    if (m.stamp[u] != id) m.stamp[u] = id, g.push_back(u);
-                }
-            std::sort(g.begin() + to, g.end(), [&](std::uint32_t u, std::uint32_t w) {
-                const std::uint32_t cu = valenceClass(u), cw = valenceClass(w);
-                return cu != cw ? cu < cw : u < w;
-            });
-            for (std::size_t i = to; i < g.size(); ++i) m.local[g[i]] = std::uint32_t(i);
-            k.levelEnd.push_back(std::uint32_t(g.size()));
-        }
-        k.global.assign(g.begin(), g.end());
-        std::uint32_t corner = 0;
-        for (std::uint32_t t = 0; t < rings; ++t) {
-            const std::uint32_t from = t ? k.levelEnd[t - 1] : 0, to = k.levelEnd[t];
-            for (std::uint32_t i = from; i < to;) {
-                const std::uint32_t c = valenceClass(g[i]);
-                LocalRun r{Run{i, i, c}, corner};
-                for (; i < to && valenceClass(g[i]) == c; ++i) {
-                    for (std::uint32_t e = offsets[g[i]]; e < offsets[g[i] + 1]; ++e) k.next.push_back(m.local[f.next[e]]);
-                    corner += offsets[g[i] + 1] - offsets[g[i]];
-                }
-                r.run.end = i;
-                k.runs.push_back(r);
-            }
-        }
-    });
-    return out;
-}
-
-/// The Chebyshev recurrence's coefficients of pass j (see chebyshevDisplacement).
-struct StepCoefficients {
-    float a, b, c;
-};
-
-/// Passes j0 .. j0 + m - 1 (1 <= m <= rings) block by block: from delta_j0 (yIn) and
-/// delta_j0-1 (pIn, not read if j0 == 1) to delta_j0+m (yOut) and delta_j0+m-1 (pOut), source s.
-void stepBlocks(const Umbrella& L, const Blocks& B, const StepCoefficients* coefficients, int j0, int m,
-                const Vec4f* yIn, const Vec4f* pIn, const Vec4f* s, Vec4f* yOut, Vec4f* pOut) {
-    struct Scratch {
-        Field y, p, s;
-    };
-    tbb::enumerable_thread_specific<Scratch> scratch;
-    tbb::parallel_for(std::size_t(0), B.blocks.size(), [&](std::size_t b) {
-        const Block& k = B.blocks[b];
-        Scratch& w = scratch.local();
-        const std::uint32_t* g = k.global.data();
-        const std::uint32_t outer = k.levelEnd[m], inner = k.levelEnd[m - 1];
-        if (w.y.size() < outer) w.y.resize(outer), w.p.resize(outer), w.s.resize(outer);
-        Vec4f* y = w.y.data();
-        Vec4f* p = w.p.data();
-        Vec4f* sl = w.s.data();
-        for (std::uint32_t i = 0; i < outer; ++i) y[i] = yIn[g[i]];
-        if (j0 > 1)
-            for (std::uint32_t i = 0; i < inner; ++i) p[i] = pIn[g[i]];
-        for (std::uint32_t i = 0; i < inner; ++i) sl[i] = s[g[i]];
-        for (int i = 1; i <= m; ++i) {
-            const std::uint32_t limit = k.levelEnd[m - i];
-            const StepCoefficients& co = coefficients[i - 1];
-            for (const LocalRun& r : k.runs) {
-                if (r.run.end > limit) break;
-                L.dispatch(r.run, [&](auto valence, auto uniform) {
-                    if (j0 + i - 1 == 1)  // delta_0 = 0
-                        L.stepRun<valence(), uniform(), false, true>(r.run, r.corner, k.next.data(), g, co.a, co.b,
-                                                                    co.c, y, sl, p, p);
-                    else
-                        L.stepRun<valence(), uniform(), true, true>(r.run, r.corner, k.next.data(), g, co.a, co.b,
-                                                                   co.c, y, sl, p, p);
-                });
-            }
-            std::swap(y, p);
-        }
-        for (std::uint32_t i = 0, n = k.end - k.begin; i < n; ++i) yOut[k.begin + i] = y[i], pOut[k.begin + i] = p[i];
-    });
-}
 
 Umbrella uniformUmbrella(const Fans& f) {
     const std::size_t nv = f.fixed.size();
@@ -575,71 +442,48 @@ Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, doubl
 /// y and its source sign L(y): the displacement recurrence delta_j = y_j - y (small numbers,
 /// independent of where the mesh lies) of T_{j+1} = 2 M T_j - T_{j-1}, M = c0 I + g L, c0 =
 /// (2 + kc)/(2 - kc), g = 2/(2 - kc), normalised by T_j(c0) through rho_j = T_{j-1}(c0)/T_j(c0).
-/// Returns the one of the `work` fields (reused between calls) that holds the result.
+/// Returns the one of the three `work` fields (reused between calls) that holds the result.
 /// Three fields: the source, delta_j, and delta_{j-1}, which delta_{j+1} overwrites in place
-/// (vertex v reads delta_{j-1} at v only); two more with blocks (B.rings > 1), a round of
-/// passes writing delta_j+m and delta_j+m-1 while other blocks still read delta_j and
-/// delta_j-1 around theirs. y may be one of them: only the first pass reads it, and delta_0 = 0
-/// is never read, so its buffer takes delta_2.
-Field& chebyshevDisplacement(const Umbrella& L, const Blocks& B, const Field& y, float sign, int n, double kc,
-                             Field (&work)[5]) {
-    std::array<Field*, 5> slot;  // source, delta_1, delta_2 (y's buffer if it is in work), the rounds' outputs
+/// (vertex v reads delta_{j-1} at v only). y may be one of them: only the first pass reads it,
+/// and delta_0 = 0 is never read, so its buffer takes delta_2.
+Field& chebyshevDisplacement(const Umbrella& L, const Field& y, float sign, int n, double kc, Field (&work)[3]) {
+    std::array<Field*, 3> slot;  // source, delta_1, delta_2 (y's buffer if it is in work)
     std::size_t m = 0;
     for (Field& w : work)
         if (&w != &y && m < 2) slot[m++] = &w;
     for (Field& w : work)
         if (&w == &y) slot[m++] = &w;
     for (Field& w : work)
-        if (&w != &y && &w != slot[0] && &w != slot[1]) slot[m++] = &w;
+        if (m < 3 && &w != slot[0] && &w != slot[1]) slot[m++] = &w;
     const Fans& f = *L.fans;
     const std::size_t nv = y.size();
     const double c0 = (2 + kc) / (2 - kc), g = 2 / (2 - kc);
     Field& source = *slot[0];
     Field* cur = slot[1];
     Field* prev = slot[2];  // delta_0 = 0 (never read); then delta_{j-1}
-    const bool blocked = B.rings > 1 && n > 2;
-    for (std::size_t i = 0; i < (blocked ? 5 : 3); ++i) slot[i]->resize(nv);
+    for (Field* field : slot) field->resize(nv);
     const float first = float(g / c0);
     forEachRun(f, [&](const Run& r) {  // delta_1 = (g / c0) L y
         L.dispatch(r, [&](auto valence, auto uniform) {
             L.sourceRun<valence(), uniform()>(r, y.data(), sign, first, source.data(), cur->data());
         });
     });
-    std::vector<StepCoefficients> step(std::size_t(std::max(n, 1)));  // step[j]: pass j
     double rho = 1 / c0;  // T_0 / T_1
     for (int j = 1; j < n; ++j) {
         const double rhoNext = 1 / (2 * c0 - rho);
-        step[j] = {float(2 * rhoNext * c0), float(2 * rhoNext * g), float(rho * rhoNext)};
-        rho = rhoNext;
-    }
-    if (blocked) {  // rounds of as even a number of passes as the rings allow
-        const int passes = n - 1, rounds = (passes + int(B.rings) - 1) / int(B.rings);
-        for (int r = 0, j = 1; r < rounds; ++r) {
-            const int m = passes / rounds + (r < passes % rounds ? 1 : 0);
-            stepBlocks(L, B, &step[j], j, m, cur->data(), prev->data(), source.data(), slot[3]->data(),
-                       slot[4]->data());
-            std::swap(cur, slot[3]);
-            std::swap(prev, slot[4]);
-            j += m;
-        }
-        return *cur;
-    }
-    for (int j = 1; j < n; ++j) {
-        const StepCoefficients co = step[j];
+        const float a = float(2 * rhoNext * c0), b = float(2 * rhoNext * g), c = float(rho * rhoNext);
         const Vec4f* yj = cur->data();
         Vec4f* p = prev->data();  // read at v, then overwritten at v by delta_{j+1}
         forEachRun(f, [&](const Run& r) {
             L.dispatch(r, [&](auto valence, auto uniform) {
-                const std::uint32_t k = f.offsets[r.begin];
                 if (j == 1)  // delta_0 = 0
-                    L.stepRun<valence(), uniform(), false>(r, k, f.next.data(), nullptr, co.a, co.b, co.c, yj,
-                                                           source.data(), p, p);
+                    L.stepRun<valence(), uniform(), false>(r, a, b, c, yj, source.data(), p, p);
                 else
-                    L.stepRun<valence(), uniform(), true>(r, k, f.next.data(), nullptr, co.a, co.b, co.c, yj,
-                                                          source.data(), p, p);
+                    L.stepRun<valence(), uniform(), true>(r, a, b, c, yj, source.data(), p, p);
             });
         });
         std::swap(prev, cur);
+        rho = rhoNext;
     }
     return *cur;
 }
@@ -658,8 +502,6 @@ void validate(const MeshSmoothingSettings& s) {
         throw bad("feature floor " + std::to_string(s.featureFloor) + " outside [0, 1]");
     if (s.featurePreSmoothing < 0 || s.featurePreSmoothing > 100)
         throw bad("feature pre-smoothing " + std::to_string(s.featurePreSmoothing) + " outside [0, 100]");
-    if (s.blockPasses < 1 || s.blockPasses > 16)
-        throw bad("block passes " + std::to_string(s.blockPasses) + " outside [1, 16]");
 }
 
 }  // namespace
@@ -691,9 +533,8 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
     Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
     Buffer<std::uint32_t>().swap(fans.previous);  // refilled for the normals (refillPrevious)
-    const Blocks blocks = s.blockPasses > 1 ? buildBlocks(fans, std::uint32_t(s.blockPasses)) : Blocks{};
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
-    Field work[5];  // the positions x in work[0] until the first pass of the low-pass reads them
+    Field work[3];  // the positions x in work[0] until the first pass of the low-pass reads them
     Field& x = work[0];
     x.resize(nv);
     forEach(nv, [&](std::size_t v) { x[v] << mesh.vertices[toMesh[v]], 0.0f; });
@@ -702,8 +543,8 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
     Umbrella L = uniformUmbrella(fans);
     if (s.featureAngle > 0 && s.featureFloor < 1) {
         const bool pre = s.featurePreSmoothing > 0;
-        Field preWork[5];
-        const Field& delta = pre ? chebyshevDisplacement(L, blocks, x, 1.0f, s.featurePreSmoothing, s.passBand, preWork) : x;
+        Field preWork[3];
+        const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, preWork) : x;
         for (Field& w : preWork)
             if (&w != &delta) release(w);
         refillPrevious(mesh, fans);
@@ -723,9 +564,9 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
     // 2. p(K) = 2 r - r^2: delta = r(x) - x; the result is x + (r(u) - u) for u = -delta,
     //    whose source is L(u) = -L(delta). x's buffer is reused after the first pass: the
     //    result is added to the mesh's vertices, the same floats as x.
-    const Field& delta = chebyshevDisplacement(L, blocks, x, 1.0f, s.iterations, s.passBand, work);
+    const Field& delta = chebyshevDisplacement(L, x, 1.0f, s.iterations, s.passBand, work);
     throwIfInterrupted(interrupt, "smooth mesh");
-    Field& y = chebyshevDisplacement(L, blocks, delta, -1.0f, s.iterations, s.passBand, work);
+    Field& y = chebyshevDisplacement(L, delta, -1.0f, s.iterations, s.passBand, work);
     forEach(nv, [&](std::size_t v) {
         Vec4f xv;
         xv << mesh.vertices[toMesh[v]], 0.0f;

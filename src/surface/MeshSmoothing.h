@@ -80,12 +80,6 @@ struct MeshSmoothingSettings {
     /// small droplets in the copy until they no longer look like features (at 10: a pair keeps
     /// 89 % of its volume). Cost: that many passes, once.
     int featurePreSmoothing = 8;
-    /// Up to that many of the filter's passes run on one cache-sized block of vertices (and the
-    /// rings around it that the passes read) before the next block: the same operations per
-    /// vertex in the same order, so the same bits for any value, the mesh read from memory once
-    /// per round of passes instead of once per pass. 1: every pass over the whole mesh. Default
-    /// 4; range [1, 16]. More: fewer rounds, larger rings around each block (redundant work).
-    int blockPasses = 4;
 };
 
 /// The one-ring of every vertex in CSR form: the neighbours of vertex v are
