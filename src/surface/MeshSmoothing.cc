@@ -260,6 +260,19 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     return f;
 }
 
+/// f.previous again, as buildFans made it: the smoothing's passes read the next corners only, so
+/// the previous ones (4 bytes per corner, 24 per vertex) are freed during them and refilled for
+/// the normals.
+void refillPrevious(const TriangleMesh& mesh, Fans& f) {
+    std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
+    Buffer<std::uint32_t> fromMesh;
+    if (!f.toMesh.empty()) {
+        fromMesh.resize(f.toMesh.size());
+        forEach(f.toMesh.size(), [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
+    }
+    fillFans(mesh, count, fromMesh, f, /*withNext=*/false);
+}
+
 /// body(run) for every run of the fans, tile by tile in parallel.
 template <typename Body>
 void forEachRun(const Fans& f, const Body& body) {
@@ -518,9 +531,8 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
         return;
     }
     // Everything below in the numbering of the fans (grouped by valence per tile): toMesh[v].
-    // The previous corners (24 B/vertex), read by the normals only, are kept through the passes:
-    // refilling them for each of the two normal computations cost about 5 % of the stage.
     Fans fans = buildFans(mesh, /*byValence=*/true, /*withFixed=*/true);
+    Buffer<std::uint32_t>().swap(fans.previous);  // refilled for the normals (refillPrevious)
     const Buffer<std::uint32_t>& toMesh = fans.toMesh;
     Field work[3];  // the positions x in work[0] until the first pass of the low-pass reads them
     Field& x = work[0];
@@ -535,6 +547,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
         const Field& delta = pre ? chebyshevDisplacement(L, x, 1.0f, s.featurePreSmoothing, s.passBand, preWork) : x;
         for (Field& w : preWork)
             if (&w != &delta) release(w);
+        refillPrevious(mesh, fans);
         std::vector<Vec3f> normals(nv);
         vertexNormals(
             fans,
@@ -543,6 +556,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
             },
             [&](std::size_t v, const Vec3f& n) { normals[v] = n; });
         for (Field& w : preWork) release(w);
+        Buffer<std::uint32_t>().swap(fans.previous);
         L = featureUmbrella(fans, normals, s.featureAngle, s.featureFloor);
     }
     throwIfInterrupted(interrupt, "smooth mesh");
@@ -562,6 +576,7 @@ void smoothMesh(TriangleMesh& mesh, const MeshSmoothingSettings& s, const Interr
     for (Field& w : work)
         if (&w != &y) release(w);
     L = Umbrella{&fans, {}, {}, {}};
+    refillPrevious(mesh, fans);
     mesh.normals.resize(nv);
     vertexNormals(fans, [&](std::size_t v, std::size_t u) { return Vec4f(y[u] - y[v]); },
                   [&](std::size_t v, const Vec3f& n) { mesh.normals[toMesh[v]] = n; });
