@@ -237,6 +237,31 @@ TEST(MeshSmoothing, NoisyPlaneGetsFlatterAndItsBoundaryStays) {
     for (const auto& n : m.normals) EXPECT_GT(n.z(), 0.9f);  // still facing +z
 }
 
+TEST(MeshSmoothing, NormalsAreThoseOfTheSmoothedVertices) {
+    // smoothMesh frees the previous corners of its fans during the passes and computes the
+    // normals from them again (in its own numbering of the vertices): they must be
+    // computeVertexNormals' of the smoothed vertices bit for bit (the same sums in the same fan
+    // order), on a plane with a boundary and on a disk of 300 triangles around one vertex (a
+    // previous corner that is no next corner of its fan; a valence past 255).
+    TriangleMesh disk;
+    const int rim = 300;
+    disk.vertices.push_back({0, 0, 0.1f});
+    for (int i = 0; i < rim; ++i) {
+        const double a = 2 * 3.14159265358979323846 * i / rim;
+        disk.vertices.push_back({float(std::cos(a)), float(std::sin(a)), float(0.05 * noise(std::uint64_t(i)))});
+    }
+    for (std::uint32_t i = 1; i <= std::uint32_t(rim); ++i) disk.triangles.push_back({0, i, i % rim + 1});
+    for (const TriangleMesh& in : {noisyPlane(40, 0.2f), disk}) {
+        TriangleMesh m = in;
+        smoothMesh(m, MeshSmoothingSettings{});
+        ASSERT_NE(m.vertices, in.vertices);
+        TriangleMesh again = m;
+        again.normals.clear();
+        computeVertexNormals(again);
+        EXPECT_EQ(again.normals, m.normals);
+    }
+}
+
 TEST(MeshSmoothing, FeatureWeightsKeepCubeEdgesSharp) {
     const int n = 16;
     TriangleMesh feature = cube(n), uniform = cube(n);
