@@ -36,6 +36,18 @@ struct KernelRows {
     float c[kRowsPerLeaf], b2[kRowsPerLeaf];
 };
 
+/// The slices of one kernel splat in one leaf, for the fused AVX2 path (SplatRowsAvx2.cc): slice k
+/// holds the rows y = ylo[k] .. yhi[k] of x = x[k], the first at buf[64 x + 8 ylo] with c, dc, b2
+/// (KernelRows' c and b2 of that row, dc = c(y + 1) - c(y)); along y, by the same float steps as
+/// the gather of SplatRows.cc: c += dc, dc += twoGyy, b2 += db2. Rows whose bit y of keep[k] is
+/// clear (settled) are left alone; a row that misses the ellipsoid adds +0 to every voxel.
+struct KernelSlices {
+    float gzz = 0, amp = 0, twoGyy = 0, db2 = 0;
+    int count = 0;
+    std::uint8_t x[8], ylo[8], yhi[8], keep[8];
+    float c[8], dc[8], b2[8];
+};
+
 /// The rows of one constant splat (a sphere) in one leaf: row k starts at buf[offset[k]] and gets
 /// amp at voxel z = 0..7 where (z - cz)^2 < dz2[k] (voxel units relative to the leaf origin).
 struct SphereRows {
@@ -48,6 +60,7 @@ struct SphereRows {
 /// The AVX2 versions (SplatRowsAvx2.cc): call only on a processor with AVX2.
 void addKernelRowsAvx2(const KernelRows& rows, float* buf);
 void addSphereRowsAvx2(const SphereRows& rows, float* buf);
+void addKernelSlicesAvx2(const KernelSlices& slices, float* buf);
 
 namespace {
 
@@ -132,6 +145,19 @@ struct RowAvx2 {
 template <class Row>
 inline void addKernelRowsWith(const KernelRows& rows, float* buf) {
     for (int k = 0; k < rows.count; ++k) Row::add(buf + rows.offset[k], rows.c[k], rows.b2[k], rows.gzz, rows.amp);
+}
+/// Every row of every slice of `slices`, in order (x, then y), with Row's arithmetic: the gather's
+/// recurrence and the rows in one loop (no stores and reloads of the rows' c and b2).
+template <class Row>
+inline void addKernelSlicesWith(const KernelSlices& slices, float* buf) {
+    const float gzz = slices.gzz, amp = slices.amp, twoGyy = slices.twoGyy, db2 = slices.db2;
+    for (int k = 0; k < slices.count; ++k) {
+        float c = slices.c[k], dc = slices.dc[k], b2 = slices.b2[k];
+        const unsigned keep = slices.keep[k];
+        float* row = buf + (int(slices.x[k]) << 6);
+        for (int y = slices.ylo[k]; y <= slices.yhi[k]; ++y, c += dc, dc += twoGyy, b2 += db2)
+            if ((keep >> y) & 1u) Row::add(row + (y << 3), c, b2, gzz, amp);
+    }
 }
 template <class Row>
 inline void addSphereRowsWith(const SphereRows& rows, float* buf) {

@@ -15,17 +15,21 @@ namespace {
 /// TU (SplatRowsAvx2.cc, one call per splat and leaf) for AVX2: the setup gathers a splat's rows
 /// first (KernelRows, SphereRows), the kernel adds them all. Timings in bench/profile.md.
 struct ScalarKernels {
+    static constexpr bool fused = false;  // the rows gathered first, then added
     static void kernel(const KernelRows& r, float* buf) { addKernelRowsWith<RowScalar>(r, buf); }
     static void sphere(const SphereRows& r, float* buf) { addSphereRowsWith<RowScalar>(r, buf); }
 };
 #if defined(__SSE2__)
 struct Sse2Kernels {
+    static constexpr bool fused = false;
     static void kernel(const KernelRows& r, float* buf) { addKernelRowsWith<RowSse2>(r, buf); }
     static void sphere(const SphereRows& r, float* buf) { addSphereRowsWith<RowSse2>(r, buf); }
 };
 #endif
 #if defined(ANISO_HAVE_AVX2_ROWS)
 struct Avx2Kernels {
+    static constexpr bool fused = true;  // the slices' rows made and added in one loop
+    static void slices(const KernelSlices& k, float* buf) { addKernelSlicesAvx2(k, buf); }
     static void kernel(const KernelRows& r, float* buf) { addKernelRowsAvx2(r, buf); }
     static void sphere(const SphereRows& r, float* buf) { addSphereRowsAvx2(r, buf); }
 };
@@ -105,6 +109,25 @@ inline int gatherKernelRows(const KernelSetup& s, const Eigen::Vector3f& r0, con
     return n;
 }
 
+/// The slices x = lo[0] .. hi[0] (leaf-relative) with rows in their ranges [ylo, yhi] (indexed
+/// x - lo[0]) and their first rows' values, for Kernels::slices (every row of a range is added:
+/// those that miss the ellipsoid add +0). Returns the number of slices.
+inline int gatherKernelSlices(const KernelSetup& s, const Eigen::Vector3f& r0, const int (&lo)[2], const int (&hi)[2],
+                              const int* ylo, const int* yhi, std::uint64_t skipRows, KernelSlices& slices) {
+    alignas(16) float c0[kLeafDim], dc0[kLeafDim], b20[kLeafDim];
+    sliceFirstRows(s, r0, hi[0] - lo[0] + 1, lo[1], ylo, c0, dc0, b20);
+    slices.gzz = s.gzz, slices.amp = s.amp, slices.twoGyy = 2.0f * s.gyy, slices.db2 = s.db2;
+    int n = 0;
+    for (int x = lo[0]; x <= hi[0]; ++x) {
+        const int slice = x - lo[0];
+        slices.x[n] = std::uint8_t(x), slices.ylo[n] = std::uint8_t(ylo[slice]), slices.yhi[n] = std::uint8_t(yhi[slice]);
+        slices.keep[n] = std::uint8_t(~unsigned(skipRows >> (x << 3)) & 0xffu);  // bit y: row (x, y) not settled
+        slices.c[n] = c0[slice], slices.dc[n] = dc0[slice], slices.b2[n] = b20[slice];
+        n += int(ylo[slice] <= yhi[slice] && slices.keep[n] != 0);
+    }
+    return n;
+}
+
 /// Adds one kernel splat to a leaf buffer (offset = 64 x + 8 y + z, the LeafNode layout).
 ///
 /// Rows along z are evaluated whole: for a row (x, y) that meets the ellipsoid, all 8 voxels at
@@ -127,13 +150,19 @@ inline void addKernelWith(const KernelSetup& s, const IndexBox& box, const openv
     d0[1] = double(origin[1] + lo[1]) * voxel - s.centre[1];
     d0[2] = double(origin[2]) * voxel - s.centre[2];
     const Eigen::Vector3f r0 = s.g * d0.cast<float>();
-    KernelRows rows;
-    rows.amp = s.amp;
-    rows.gzz = s.gzz;
     int ylo[kLeafDim] = {}, yhi[kLeafDim] = {};  // zero past the slices: read, unused, by sliceFirstRows
     sliceRowRanges(s, r0, hi[0] - lo[0] + 1, lo[1], hi[1], ylo, yhi);
-    rows.count = gatherKernelRows(s, r0, lo, hi, ylo, yhi, skipRows, rows);
-    if (rows.count > 0) Kernels::kernel(rows, buf);
+    if constexpr (Kernels::fused) {
+        KernelSlices slices;
+        slices.count = gatherKernelSlices(s, r0, lo, hi, ylo, yhi, skipRows, slices);
+        if (slices.count > 0) Kernels::slices(slices, buf);
+    } else {
+        KernelRows rows;
+        rows.amp = s.amp;
+        rows.gzz = s.gzz;
+        rows.count = gatherKernelRows(s, r0, lo, hi, ylo, yhi, skipRows, rows);
+        if (rows.count > 0) Kernels::kernel(rows, buf);
+    }
 }
 
 /// Adds one constant splat (Wang's interior fill: amplitude inside the sphere of radius
