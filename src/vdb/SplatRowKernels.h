@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -118,10 +119,14 @@ struct RowSse2 {
 /// quiet, as cmpltps: false for NaN).
 struct RowAvx2 {
     static void add(float* row, float c, float b2, float gzz, float amp) {
+        const __m256 z = _mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+        addWith(row, c, b2, _mm256_mul_ps(z, _mm256_set1_ps(gzz)), amp);
+    }
+    /// add() with z gzz (z = 0 .. 7) made once for a splat's rows: the same operations.
+    static void addWith(float* row, float c, float b2, __m256 zgzz, float amp) {
         const __m256 one = _mm256_set1_ps(1.0f);
         const __m256 z = _mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
-        const __m256 q2 = _mm256_add_ps(_mm256_set1_ps(c),
-                                        _mm256_mul_ps(z, _mm256_add_ps(_mm256_set1_ps(b2), _mm256_mul_ps(z, _mm256_set1_ps(gzz)))));
+        const __m256 q2 = _mm256_add_ps(_mm256_set1_ps(c), _mm256_mul_ps(z, _mm256_add_ps(_mm256_set1_ps(b2), zgzz)));
         const __m256 inside = _mm256_cmp_ps(q2, one, _CMP_LT_OQ);
         const __m256 q = _mm256_sqrt_ps(_mm256_max_ps(q2, _mm256_setzero_ps()));
         const __m256 t = _mm256_sub_ps(one, q);
@@ -151,12 +156,25 @@ inline void addKernelRowsWith(const KernelRows& rows, float* buf) {
 template <class Row>
 inline void addKernelSlicesWith(const KernelSlices& slices, float* buf) {
     const float gzz = slices.gzz, amp = slices.amp, twoGyy = slices.twoGyy, db2 = slices.db2;
-    for (int k = 0; k < slices.count; ++k) {
+    const int count = slices.count;
+#if defined(__AVX2__)
+    const __m256 zgzz = _mm256_mul_ps(_mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f), _mm256_set1_ps(gzz));
+#endif
+    for (int k = 0; k < count; ++k) {
         float c = slices.c[k], dc = slices.dc[k], b2 = slices.b2[k];
         const unsigned keep = slices.keep[k];
+        const int ylo = slices.ylo[k], yhi = slices.yhi[k];
         float* row = buf + (int(slices.x[k]) << 6);
-        for (int y = slices.ylo[k]; y <= slices.yhi[k]; ++y, c += dc, dc += twoGyy, b2 += db2)
-            if ((keep >> y) & 1u) Row::add(row + (y << 3), c, b2, gzz, amp);
+        for (int y = ylo; y <= yhi; ++y, c += dc, dc += twoGyy, b2 += db2) {
+            if (!((keep >> y) & 1u)) continue;
+#if defined(__AVX2__)
+            if constexpr (std::is_same_v<Row, RowAvx2>) {
+                Row::addWith(row + (y << 3), c, b2, zgzz, amp);
+                continue;
+            }
+#endif
+            Row::add(row + (y << 3), c, b2, gzz, amp);
+        }
     }
 }
 template <class Row>
