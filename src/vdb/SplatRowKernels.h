@@ -59,7 +59,6 @@ struct SphereRows {
 };
 
 /// The AVX2 versions (SplatRowsAvx2.cc): call only on a processor with AVX2.
-void addKernelRowsAvx2(const KernelRows& rows, float* buf);
 void addSphereRowsAvx2(const SphereRows& rows, float* buf);
 void addKernelSlicesAvx2(const KernelSlices& slices, float* buf);
 

@@ -12,8 +12,10 @@ namespace raster {
 namespace {
 
 /// The row kernels as the setup below calls them: inlined for scalar and SSE2, through the AVX2
-/// TU (SplatRowsAvx2.cc, one call per splat and leaf) for AVX2: the setup gathers a splat's rows
-/// first (KernelRows, SphereRows), the kernel adds them all. Timings in bench/profile.md.
+/// TU (SplatRowsAvx2.cc, one call per splat and leaf) for AVX2. Scalar and SSE2: the setup
+/// gathers a splat's rows first (KernelRows, SphereRows), the kernel adds them all; AVX2 (fused):
+/// the setup hands over the slices (KernelSlices), whose rows are made and added in one loop.
+/// Timings in bench/profile.md.
 struct ScalarKernels {
     static constexpr bool fused = false;  // the rows gathered first, then added
     static void kernel(const KernelRows& r, float* buf) { addKernelRowsWith<RowScalar>(r, buf); }
@@ -30,7 +32,6 @@ struct Sse2Kernels {
 struct Avx2Kernels {
     static constexpr bool fused = true;  // the slices' rows made and added in one loop
     static void slices(const KernelSlices& k, float* buf) { addKernelSlicesAvx2(k, buf); }
-    static void kernel(const KernelRows& r, float* buf) { addKernelRowsAvx2(r, buf); }
     static void sphere(const SphereRows& r, float* buf) { addSphereRowsAvx2(r, buf); }
 };
 #endif

@@ -8,7 +8,6 @@
 
 namespace aniso::raster {
 
-void addKernelRowsAvx2(const KernelRows& rows, float* buf) { addKernelRowsWith<RowAvx2>(rows, buf); }
 void addSphereRowsAvx2(const SphereRows& rows, float* buf) { addSphereRowsWith<RowAvx2>(rows, buf); }
 void addKernelSlicesAvx2(const KernelSlices& slices, float* buf) { addKernelSlicesWith<RowAvx2>(slices, buf); }
 
