@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <random>
 
 using namespace aniso;
@@ -169,6 +171,47 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
             ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
         EXPECT_GT(compared, 10000u);
     }
+}
+
+// The same with Wang's settled rows skipped and deep-interior tiles (rasteriseOptions of the
+// Wang settings): the AVX2 version adds a splat's slices in one loop (rows by their settled bit,
+// rows of a range that miss the ellipsoid add +0), the others gather the rows first.
+TEST(Rasterise, SimdVersionsGiveTheSameBitsWithSettledRows) {
+    openvdb::initialize();
+    const double r = 0.025;
+    const ParticleFrame f = jitteredBall(r, 14, 13.5, 0.2, 11);
+    const ResolvedSettings s = defaults(SurfaceMethod::Wang, r);
+    StageTimer t;
+    const FieldSplats splats = buildFieldSplats(f, s, t);
+    ASSERT_GT(splats.interior, 0u);
+    std::vector<openvdb::FloatGrid::Ptr> grids;
+    std::vector<RowCode> codes = {RowCode::Scalar, RowCode::Fastest};
+    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
+        if (usableRowCode(c) == c) codes.push_back(c);
+    RasteriseOptions o = rasteriseOptions(s);
+    ASSERT_TRUE(std::isfinite(o.skipSettledAbove));
+    for (const RowCode code : codes) {
+        o.simdRows = code;
+        grids.push_back(rasteriseField(splats, o));
+    }
+    for (std::size_t g = 1; g < grids.size(); ++g) {
+        ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
+        ASSERT_EQ(grids[g]->tree().activeTileCount(), grids[0]->tree().activeTileCount());
+        auto acc = grids[g]->getConstAccessor();
+        std::size_t compared = 0;
+        for (auto it = grids[0]->cbeginValueOn(); it; ++it, ++compared)
+            ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
+        EXPECT_GT(compared, 10000u);
+    }
+    // rows were skipped: without them (scalar) some voxels get more
+    o.simdRows = RowCode::Scalar;
+    o.skipSettledAbove = std::numeric_limits<double>::infinity();
+    const openvdb::FloatGrid::Ptr all = rasteriseField(splats, o);
+    auto acc = all->getConstAccessor();
+    std::size_t higher = 0;
+    for (auto it = grids[0]->cbeginValueOn(); it; ++it)
+        if (!it.isTileValue()) higher += acc.getValue(it.getCoord()) > *it;
+    EXPECT_GT(higher, 1000u);
 }
 
 // Wang's settled rows: where the L/N fill alone puts a voxel and its 26 neighbours above iso,
