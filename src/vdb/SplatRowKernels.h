@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -36,6 +37,18 @@ struct KernelRows {
     float c[kRowsPerLeaf], b2[kRowsPerLeaf];
 };
 
+/// The slices of one kernel splat in one leaf, for the fused AVX2 path (SplatRowsAvx2.cc): slice k
+/// holds the rows y = ylo[k] .. yhi[k] of x = x[k], the first at buf[64 x + 8 ylo] with c, dc, b2
+/// (KernelRows' c and b2 of that row, dc = c(y + 1) - c(y)); along y, by the same float steps as
+/// the gather of SplatRows.cc: c += dc, dc += twoGyy, b2 += db2. Rows whose bit y of keep[k] is
+/// clear (settled) are left alone; a row that misses the ellipsoid adds +0 to every voxel.
+struct KernelSlices {
+    float gzz = 0, amp = 0, twoGyy = 0, db2 = 0;
+    int count = 0;
+    std::uint8_t x[8], ylo[8], yhi[8], keep[8];
+    float c[8], dc[8], b2[8];
+};
+
 /// The rows of one constant splat (a sphere) in one leaf: row k starts at buf[offset[k]] and gets
 /// amp at voxel z = 0..7 where (z - cz)^2 < dz2[k] (voxel units relative to the leaf origin).
 struct SphereRows {
@@ -46,8 +59,8 @@ struct SphereRows {
 };
 
 /// The AVX2 versions (SplatRowsAvx2.cc): call only on a processor with AVX2.
-void addKernelRowsAvx2(const KernelRows& rows, float* buf);
 void addSphereRowsAvx2(const SphereRows& rows, float* buf);
+void addKernelSlicesAvx2(const KernelSlices& slices, float* buf);
 
 namespace {
 
@@ -105,10 +118,14 @@ struct RowSse2 {
 /// quiet, as cmpltps: false for NaN).
 struct RowAvx2 {
     static void add(float* row, float c, float b2, float gzz, float amp) {
+        const __m256 z = _mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
+        addWith(row, c, b2, _mm256_mul_ps(z, _mm256_set1_ps(gzz)), amp);
+    }
+    /// add() with z gzz (z = 0 .. 7) made once for a splat's rows: the same operations.
+    static void addWith(float* row, float c, float b2, __m256 zgzz, float amp) {
         const __m256 one = _mm256_set1_ps(1.0f);
         const __m256 z = _mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f);
-        const __m256 q2 = _mm256_add_ps(_mm256_set1_ps(c),
-                                        _mm256_mul_ps(z, _mm256_add_ps(_mm256_set1_ps(b2), _mm256_mul_ps(z, _mm256_set1_ps(gzz)))));
+        const __m256 q2 = _mm256_add_ps(_mm256_set1_ps(c), _mm256_mul_ps(z, _mm256_add_ps(_mm256_set1_ps(b2), zgzz)));
         const __m256 inside = _mm256_cmp_ps(q2, one, _CMP_LT_OQ);
         const __m256 q = _mm256_sqrt_ps(_mm256_max_ps(q2, _mm256_setzero_ps()));
         const __m256 t = _mm256_sub_ps(one, q);
@@ -132,6 +149,32 @@ struct RowAvx2 {
 template <class Row>
 inline void addKernelRowsWith(const KernelRows& rows, float* buf) {
     for (int k = 0; k < rows.count; ++k) Row::add(buf + rows.offset[k], rows.c[k], rows.b2[k], rows.gzz, rows.amp);
+}
+/// Every row of every slice of `slices`, in order (x, then y), with Row's arithmetic: the gather's
+/// recurrence and the rows in one loop (no stores and reloads of the rows' c and b2).
+template <class Row>
+inline void addKernelSlicesWith(const KernelSlices& slices, float* buf) {
+    const float gzz = slices.gzz, amp = slices.amp, twoGyy = slices.twoGyy, db2 = slices.db2;
+    const int count = slices.count;
+#if defined(__AVX2__)
+    const __m256 zgzz = _mm256_mul_ps(_mm256_setr_ps(0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f), _mm256_set1_ps(gzz));
+#endif
+    for (int k = 0; k < count; ++k) {
+        float c = slices.c[k], dc = slices.dc[k], b2 = slices.b2[k];
+        const unsigned keep = slices.keep[k];
+        const int ylo = slices.ylo[k], yhi = slices.yhi[k];
+        float* row = buf + (int(slices.x[k]) << 6);
+        for (int y = ylo; y <= yhi; ++y, c += dc, dc += twoGyy, b2 += db2) {
+            if (!((keep >> y) & 1u)) continue;
+#if defined(__AVX2__)
+            if constexpr (std::is_same_v<Row, RowAvx2>) {
+                Row::addWith(row + (y << 3), c, b2, zgzz, amp);
+                continue;
+            }
+#endif
+            Row::add(row + (y << 3), c, b2, gzz, amp);
+        }
+    }
 }
 template <class Row>
 inline void addSphereRowsWith(const SphereRows& rows, float* buf) {
