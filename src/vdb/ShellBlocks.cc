@@ -26,7 +26,9 @@ constexpr int kLeafDim = 8;
 /// One thread's padded block: D = 8 + 2 pad voxels a side around a leaf, block voxel
 /// (pad, pad, pad) the leaf's origin. The reached voxels are bit rows along z (row x D + y, bit
 /// z), so the dilation, the candidates and the neighbour masks are word operations; the closest
-/// points are a dense array, index (x D + y) D + z, read only where a row's bit is set.
+/// points are a dense array, index (x D + y) D + z, read only where a row's bit is set, held in
+/// double (each one converted once, not once per candidate that reads it; the float values
+/// convert exactly both ways, so the arithmetic and the output are those of float points).
 class Block {
 public:
     static constexpr int kMaxPad = (64 - kLeafDim) / 2;  ///< D <= 64: one word a row
@@ -34,6 +36,7 @@ public:
     explicit Block(int pad)
         : mPad(pad), mD(kLeafDim + 2 * pad), mClosest(std::size_t(mD) * mD * mD), mRows(std::size_t(mD) * mD),
           mA(mRows.size()), mB(mRows.size()) {
+        mFound.reserve(mClosest.size());
         // Neighbour t = 9 (dx + 1) + 3 (dy + 1) + (dz + 1): bit t of the 27-bit masks, the
         // dx, dy, dz order of the scan; t = 13 is the voxel itself.
         for (int dx = -1; dx <= 1; ++dx)
@@ -69,18 +72,24 @@ public:
         dilateReached(k);
         mFound.clear();
         const std::uint64_t inside = span(k, mD - 1 - k);
+        const std::int64_t lowX = std::int64_t(mLow.x()) - localOrigin.x(),
+                           lowY = std::int64_t(mLow.y()) - localOrigin.y(),
+                           lowZ = std::int64_t(mLow.z()) - localOrigin.z();
         for (int x = k; x < mD - k; ++x)
             for (int y = k; y < mD - k; ++y) {
                 const std::size_t row = rowIndex(x, y);
                 std::uint64_t candidates = mA[row] & ~mRows[row] & inside;
+                if (!candidates) continue;
+                std::uint64_t around[9];  // the 9 rows (x + dx, y + dy), index 3 (dx + 1) + dy + 1
+                for (int dx = 0; dx < 3; ++dx)
+                    for (int dy = 0; dy < 3; ++dy) around[3 * dx + dy] = mRows[rowIndex(x + dx - 1, y + dy - 1)];
+                const double px = double(lowX + x), py = double(lowY + y);
                 while (candidates) {
                     const int z = __builtin_ctzll(candidates);
                     candidates &= candidates - 1;
-                    const Vec3d p(double(std::int64_t(mLow.x()) + x - localOrigin.x()),
-                                  double(std::int64_t(mLow.y()) + y - localOrigin.y()),
-                                  double(std::int64_t(mLow.z()) + z - localOrigin.z()));
+                    const Vec3d p(px, py, double(lowZ + z));
                     const std::size_t i = row * std::size_t(mD) + std::size_t(z);
-                    const int winner = nearestNeighbour(i, neighbourMask(x, y, z), p, reachSquared);
+                    const int winner = nearestNeighbour(i, neighbourMask(around, z), p, reachSquared);
                     if (winner >= 0) mFound.push_back({i, mClosest[std::size_t(winner)]});
                 }
             }
@@ -106,7 +115,7 @@ public:
         return false;
     }
 
-    /// The leaf's reached voxels and their closest points.
+    /// The leaf's reached voxels and their closest points (float again: exact).
     void leafValues(ShellLeafValues& out) const {
         out.reached.setOff();
         for (int x = 0; x < kLeafDim; ++x)
@@ -118,7 +127,8 @@ public:
                     bits &= bits - 1;
                     const openvdb::Index o = openvdb::Index((x << 6) | (y << 3) | z);
                     out.reached.setOn(o);
-                    out.closest[o] = mClosest[row * std::size_t(mD) + std::size_t(z + mPad)];
+                    const Vec3d& q = mClosest[row * std::size_t(mD) + std::size_t(z + mPad)];
+                    out.closest[o] = openvdb::Vec3s(float(q.x()), float(q.y()), float(q.z()));
                 }
             }
     }
@@ -126,7 +136,7 @@ public:
 private:
     struct Found {
         std::size_t index;
-        openvdb::Vec3s closest;
+        Vec3d closest;
     };
 
     /// Bits lo .. hi (inclusive) of a row.
@@ -157,21 +167,18 @@ private:
                 const int bx = x + shift.x(), by = (bit >> 3) + shift.y(), bz = (bit & 7) + shift.z();
                 const std::size_t row = rowIndex(bx, by);
                 mRows[row] |= std::uint64_t(1) << bz;
-                mClosest[row * std::size_t(mD) + std::size_t(bz)] = s.closest[(x << 6) | bit];
+                mClosest[row * std::size_t(mD) + std::size_t(bz)] = Vec3d(s.closest[(x << 6) | bit]);
                 ++count;
             }
         }
         return count;
     }
 
-    /// The reached voxels among the 27 of (x, y, z) and its neighbours, bit t as mNeighbour.
-    std::uint32_t neighbourMask(int x, int y, int z) const {
+    /// The reached voxels among the 27 of (x, y, z) and its neighbours, bit t as mNeighbour,
+    /// from the 9 rows around (x, y) (`around`, index 3 (dx + 1) + dy + 1).
+    static std::uint32_t neighbourMask(const std::uint64_t (&around)[9], int z) {
         std::uint32_t mask = 0;
-        for (int dx = 0; dx < 3; ++dx)
-            for (int dy = 0; dy < 3; ++dy) {
-                const std::uint64_t row = mRows[rowIndex(x + dx - 1, y + dy - 1)];
-                mask |= std::uint32_t((row >> (z - 1)) & 7u) << (9 * dx + 3 * dy);
-            }
+        for (int r = 0; r < 9; ++r) mask |= std::uint32_t((around[r] >> (z - 1)) & 7u) << (3 * r);
         return mask & ~(std::uint32_t(1) << 13);
     }
 
@@ -185,8 +192,7 @@ private:
             const int t = __builtin_ctz(reached);
             reached &= reached - 1;
             const int j = int(std::ptrdiff_t(i) + mNeighbour[std::size_t(t)]);
-            const openvdb::Vec3s& q = mClosest[std::size_t(j)];
-            const double d2 = (p - Vec3d(q)).lengthSqr();
+            const double d2 = (p - mClosest[std::size_t(j)]).lengthSqr();
             const bool nearer = d2 < best;
             best = nearer ? d2 : best;
             winner = nearer ? j : winner;
@@ -222,7 +228,7 @@ private:
 
     int mPad, mD;
     Coord mLow;                              ///< global index coordinates of block voxel (0, 0, 0)
-    std::vector<openvdb::Vec3s> mClosest;    ///< local index coordinates, valid where reached
+    std::vector<Vec3d> mClosest;             ///< local index coordinates (float values), valid where reached
     std::vector<std::uint64_t> mRows, mA, mB;  ///< reached; dilation scratch
     std::array<std::ptrdiff_t, 27> mNeighbour{};
     std::vector<Found> mFound;

@@ -201,6 +201,55 @@ TEST(ShellBlocks, NearTiesResolveAsTheSequentialDoubleScan) {
         }
 }
 
+/// Squared distance of q to p in float as the SIMD prefilter computes it ((x^2 + y^2) + z^2).
+float floatDistanceSquared(const Vec3s& p, const Vec3s& q) {
+    const float ex = p.x() - q.x(), ey = p.y() - q.y(), ez = p.z() - q.z();
+    return (ex * ex + ey * ey) + ez * ez;
+}
+
+TEST(ShellBlocks, FloatOrderThatDiffersFromTheDoubleOneResolvesInDouble) {
+    // Two seeds on either side of an empty voxel c (local (0, 0, 0)): A (first in dx, dy, dz
+    // order) and B, whose point is A's with x and y swapped and moved by a few float ulps so
+    // that it is nearer to c in double but farther in float (roundings of the squares). c
+    // must take B's point, as the double scan gives; a float scan, or a prefilter without a
+    // margin, would take A's.
+    const Vec3s zero(0.0f, 0.0f, 0.0f);
+    const auto ulps = [](float v, int n) {
+        for (int s = 0; s < std::abs(n); ++s) v = std::nextafter(v, n > 0 ? 10.0f : -10.0f);
+        return v;
+    };
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-0.9f, 0.9f);
+    Vec3s a, b;
+    bool found = false;
+    for (int n = 0; n < 100000 && !found; ++n) {
+        const Vec3s q(u(rng), u(rng), u(rng));
+        for (int i = -2; i <= 2 && !found; ++i)
+            for (int j = -2; j <= 2 && !found; ++j) {
+                const Vec3s r(ulps(q.y(), i), ulps(q.x(), j), q.z());
+                if (Vec3d(r).lengthSqr() < Vec3d(q).lengthSqr() &&
+                    floatDistanceSquared(zero, r) > floatDistanceSquared(zero, q)) {
+                    a = q;
+                    b = r;
+                    found = true;
+                }
+            }
+    }
+    ASSERT_TRUE(found) << "no float/double order inversion constructed";
+    for (const Coord origin : {Coord(0, 0, 0), Coord(800003, -400005, 240001)})
+        for (int shells = 1; shells <= 2; ++shells) {
+            const Points seeds = {{origin.offsetBy(-1, 0, 0), a}, {origin.offsetBy(1, 0, 0), b}};
+            const double reach = (shells + 1.0) * (shells + 1.0);
+            const Expected want = reference(seeds, shells, reach, origin);
+            ASSERT_EQ(want.reached.at(origin), b);
+            const Expected got = blocks(seeds, shells, reach, origin);
+            ASSERT_TRUE(got.reached.count(origin));
+            EXPECT_EQ(got.reached.at(origin), b) << shells << " shells, origin " << origin;
+            EXPECT_EQ(got.reached, want.reached);
+            EXPECT_EQ(got.leaves, want.leaves);
+        }
+}
+
 TEST(ShellBlocks, MoreShellsThanABlockRowHoldsIsAUsageError) {
     // A block row is one 64-bit word: 8 + 2 shells <= 64 voxels.
     const Points seeds = {{Coord(3, 4, 5), Vec3s(3.2f, 4.1f, 5.3f)}, {Coord(8, 4, 5), Vec3s(8.4f, 4.0f, 5.0f)}};
