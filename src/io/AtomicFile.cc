@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <system_error>
 #include <vector>
 
@@ -167,6 +168,19 @@ void AtomicFile::write(const void* data, std::size_t size) {
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) throw OutputError(mFinalPath + ": cannot write: " + errorText(n < 0 ? errno : ENOSPC));
         p += n;
+        size -= std::size_t(n);
+    }
+}
+
+void AtomicFile::writeAt(std::size_t offset, const void* data, std::size_t size) {
+    if (mDirect) throw std::logic_error(mFinalPath + ": writeAt on a target written in place");
+    mSynced = false;
+    const char* p = static_cast<const char*>(data);
+    while (size > 0) {
+        const ssize_t n = ::pwrite(mFd, p, size, off_t(offset));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) throw OutputError(mFinalPath + ": cannot write: " + errorText(n < 0 ? errno : ENOSPC));
+        p += n, offset += std::size_t(n);
         size -= std::size_t(n);
     }
 }

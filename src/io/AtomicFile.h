@@ -49,6 +49,10 @@ public:
     /// `<final path>: cannot write: <reason>` (no space left on device, file too large (the
     /// RLIMIT_FSIZE of the task, with SIGXFSZ ignored), disk quota exceeded, ...).
     void write(const void* data, std::size_t size);
+    /// Writes all `size` bytes at byte `offset` of the file (pwrite: the current offset stays),
+    /// for formats that seek back to fill in what they learn later. Not for direct() targets
+    /// (std::logic_error). Throws OutputError as write().
+    void writeAt(std::size_t offset, const void* data, std::size_t size);
     /// Flushes the bytes written so far to disk (fsync) now, so that a later commit() only
     /// closes and renames: several outputs of one frame are flushed while the others are still
     /// being written, then renamed together (job/MeshFrame.cc). Direct targets: nothing to do.

@@ -1,6 +1,7 @@
 # aniso_io: output files without HDF5: atomic writes (every output of the project), OBJ and PLY.
 aniso_add_library(aniso_io io
   AtomicFile.cc
+  AtomicFileBuffer.cc
   ObjWriter.cc
   MeshSpill.cc
   PlyWriter.cc

@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 #include "core/FileProblem.h"
+#include "core/FreedMemory.h"
 #include "core/ParticleValidation.h"
 #include "formats/ParticleFileReader.h"
 #include "io/AtomicFile.h"
@@ -222,12 +223,17 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
         if (job.frame || frame.frame == ParticleFrame::kNoFrame) throw;
         throw MemoryLimitError("frame " + std::to_string(frame.frame) + ": not enough memory: " + e.what());
     }
+    // The particles are not needed past the surface: free them (~24-52 B a particle) before the
+    // outputs are built, so they do not add to the write's peak (the .vdb's bytes, the merged grids).
+    const double framesPerSecond = frame.fps;
+    frame = ParticleFrame();
+    returnFreedMemory();
     progressed(MeshFrameHooks::Step::Surfaced);
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before writing");
     const MeshSpill* streamed = spill && spill->finished() ? spill.get() : nullptr;  // the frame was tiled
     r.meshVertices = streamed ? streamed->vertexCount() : r.surface.mesh.vertices.size();
     r.meshTriangles = streamed ? streamed->triangleCount() : r.surface.mesh.triangles.size();
-    write(job, hooks, r, streamed, frame.fps, timer);
+    write(job, hooks, r, streamed, framesPerSecond, timer);
     return r;
 }
 

@@ -67,16 +67,23 @@ public:
         constexpr std::size_t kLeavesPerBlock = 512;
         openvdb::tree::LeafManager<const typename GridT::TreeType> leaves(this->tree());
         const std::size_t count = leaves.leafCount();
-        std::vector<ByteBuffer> blocks((count + kLeavesPerBlock - 1) / kLeavesPerBlock);
+        // Blocks go to `os` a group at a time: at most kBlocksPerGroup blocks' bytes (8,192
+        // leaves, <= 16 MiB uncompressed floats) in memory, not the whole grid's.
+        constexpr std::size_t kBlocksPerGroup = 16;
+        const std::size_t blockCount = (count + kLeavesPerBlock - 1) / kLeavesPerBlock;
         const bool half = this->saveFloatAsHalf();
-        tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t b) {
-            std::ostream local(&blocks[b]);
-            local.copyfmt(os);  // OpenVDB's per-stream state
-            local.exceptions(std::ios_base::goodbit);
-            for (std::size_t i = b * kLeavesPerBlock, end = std::min(count, i + kLeavesPerBlock); i < end; ++i)
-                leaves.leaf(i).writeBuffers(local, half);
-        });
-        for (ByteBuffer& block : blocks) os.write(block.bytes().data(), std::streamsize(block.bytes().size()));
+        for (std::size_t first = 0; first < blockCount; first += kBlocksPerGroup) {
+            std::vector<ByteBuffer> blocks(std::min(kBlocksPerGroup, blockCount - first));
+            tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t k) {
+                std::ostream local(&blocks[k]);
+                local.copyfmt(os);  // OpenVDB's per-stream state
+                local.exceptions(std::ios_base::goodbit);
+                const std::size_t b = first + k;
+                for (std::size_t i = b * kLeavesPerBlock, end = std::min(count, i + kLeavesPerBlock); i < end; ++i)
+                    leaves.leaf(i).writeBuffers(local, half);
+            });
+            for (ByteBuffer& block : blocks) os.write(block.bytes().data(), std::streamsize(block.bytes().size()));
+        }
     }
 };
 

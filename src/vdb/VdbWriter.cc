@@ -1,4 +1,5 @@
 #include "io/AtomicFile.h"
+#include "io/AtomicFileBuffer.h"
 #include "core/Errors.h"
 #include "vdb/DensityFog.h"
 #include "vdb/SurfaceGrids.h"
@@ -32,33 +33,29 @@ std::vector<char> readAll(std::istream& in) {
     return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-/// The UUID hashed from the bytes after it: FNV-1a over 64-bit little-endian words in two
-/// lanes, per 1 MiB block in parallel, then over the blocks' hashes in order (the same value
-/// for any thread count), printed as a UUID.
-std::string contentUuid(const std::vector<char>& bytes) {
-    constexpr std::uint64_t kPrime = 1099511628211ull;
-    constexpr std::size_t kBlock = std::size_t(1) << 20;
-    const std::size_t begin = std::min(bytes.size(), kUuidOffset + kUuidLength);
-    const std::size_t blocks = (bytes.size() - begin + kBlock - 1) / kBlock;
-    std::vector<std::uint64_t> hashes(2 * blocks);
-    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
-        std::uint64_t h1 = 1469598103934665603ull, h2 = kPrime * 31u;
-        const std::size_t from = begin + b * kBlock, to = std::min(bytes.size(), from + kBlock);
-        std::size_t i = from;
-        for (; i + 8 <= to; i += 8) {
-            std::uint64_t word;
-            std::memcpy(&word, bytes.data() + i, 8);
-            h1 = (h1 ^ word) * kPrime;
-            h2 = (h2 ^ word) * kPrime + 0x9e3779b97f4a7c15ull;
-        }
-        for (; i < to; ++i) {
-            h1 = (h1 ^ std::uint8_t(bytes[i])) * kPrime;
-            h2 = (h2 ^ std::uint8_t(bytes[i])) * kPrime + 0x9e3779b97f4a7c15ull;
-        }
-        hashes[2 * b] = h1, hashes[2 * b + 1] = h2;
-    });
-    std::uint64_t h1 = 1469598103934665603ull ^ (bytes.size() - begin), h2 = kPrime * 31u;
-    for (std::size_t b = 0; b < blocks; ++b) {
+constexpr std::uint64_t kPrime = 1099511628211ull;
+constexpr std::size_t kBlock = std::size_t(1) << 20;
+
+/// One block's two FNV-1a lanes over 64-bit little-endian words (the tail bytewise).
+void hashBlock(const char* data, std::size_t size, std::uint64_t& h1, std::uint64_t& h2) {
+    h1 = 1469598103934665603ull, h2 = kPrime * 31u;
+    std::size_t i = 0;
+    for (; i + 8 <= size; i += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, data + i, 8);
+        h1 = (h1 ^ word) * kPrime;
+        h2 = (h2 ^ word) * kPrime + 0x9e3779b97f4a7c15ull;
+    }
+    for (; i < size; ++i) {
+        h1 = (h1 ^ std::uint8_t(data[i])) * kPrime;
+        h2 = (h2 ^ std::uint8_t(data[i])) * kPrime + 0x9e3779b97f4a7c15ull;
+    }
+}
+
+/// The blocks' hashes (two a block, in order) of `hashedBytes` bytes, combined and printed as a UUID.
+std::string uuidOfBlockHashes(const std::vector<std::uint64_t>& hashes, std::size_t hashedBytes) {
+    std::uint64_t h1 = 1469598103934665603ull ^ hashedBytes, h2 = kPrime * 31u;
+    for (std::size_t b = 0; 2 * b < hashes.size(); ++b) {
         h1 = (h1 ^ hashes[2 * b]) * kPrime;
         h2 = (h2 ^ hashes[2 * b + 1]) * kPrime + 0x9e3779b97f4a7c15ull;
     }
@@ -66,6 +63,42 @@ std::string contentUuid(const std::vector<char>& bytes) {
     std::snprintf(uuid, sizeof uuid, "%08x-%04x-%04x-%04x-%012llx", unsigned(h1 >> 32), unsigned((h1 >> 16) & 0xffff),
                   unsigned(h1 & 0xffff), unsigned(h2 >> 48), (unsigned long long)(h2 & 0xffffffffffffull));
     return std::string(uuid, kUuidLength);
+}
+
+/// The UUID hashed from the bytes after it: FNV-1a over 64-bit little-endian words in two
+/// lanes, per 1 MiB block in parallel, then over the blocks' hashes in order (the same value
+/// for any thread count), printed as a UUID.
+std::string contentUuid(const std::vector<char>& bytes) {
+    const std::size_t begin = std::min(bytes.size(), kUuidOffset + kUuidLength);
+    const std::size_t blocks = (bytes.size() - begin + kBlock - 1) / kBlock;
+    std::vector<std::uint64_t> hashes(2 * blocks);
+    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+        const std::size_t from = begin + b * kBlock, to = std::min(bytes.size(), from + kBlock);
+        hashBlock(bytes.data() + from, to - from, hashes[2 * b], hashes[2 * b + 1]);
+    });
+    return uuidOfBlockHashes(hashes, bytes.size() - begin);
+}
+
+/// contentUuid of the first `size` bytes of the file at `path` (size > the header's UUID end),
+/// read back 16 blocks at a time: the same value as contentUuid of its bytes in memory.
+std::string fileContentUuid(const std::string& path, std::size_t size) {
+    std::ifstream in(path, std::ios::binary);
+    const std::size_t begin = kUuidOffset + kUuidLength, blocks = (size - begin + kBlock - 1) / kBlock;
+    constexpr std::size_t kBlocksPerRead = 16;
+    std::vector<char> chunk(kBlocksPerRead * kBlock);
+    std::vector<std::uint64_t> hashes(2 * blocks);
+    in.seekg(std::streamoff(begin));
+    for (std::size_t first = 0; first < blocks; first += kBlocksPerRead) {
+        const std::size_t from = begin + first * kBlock, to = std::min(size, from + kBlocksPerRead * kBlock);
+        if (!in.read(chunk.data(), std::streamsize(to - from)))
+            throw std::runtime_error("cannot read the file back to hash it");
+        const std::size_t count = std::min(kBlocksPerRead, blocks - first);
+        tbb::parallel_for(std::size_t(0), count, [&](std::size_t k) {
+            const std::size_t a = k * kBlock, b = std::min(to - from, a + kBlock);
+            hashBlock(chunk.data() + a, b - a, hashes[2 * (first + k)], hashes[2 * (first + k) + 1]);
+        });
+    }
+    return uuidOfBlockHashes(hashes, size - begin);
 }
 
 bool hasUuidLayout(const std::vector<char>& bytes) {
@@ -95,11 +128,16 @@ void insertMetadata(openvdb::MetaMap& map, const std::string& name, const VdbMet
     else map.insertMeta(name, openvdb::Int64Metadata(std::get<std::int64_t>(value)));
 }
 
-/// The bytes of a .vdb file holding `grids`, its UUID the hash of the rest.
-std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
+openvdb::MetaMap fileMetadata(const VdbWriteOptions& o) {
     openvdb::MetaMap fileMeta;
     for (const auto& [name, value] : o.metadata)
         if (name == "creator") insertMetadata(fileMeta, name, value);  // the file's too (vdb_print -m)
+    return fileMeta;
+}
+
+/// The bytes of a .vdb file holding `grids`, its UUID the hash of the rest.
+std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
+    const openvdb::MetaMap fileMeta = fileMetadata(o);
     ByteBuffer buffer;
     std::ostream os(&buffer);
     ArchiveWriter writer;
@@ -112,6 +150,34 @@ std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptio
         std::memcpy(bytes.data() + kUuidOffset, uuid.data(), kUuidLength);
     }
     return std::move(bytes);
+}
+
+/// vdbBytes' bytes streamed into `out` (seekable, from byte 0) through a 1 MiB buffer instead of
+/// held whole, then its UUID computed from the file read back and written in place.
+void streamVdb(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o, AtomicFile& out) {
+    const openvdb::MetaMap fileMeta = fileMetadata(o);
+    AtomicFileBuffer buffer(out);
+    std::ostream os(&buffer);
+    ArchiveWriter writer;
+    writer.setCompression(compressionFlags(o.compression));
+    try {
+        writer.writeTo(os, grids, fileMeta);
+    } catch (...) {
+        buffer.finish();  // the file's own error (disk full), when that was the cause
+        throw;
+    }
+    buffer.finish();
+    if (!os) throw std::runtime_error("writing the grids failed");
+    const std::size_t size = buffer.size();
+    if (size < kUuidOffset + kUuidLength) return;
+    std::vector<char> header(kUuidOffset + kUuidLength);
+    {
+        std::ifstream in(out.tempPath(), std::ios::binary);
+        if (!in.read(header.data(), std::streamsize(header.size()))) throw std::runtime_error("cannot read the file back");
+    }
+    if (!hasUuidLayout(header)) return;
+    const std::string uuid = fileContentUuid(out.tempPath(), size);
+    out.writeAt(kUuidOffset, uuid.data(), kUuidLength);
 }
 
 }  // namespace _internal
@@ -175,6 +241,16 @@ void writeVdb(const SurfaceResult& result, AtomicFile& out, const VdbWriteOption
     for (const openvdb::GridBase::Ptr& grid : _internal::gridsToWrite(result, options)) {
         if (const auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) add(f);
         else add(openvdb::gridPtrCast<openvdb::Vec3SGrid>(grid));
+    }
+    if (!out.direct()) {  // a regular file: streamed, not held (its bytes would add to the frame's peak)
+        try {
+            _internal::streamVdb(grids, options, out);
+        } catch (const OutputError&) {
+            throw;
+        } catch (const std::exception& e) {  // openvdb::Exception, a failed read back
+            throw OutputError(path + ": cannot write: " + e.what());
+        }
+        return;
     }
     std::vector<char> bytes;
     try {

@@ -50,8 +50,10 @@ std::vector<VdbGridInfo> vdbGrids(const SurfaceResult& result, const VdbWriteOpt
 
 /// Writes the grids: `surface` (narrow-band SDF, GRID_LEVEL_SET, negative inside), with
 /// options.withDensity `density` (the colour field as a fog volume in [0, 1]), and `v` (Vec3f velocity
-/// on the surface's band, world units per second) when the particles had velocities. Built in
-/// memory, then written atomically (AtomicFile). Throws OutputError.
+/// on the surface's band, world units per second) when the particles had velocities. Written
+/// atomically (AtomicFile): a regular file is streamed (a 1 MiB buffer and one grid's leaf
+/// buffers in memory, then the file read back for its UUID), a device or FIFO gets the bytes
+/// built in memory. The same bytes either way. Throws OutputError.
 void writeVdb(const SurfaceResult& result, const std::string& path, const VdbWriteOptions& options);
 /// The same bytes into an open AtomicFile, without committing it (the caller commits: several
 /// outputs of a frame are written at once and renamed together). Messages name out.finalPath().
