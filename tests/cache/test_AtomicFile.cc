@@ -2,6 +2,7 @@
 // written in place, symbolic links followed, stale temporaries of dead tasks removed.
 #include "cache/AtomicFile.h"
 #include "core/Errors.h"
+#include "io/AtomicFileBuffer.h"
 
 #include "TestDir.h"
 
@@ -13,6 +14,8 @@
 #include <utime.h>
 
 #include <set>
+#include <sstream>
+#include <stdexcept>
 #include <thread>
 
 namespace {
@@ -215,4 +218,35 @@ TEST_F(AtomicFileTest, StaleTemporariesOfDeadTasksAreRemovedOthersKept) {
     EXPECT_TRUE(has(otherHost));
     EXPECT_TRUE(has(notOurs));
     EXPECT_TRUE(has(recent));
+}
+
+// AtomicFileBuffer (a seekable streambuf over AtomicFile::writeAt, as the .vdb writer streams
+// through): the same bytes as a std::stringstream given the same writes and seeks back, with a
+// buffer (5 bytes) far smaller than the writes; a target written in place refuses it.
+TEST_F(AtomicFileTest, AStreamBufferWithSeeksGivesTheBytesOfAStringStream) {
+    const auto writes = [](std::ostream& os) {
+        os.write("header----", 10);
+        for (int i = 0; i < 200; ++i) os << "line " << i << '\n';
+        const std::streampos end = os.tellp();
+        os.seekp(6);
+        os.write("ABCD", 4);  // fill in the header, as OpenVDB fills in the grids' offsets
+        os.seekp(end);
+        os << "tail";
+    };
+    std::stringstream reference;
+    writes(reference);
+    {
+        AtomicFile out(file("s.bin"));
+        aniso::AtomicFileBuffer buffer(out, 5);
+        std::ostream os(&buffer);
+        writes(os);
+        buffer.finish();
+        EXPECT_TRUE(bool(os));
+        EXPECT_EQ(buffer.size(), reference.str().size());
+        out.commit();
+    }
+    EXPECT_EQ(readBytes(file("s.bin")), reference.str());
+    AtomicFile device("/dev/null");
+    EXPECT_THROW(aniso::AtomicFileBuffer{device}, std::logic_error);
+    EXPECT_THROW(device.writeAt(0, "x", 1), std::logic_error);
 }

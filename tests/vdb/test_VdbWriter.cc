@@ -16,6 +16,10 @@
 #include <iterator>
 #include <string>
 #include <system_error>
+#include <thread>
+
+#include <sys/stat.h>
+#include <unistd.h>
 #include <vector>
 
 using namespace aniso;
@@ -181,4 +185,34 @@ TEST(VdbWriter, TheUuidDetectsAnyDamage) {
     }
     std::ofstream(tempPath("d3.vdb"), std::ios::binary) << good.substr(0, good.size() - 1);
     EXPECT_FALSE(vdbMatchesItsUuid(tempPath("d3.vdb"))) << "cut by one byte";
+}
+
+// A regular file is streamed (AtomicFileBuffer, leaf buffers a group at a time, the UUID from
+// the file read back 16 MiB at a time); a FIFO gets the bytes built in memory as before. The
+// same bytes either way, on grids big enough for several groups of 8,192 leaves, many 1 MiB
+// flushes and more than one 16 MiB read-back chunk.
+TEST(VdbWriter, StreamedFileHasTheBytesBuiltInMemory) {
+    openvdb::initialize();
+    SurfaceResult r;
+    r.grids = std::make_shared<SurfaceGrids>();
+    r.grids->surface = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(12.0f, openvdb::Vec3f(0.3f), 0.05f);
+    r.grids->surface->setName("surface");
+    ASSERT_GT(r.grids->surface->tree().leafCount(), 2u * 8192u);
+    for (VdbCompression c : {VdbCompression::None, VdbCompression::Blosc}) {
+        VdbWriteOptions o;
+        o.compression = c;
+        writeVdb(r, tempPath("streamed.vdb"), o);
+        const std::string streamed = slurp(tempPath("streamed.vdb"));
+        const std::string fifo = tempPath("fifo.vdb");
+        std::filesystem::remove(fifo);
+        ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+        std::string inMemory;
+        std::thread reader([&] { inMemory = slurp(fifo); });
+        writeVdb(r, fifo, o);
+        reader.join();
+        if (c == VdbCompression::None) EXPECT_GT(streamed.size(), std::size_t(17) << 20);
+        EXPECT_EQ(streamed.size(), inMemory.size()) << "compression " << int(c);
+        EXPECT_TRUE(streamed == inMemory) << "compression " << int(c);
+        EXPECT_TRUE(vdbMatchesItsUuid(tempPath("streamed.vdb")));
+    }
 }
