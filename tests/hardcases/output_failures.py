@@ -98,8 +98,23 @@ def temporaries(folder):
     return [n for n in os.listdir(folder) if ".tmp." in n]
 
 
-def check_complete_or_absent(folder, reference, names):
-    """Each of `names` in `folder` is byte-identical to the one in `reference`, or absent."""
+def namespace_of_child(pid):
+    """The PID namespace number (as in /proc/PID/ns/pid, "pid:[N]") of the child of `pid`
+    (unshare --fork's), or None when it has none (yet or any more)."""
+    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    for child in children:
+        try:
+            return os.readlink(f"/proc/{child}/ns/pid").split("[")[1].rstrip("]")
+        except (OSError, IndexError):
+            continue
+    return None
+
+
+def check_complete_or_absent(folder, reference, names, foreign_namespace=None):
+    """Each of `names` in `folder` is byte-identical to the one in `reference`, or absent, and no
+    temporary is left, except those of a task killed in PID namespace `foreign_namespace` (a
+    number): no other task can tell whether a task of another namespace is alive, so
+    removeStaleTemporaries leaves them (src/io/AtomicFile.h)."""
     present = []
     for name in names:
         p = os.path.join(folder, name)
@@ -107,7 +122,9 @@ def check_complete_or_absent(folder, reference, names):
             check(filecmp.cmp(p, os.path.join(reference, name), shallow=False),
                   f"{name} is under its final name but differs from the complete file (cut or damaged)")
             present.append(name)
-    check(not temporaries(folder), f"temporary files left behind: {temporaries(folder)}")
+    left = [n for n in temporaries(folder)
+            if foreign_namespace is None or f".{foreign_namespace}." not in n]
+    check(not left, f"temporary files left behind: {left}")
     return present
 
 
@@ -364,14 +381,18 @@ def test_farm_like(r):
         twins = [subprocess.Popen(["unshare", "--pid", "--fork", r.a.mesh, *r.mesh_args(rel)], cwd=r.work,
                                   stderr=subprocess.DEVNULL) for _ in range(2)]
         time.sleep(0.3)
+        # The killed twin's PID namespace: where the kill lands (mid-write or not) is timing, and
+        # a kill mid-write leaves temporaries named with that namespace, which no task outside it
+        # may remove; any other temporary left is a failure.
+        killed_ns = namespace_of_child(twins[0].pid)
         twins[0].send_signal(signal.SIGKILL)  # unshare forwards nothing: kill the namespace's init
         subprocess.run(["pkill", "-KILL", "-P", str(twins[0].pid)], check=False)
         twins[0].wait()
         check(twins[1].wait(timeout=300) == 0, "the surviving twin failed")
-        check_complete_or_absent(out, ref, [n for n in mesh_names()])
+        check_complete_or_absent(out, ref, [n for n in mesh_names()], killed_ns)
         time.sleep(1.1)  # the killed twin's temporaries are then older than the rerun
         r.mesh(*r.mesh_args(rel), "--skip-existing", expect=0)
-        check_complete_or_absent(out, ref, mesh_names())
+        check_complete_or_absent(out, ref, mesh_names(), killed_ns)
         check(all(os.path.exists(os.path.join(out, n)) for n in mesh_names()), "frames missing after the rerun")
 
 
