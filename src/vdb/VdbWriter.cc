@@ -5,6 +5,7 @@
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
 #include "vdb/ParallelBuffersGrid.h"
+#include "vdb/SinglePassArchive.h"
 #include "vdb/VdbWriter.h"
 
 #include <openvdb/io/File.h>
@@ -105,13 +106,9 @@ bool hasUuidLayout(const std::vector<char>& bytes) {
     return bytes.size() >= kUuidOffset + kUuidLength && bytes[kUuidOffset + 8] == '-';
 }
 
-/// io::File::write's own call (Archive::write on a seekable stream, File.cc), into memory.
-class ArchiveWriter : public openvdb::io::Archive {
-public:
-    void writeTo(std::ostream& os, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta) const {
-        Archive::write(os, grids, /*seekable=*/true, meta);
-    }
-};
+/// io::File::write's own call (Archive::write on a seekable stream, File.cc), with each leaf
+/// buffer compressed once (vdb/SinglePassArchive.h).
+using ArchiveWriter = SinglePassArchive;
 
 std::uint32_t compressionFlags(VdbCompression c) {
     switch (c) {

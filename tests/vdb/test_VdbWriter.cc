@@ -1,6 +1,7 @@
-// writeVdb (issue 12, point 4): the same bytes as OpenVDB's own io::File::write for every
-// compression (its UUID aside), half floats within their stated error, metadata a pipeline
-// reads, a UUID that detects damage, and the same bytes for any thread count.
+// writeVdb (issue 12, point 4): the file of OpenVDB's own io::File::write for every compression
+// (its UUID aside) with each buffer compressed once (no delayed-load sizes), half floats within
+// their stated error, metadata a pipeline reads, a UUID that detects damage, and the same bytes
+// for any thread count.
 #include "vdb/SurfaceGrids.h"
 #include "vdb/SurfacePipeline.h"
 #include "vdb/VdbWriter.h"
@@ -92,7 +93,52 @@ std::string withoutUuid(std::string bytes) {
 
 }  // namespace
 
-TEST(VdbWriter, SameBytesAsOpenVdbsFileWriterForEveryCompression) {
+/// Whether grids a and b (read from files) hold the same name, type, class, metadata (names
+/// and printed values), transform, topology and bits.
+template <typename GridT>
+void expectSameGrid(const openvdb::GridBase& a, const openvdb::GridBase& b) {
+    ASSERT_EQ(a.getName(), b.getName());
+    ASSERT_EQ(a.type(), b.type());
+    EXPECT_EQ(a.getGridClass(), b.getGridClass());
+    EXPECT_EQ(a.transform(), b.transform());
+    ASSERT_EQ(a.metaCount(), b.metaCount()) << a.getName();
+    for (auto it = a.beginMeta(); it != a.endMeta(); ++it) {
+        ASSERT_TRUE(b[it->first]) << it->first;
+        EXPECT_EQ(it->second->str(), b[it->first]->str()) << it->first;
+    }
+    const auto& ta = static_cast<const GridT&>(a).tree();
+    const auto& tb = static_cast<const GridT&>(b).tree();
+    ASSERT_EQ(ta.leafCount(), tb.leafCount());
+    EXPECT_EQ(ta.background(), tb.background());
+    for (auto leaf = ta.cbeginLeaf(); leaf; ++leaf) {
+        const auto* other = tb.probeConstLeaf(leaf->origin());
+        ASSERT_TRUE(other);
+        ASSERT_EQ(leaf->valueMask(), other->valueMask());
+        for (openvdb::Index i = 0; i < GridT::TreeType::LeafNodeType::SIZE; ++i)
+            ASSERT_EQ(leaf->getValue(i), other->getValue(i)) << a.getName() << " leaf " << leaf->origin() << " " << i;
+    }
+}
+
+void expectSameGrids(const std::string& mine, const std::string& reference) {
+    openvdb::io::File a(mine), b(reference);
+    a.open();
+    b.open();
+    const openvdb::GridPtrVecPtr ga = a.getGrids(), gb = b.getGrids();
+    ASSERT_EQ(ga->size(), gb->size());
+    for (std::size_t k = 0; k < ga->size(); ++k) {
+        if ((*ga)[k]->isType<openvdb::FloatGrid>()) expectSameGrid<openvdb::FloatGrid>(*(*ga)[k], *(*gb)[k]);
+        else expectSameGrid<openvdb::Vec3SGrid>(*(*ga)[k], *(*gb)[k]);
+        // Each grid found alone by its descriptor's offsets (File::readGrid seeks to them).
+        const openvdb::GridBase::Ptr alone = a.readGrid((*gb)[k]->getName());
+        if (alone->isType<openvdb::FloatGrid>()) expectSameGrid<openvdb::FloatGrid>(*alone, *(*gb)[k]);
+        else expectSameGrid<openvdb::Vec3SGrid>(*alone, *(*gb)[k]);
+    }
+}
+
+TEST(VdbWriter, OpenVdbsFileWithEachBufferCompressedOnceForEveryCompression) {
+    // OpenVDB's io::File compresses every leaf buffer twice (once to store its compressed size
+    // for delayed loading, once to write it); ours writes the same file without that metadata
+    // (vdb/SinglePassArchive.h): the same grids, metadata and bits, read back by OpenVDB.
     const SurfaceResult r = sphereResult();
     const std::pair<VdbCompression, std::uint32_t> cases[] = {
         {VdbCompression::Blosc, openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK},
@@ -100,6 +146,7 @@ TEST(VdbWriter, SameBytesAsOpenVdbsFileWriterForEveryCompression) {
         {VdbCompression::None, openvdb::io::COMPRESS_ACTIVE_MASK}};
     for (const auto& [ours, flags] : cases) {
         for (bool half : {false, true}) {
+            SCOPED_TRACE("compression " + std::to_string(int(ours)) + " half " + std::to_string(half));
             VdbWriteOptions o;
             o.compression = ours;
             o.halfFloat = half;
@@ -107,7 +154,12 @@ TEST(VdbWriter, SameBytesAsOpenVdbsFileWriterForEveryCompression) {
             const std::string mine = slurp(tempPath("ours.vdb"));
             const std::string reference = openVdbBytes(r, flags, half, tempPath("ref.vdb"));
             EXPECT_GT(mine.size(), 10000u);
-            EXPECT_EQ(withoutUuid(mine), withoutUuid(reference)) << "compression " << int(ours) << " half " << half;
+            EXPECT_EQ(mine.find("file_delayed_load"), std::string::npos);
+            EXPECT_NE(reference.find("file_delayed_load"), std::string::npos);
+            EXPECT_LT(mine.size(), reference.size());
+            // The header, the file's metadata, the grid count and the first grid's name and type.
+            EXPECT_EQ(withoutUuid(mine).substr(0, kUuidEnd + 40), withoutUuid(reference).substr(0, kUuidEnd + 40));
+            expectSameGrids(tempPath("ours.vdb"), tempPath("ref.vdb"));
             EXPECT_TRUE(vdbMatchesItsUuid(tempPath("ours.vdb")));
         }
     }
