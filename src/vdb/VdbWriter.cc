@@ -86,7 +86,7 @@ std::string fileContentUuid(const std::string& path, std::size_t size) {
     std::ifstream in(path, std::ios::binary);
     const std::size_t begin = kUuidOffset + kUuidLength, blocks = (size - begin + kBlock - 1) / kBlock;
     constexpr std::size_t kBlocksPerRead = 16;
-    std::vector<char> chunk(kBlocksPerRead * kBlock);
+    std::vector<char> chunk(std::min(kBlocksPerRead * kBlock, size - begin));  // no more than the file
     std::vector<std::uint64_t> hashes(2 * blocks);
     in.seekg(std::streamoff(begin));
     for (std::size_t first = 0; first < blocks; first += kBlocksPerRead) {
