@@ -142,6 +142,31 @@ TEST(Rasterise, InteriorTilesLeaveTheMeshUnchanged) {
                 std::size_t(b->tree().activeTileCount()), mb.triangles.size());
 }
 
+namespace {
+
+/// The row codes this processor runs: scalar, the fastest, and SSE2 / AVX2 where usable.
+std::vector<RowCode> usableRowCodes() {
+    std::vector<RowCode> codes = {RowCode::Scalar, RowCode::Fastest};
+    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
+        if (usableRowCode(c) == c) codes.push_back(c);
+    return codes;
+}
+
+/// Every grid of `grids` has the first one's active voxels and tiles with the same bits.
+void expectTheSameBits(const std::vector<openvdb::FloatGrid::Ptr>& grids) {
+    for (std::size_t g = 1; g < grids.size(); ++g) {
+        ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
+        ASSERT_EQ(grids[g]->tree().activeTileCount(), grids[0]->tree().activeTileCount());
+        auto acc = grids[g]->getConstAccessor();
+        std::size_t compared = 0;
+        for (auto it = grids[0]->cbeginValueOn(); it; ++it, ++compared)
+            ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
+        EXPECT_GT(compared, 10000u);
+    }
+}
+
+}  // namespace
+
 // The rasteriser's row code exists in scalar, SSE2 and AVX2 versions (SSE2 on x86-64, AVX2 where
 // the processor has it; RasteriseOptions::simdRows picks one): the same arithmetic, so the same
 // bits, for kernels and constant splats.
@@ -155,22 +180,12 @@ TEST(Rasterise, SimdVersionsGiveTheSameBits) {
     ASSERT_GT(splats.interior, 0u);
     ASSERT_GT(splats.nearSurface, 0u);
     std::vector<openvdb::FloatGrid::Ptr> grids;
-    std::vector<RowCode> codes = {RowCode::Scalar, RowCode::Fastest};
-    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
-        if (usableRowCode(c) == c) codes.push_back(c);
-    for (const RowCode code : codes) {
+    for (const RowCode code : usableRowCodes()) {
         RasteriseOptions o{s.voxelSize, s.maxVoxels};
         o.simdRows = code;
         grids.push_back(rasteriseField(splats, o));
     }
-    for (std::size_t g = 1; g < grids.size(); ++g) {
-        ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
-        auto acc = grids[g]->getConstAccessor();
-        std::size_t compared = 0;
-        for (auto it = grids[0]->cbeginValueOn(); it; ++it, ++compared)
-            ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
-        EXPECT_GT(compared, 10000u);
-    }
+    expectTheSameBits(grids);
 }
 
 // The same with Wang's settled rows skipped and deep-interior tiles (rasteriseOptions of the
@@ -185,24 +200,13 @@ TEST(Rasterise, SimdVersionsGiveTheSameBitsWithSettledRows) {
     const FieldSplats splats = buildFieldSplats(f, s, t);
     ASSERT_GT(splats.interior, 0u);
     std::vector<openvdb::FloatGrid::Ptr> grids;
-    std::vector<RowCode> codes = {RowCode::Scalar, RowCode::Fastest};
-    for (RowCode c : {RowCode::Sse2, RowCode::Avx2})
-        if (usableRowCode(c) == c) codes.push_back(c);
     RasteriseOptions o = rasteriseOptions(s);
     ASSERT_TRUE(std::isfinite(o.skipSettledAbove));
-    for (const RowCode code : codes) {
+    for (const RowCode code : usableRowCodes()) {
         o.simdRows = code;
         grids.push_back(rasteriseField(splats, o));
     }
-    for (std::size_t g = 1; g < grids.size(); ++g) {
-        ASSERT_EQ(grids[g]->activeVoxelCount(), grids[0]->activeVoxelCount());
-        ASSERT_EQ(grids[g]->tree().activeTileCount(), grids[0]->tree().activeTileCount());
-        auto acc = grids[g]->getConstAccessor();
-        std::size_t compared = 0;
-        for (auto it = grids[0]->cbeginValueOn(); it; ++it, ++compared)
-            ASSERT_EQ(acc.getValue(it.getCoord()), *it) << "version " << g << " at " << it.getCoord();
-        EXPECT_GT(compared, 10000u);
-    }
+    expectTheSameBits(grids);
     // rows were skipped: without them (scalar) some voxels get more
     o.simdRows = RowCode::Scalar;
     o.skipSettledAbove = std::numeric_limits<double>::infinity();
