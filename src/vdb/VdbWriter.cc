@@ -17,6 +17,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,15 +81,23 @@ std::string contentUuid(const std::vector<char>& bytes) {
     return uuidOfBlockHashes(hashes, bytes.size() - begin);
 }
 
-/// contentUuid of the first `size` bytes of the file at `path` (size > the header's UUID end),
-/// read back 16 blocks at a time: the same value as contentUuid of its bytes in memory.
-std::string fileContentUuid(const std::string& path, std::size_t size) {
+bool hasUuidLayout(const std::vector<char>& bytes) {
+    return bytes.size() >= kUuidOffset + kUuidLength && bytes[kUuidOffset + 8] == '-';
+}
+
+/// contentUuid of the first `size` bytes of the file at `path`, read back 16 blocks at a time
+/// (the same value as contentUuid of its bytes in memory); none when the file has no UUID
+/// where OpenVDB's header puts it.
+std::optional<std::string> fileContentUuid(const std::string& path, std::size_t size) {
+    std::vector<char> header(kUuidOffset + kUuidLength);
+    if (size < header.size()) return std::nullopt;
     std::ifstream in(path, std::ios::binary);
-    const std::size_t begin = kUuidOffset + kUuidLength, blocks = (size - begin + kBlock - 1) / kBlock;
+    if (!in.read(header.data(), std::streamsize(header.size()))) throw std::runtime_error("cannot read the file back");
+    if (!hasUuidLayout(header)) return std::nullopt;
+    const std::size_t begin = header.size(), blocks = (size - begin + kBlock - 1) / kBlock;
     constexpr std::size_t kBlocksPerRead = 16;
     std::vector<char> chunk(std::min(kBlocksPerRead * kBlock, size - begin));  // no more than the file
     std::vector<std::uint64_t> hashes(2 * blocks);
-    in.seekg(std::streamoff(begin));
     for (std::size_t first = 0; first < blocks; first += kBlocksPerRead) {
         const std::size_t from = begin + first * kBlock, to = std::min(size, from + kBlocksPerRead * kBlock);
         if (!in.read(chunk.data(), std::streamsize(to - from)))
@@ -102,9 +111,6 @@ std::string fileContentUuid(const std::string& path, std::size_t size) {
     return uuidOfBlockHashes(hashes, size - begin);
 }
 
-bool hasUuidLayout(const std::vector<char>& bytes) {
-    return bytes.size() >= kUuidOffset + kUuidLength && bytes[kUuidOffset + 8] == '-';
-}
 
 /// io::File::write's own call (Archive::write on a seekable stream, File.cc), with each leaf
 /// buffer compressed once (vdb/SinglePassArchive.h).
@@ -132,14 +138,19 @@ openvdb::MetaMap fileMetadata(const VdbWriteOptions& o) {
     return fileMeta;
 }
 
-/// The bytes of a .vdb file holding `grids`, its UUID the hash of the rest.
-std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
-    const openvdb::MetaMap fileMeta = fileMetadata(o);
-    ByteBuffer buffer;
-    std::ostream os(&buffer);
+/// The .vdb file of `grids` with the options' compression and file metadata, into `os`
+/// (seekable), its UUID still OpenVDB's random one.
+void writeArchive(std::ostream& os, const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
     ArchiveWriter writer;
     writer.setCompression(compressionFlags(o.compression));
-    writer.writeTo(os, grids, fileMeta);
+    writer.writeTo(os, grids, fileMetadata(o));
+}
+
+/// The bytes of a .vdb file holding `grids`, its UUID the hash of the rest.
+std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
+    ByteBuffer buffer;
+    std::ostream os(&buffer);
+    writeArchive(os, grids, o);
     if (!os) throw std::runtime_error("writing the grids into memory failed");
     std::vector<char>& bytes = buffer.bytes();
     if (hasUuidLayout(bytes)) {
@@ -152,29 +163,18 @@ std::vector<char> vdbBytes(const openvdb::GridPtrVec& grids, const VdbWriteOptio
 /// vdbBytes' bytes streamed into `out` (seekable, from byte 0) through a 1 MiB buffer instead of
 /// held whole, then its UUID computed from the file read back and written in place.
 void streamVdb(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o, AtomicFile& out) {
-    const openvdb::MetaMap fileMeta = fileMetadata(o);
     AtomicFileBuffer buffer(out);
     std::ostream os(&buffer);
-    ArchiveWriter writer;
-    writer.setCompression(compressionFlags(o.compression));
     try {
-        writer.writeTo(os, grids, fileMeta);
+        writeArchive(os, grids, o);
     } catch (...) {
         buffer.finish();  // the file's own error (disk full), when that was the cause
         throw;
     }
     buffer.finish();
     if (!os) throw std::runtime_error("writing the grids failed");
-    const std::size_t size = buffer.size();
-    if (size < kUuidOffset + kUuidLength) return;
-    std::vector<char> header(kUuidOffset + kUuidLength);
-    {
-        std::ifstream in(out.tempPath(), std::ios::binary);
-        if (!in.read(header.data(), std::streamsize(header.size()))) throw std::runtime_error("cannot read the file back");
-    }
-    if (!hasUuidLayout(header)) return;
-    const std::string uuid = fileContentUuid(out.tempPath(), size);
-    out.writeAt(kUuidOffset, uuid.data(), kUuidLength);
+    if (const std::optional<std::string> uuid = fileContentUuid(out.tempPath(), buffer.size()))
+        out.writeAt(kUuidOffset, uuid->data(), kUuidLength);
 }
 
 }  // namespace _internal
