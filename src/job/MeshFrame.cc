@@ -122,8 +122,8 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
     std::vector<std::string> folders;
     for (auto& file : files) {
         file->commit(AtomicFile::FolderSync::Later);
-        if (std::find(folders.begin(), folders.end(), file->targetFolder()) == folders.end())
-            folders.push_back(file->targetFolder());
+        const std::string folder = file->targetFolder();
+        if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
     }
     for (const std::string& folder : folders) syncFolder(folder);
 }
