@@ -101,7 +101,14 @@ def temporaries(folder):
 def namespace_of_child(pid):
     """The PID namespace number (as in /proc/PID/ns/pid, "pid:[N]") of the child of `pid`
     (unshare --fork's), or None when it has none (yet or any more)."""
-    children = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    children = []
+    for entry in filter(str.isdigit, os.listdir("/proc")):  # /proc/N/stat: "N (name) state ppid ..."
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                if int(f.read().rsplit(")", 1)[1].split()[1]) == pid:
+                    children.append(entry)
+        except (OSError, ValueError, IndexError):  # gone meanwhile
+            continue
     for child in children:
         try:
             return os.readlink(f"/proc/{child}/ns/pid").split("[")[1].rstrip("]")
