@@ -29,6 +29,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   target_sources(aniso_vdb PRIVATE SplatRowsAvx2.cc)
   set_source_files_properties(SplatRowsAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
   set_source_files_properties(SplatRows.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_ROWS)
+  # The velocity lattice's kernels (vdb/ShepardRow.h) likewise: ShepardRowAvx2.cc alone in AVX2.
+  target_sources(aniso_vdb PRIVATE ShepardRowAvx2.cc)
+  set_source_files_properties(ShepardRowAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+  set_source_files_properties(VelocityField.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_SHEPARD)
 endif()
 
 # aniso_vdb_points: the OpenVDB points reader (.vdb PointDataGrid -> ParticleFrame), registered

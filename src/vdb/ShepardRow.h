@@ -1,14 +1,17 @@
 // One particle's Shepard weights on one row of 8 nodes of the velocity lattice (vdb/VelocityField):
 // for the nodes z = 0..7 of the row whose bit is set and that lie within h of the particle,
 //   W[z] += P(d / h),   S*[z] += P(d / h) v*,    d^2 = dxy2 + (z - uz)^2     (node units)
-// with P the cubic spline (core/CubicSpline.h). Two versions of the same arithmetic, bit for bit
-// the scalar splineShape(std::sqrt(d2) / hn) (no fused multiply-add): scalar (any target) and SSE2
-// (every x86-64: two nodes at once, branch-free). tests/vdb/test_ShepardRow.cc compares them.
+// with P the cubic spline (core/CubicSpline.h), and the same for the rows (x, y) of a leaf of
+// 8^3 nodes (addShepardParticle), dxy2 = (x - ux)^2 + (y - uy)^2. Three versions of the same
+// arithmetic, bit for bit the scalar splineShape(std::sqrt(d2) / hn) (no fused multiply-add):
+// scalar (any target), SSE2 (every x86-64: two nodes at once, branch-free) and AVX2 (four nodes
+// at once, ShepardRowAvx2.cc, chosen at run time). tests/vdb/test_ShepardRow.cc compares them.
 #pragma once
 
 #include "core/CubicSpline.h"
 
 #include <cmath>
+#include <cstdint>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -81,6 +84,64 @@ inline void addShepardRow(const RowParticle& p, unsigned row, RowSums out) {
     addShepardRowScalar(p, row, out);
 #endif
 }
+
+/// One particle seen from a leaf of 8^3 nodes: its position u relative to the leaf's first node
+/// (node spacings), the rows x in [lo[0], hi[0]], y in [lo[1], hi[1]] and the nodes z of zRange
+/// (bit z) to visit; hn, hn2, invHn, exactInverse, v as in RowParticle.
+struct LeafParticle {
+    double u[3];
+    int lo[2], hi[2];
+    unsigned zRange;
+    double hn, hn2, invHn;
+    bool exactInverse;
+    const double* v;  ///< 3 components, world units / s
+};
+
+/// A leaf's sums, node 64 x + 8 y + z of each array of 512 (32-byte aligned).
+struct LeafSums {
+    double* w;
+    double* s[3];
+};
+
+/// Calls addRow(dxy2, bits, first) for every row (x, y) of `p` that has active nodes (bits: bit z
+/// of the 8-bit byte y of words[x], within zRange) and a line within h of the particle; first =
+/// 64 x + 8 y, the row's first node.
+template <class AddRow>
+inline void forEachShepardRow(const LeafParticle& p, const std::uint64_t* words, AddRow&& addRow) {
+    for (int x = p.lo[0]; x <= p.hi[0]; ++x) {
+        const double dx2 = (x - p.u[0]) * (x - p.u[0]);
+        if (!words[x] || !(dx2 < p.hn2)) continue;
+        for (int y = p.lo[1]; y <= p.hi[1]; ++y) {
+            const unsigned bits = unsigned(words[x] >> (8 * y)) & 0xffu & p.zRange;  // the row's own test (d < h) is exact
+            const double dxy2 = dx2 + (y - p.u[1]) * (y - p.u[1]);
+            if (!bits || !(dxy2 < p.hn2)) continue;
+            addRow(dxy2, bits, 64 * x + 8 * y);
+        }
+    }
+}
+
+/// The particle's kernels on the active nodes of a leaf (words[x]: bit 8 y + z for node (x, y, z)),
+/// row by row with addShepardRow.
+inline void addShepardParticle(const LeafParticle& p, const std::uint64_t* words, LeafSums out) {
+    RowParticle row{p.u[2], 0, p.hn, p.hn2, p.invHn, p.exactInverse, p.v};
+    forEachShepardRow(p, words, [&](double dxy2, unsigned bits, int n) {
+        row.dxy2 = dxy2;
+        addShepardRow(row, bits, RowSums{out.w + n, {out.s[0] + n, out.s[1] + n, out.s[2] + n}});
+    });
+}
+
+/// The same with addShepardRowScalar: the reference.
+inline void addShepardParticleScalar(const LeafParticle& p, const std::uint64_t* words, LeafSums out) {
+    RowParticle row{p.u[2], 0, p.hn, p.hn2, p.invHn, p.exactInverse, p.v};
+    forEachShepardRow(p, words, [&](double dxy2, unsigned bits, int n) {
+        row.dxy2 = dxy2;
+        addShepardRowScalar(row, bits, RowSums{out.w + n, {out.s[0] + n, out.s[1] + n, out.s[2] + n}});
+    });
+}
+
+/// The same in AVX2, four nodes at once (ShepardRowAvx2.cc, built where ANISO_HAVE_AVX2_SHEPARD
+/// is defined; call it only when cpuRunsAvx2()).
+void addShepardParticleAvx2(const LeafParticle& p, const std::uint64_t* words, LeafSums out);
 
 /// True when 1 / x is exact (x a power of two): r * (1 / x) == r / x for every r.
 inline bool hasExactInverse(double x) {

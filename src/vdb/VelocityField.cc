@@ -1,5 +1,6 @@
 #include "vdb/VelocityField.h"
 
+#include "core/CpuFeatures.h"
 #include "core/Errors.h"
 #include "core/CubicSpline.h"
 #include "vdb/LeafBuckets.h"
@@ -20,6 +21,10 @@
 #include <tuple>
 #include <utility>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace aniso {
 
 namespace {
@@ -33,7 +38,7 @@ constexpr int kLeafDim = 8;  // voxels along a leaf's axis (FloatTree and MaskTr
 /// W_n and S_n of one node (see the header): the kernel-weighted sums, dimensionless and world
 /// units per second.
 /// Trivial (no initialisers: scratch arrays of them cost no memset); NodeSum{} is zero.
-struct NodeSum {
+struct alignas(16) NodeSum {
     double w;
     double s[3];
 };
@@ -135,30 +140,65 @@ struct CellPoint {
 };
 
 /// The lattice cell of the vertex at world position origin + x (in double: exact far out).
+/// std::floor(u) for |u| < 2^62, but by a truncation (std::floor is a call without SSE4.1); +0
+/// for -0 (t = u - c is then -0, made +0 below: the bits of std::floor's u - c, never -0).
+inline double floorOf(double u) {
+    const double c = double(std::int64_t(u));
+    return c > u ? c - 1 : c;
+}
+
 CellPoint cellPoint(const Vec3f& x, const Eigen::Vector3d& origin, double nodeSpacingWorld) {
     CellPoint p;
     for (int a = 0; a < 3; ++a) {
-        const double u = (origin[a] + double(x[a])) / nodeSpacingWorld, c = std::floor(u);
+        const double u = (origin[a] + double(x[a])) / nodeSpacingWorld, c = floorOf(u);
         p.cell[a] = int(c);
-        p.t[a] = u - c;
+        p.t[a] = (u - c) + 0.0;
     }
     return p;
 }
 
+/// Sets the nodes (x, rowStart.y, rowStart.z + z) of bit z of `bits` (rowStart.z a multiple of 8).
+void setNodeRow(MaskAccessor& nodes, const Coord& rowStart, unsigned bits) {
+    if (!bits) return;
+    openvdb::MaskTree::LeafNodeType* leaf = nodes.touchLeaf(rowStart);
+    leaf->getValueMask().template getWord<openvdb::Index64>(rowStart.x() & 7) |= std::uint64_t(bits) << (8 * (rowStart.y() & 7));
+}
+
 /// Sets in `nodes` the corners of the marked cells of a block of n^3 cells (n <= 8) whose first
-/// cell is `lo`; cells[64 x + 8 y + z] marks cell lo + (x, y, z).
-void addCornerNodes(const Coord& lo, int n, const bool* cells, MaskAccessor& nodes) {
-    bool corner[kLeafDim + 1][kLeafDim + 1][kLeafDim + 1] = {};
-    for (int x = 0; x < n; ++x)
-        for (int y = 0; y < n; ++y)
-            for (int z = 0; z < n; ++z) {
-                if (!cells[64 * x + 8 * y + z]) continue;
-                for (int d = 0; d < 8; ++d) corner[x + (d >> 2)][y + ((d >> 1) & 1)][z + (d & 1)] = true;
-            }
+/// cell is `lo`; bit z of cells[x][y] marks cell lo + (x, y, z). Row by row: the corners on row
+/// (x, y) are the cells of rows (x, y), (x - 1, y), (x, y - 1), (x - 1, y - 1) and their +z
+/// neighbours, set a leaf's row (8 nodes) at a time.
+void addCornerNodes(const Coord& lo, int n, const std::uint8_t (&cells)[kLeafDim][kLeafDim], MaskAccessor& nodes) {
+    const int zLocal = lo.z() & (kLeafDim - 1);
     for (int x = 0; x <= n; ++x)
-        for (int y = 0; y <= n; ++y)
-            for (int z = 0; z <= n; ++z)
-                if (corner[x][y][z]) nodes.setValueOn(lo.offsetBy(x, y, z));
+        for (int y = 0; y <= n; ++y) {
+            unsigned m = 0;
+            for (int cx = std::max(0, x - 1); cx <= std::min(x, n - 1); ++cx)
+                for (int cy = std::max(0, y - 1); cy <= std::min(y, n - 1); ++cy) m |= cells[cx][cy];
+            if (!m) continue;
+            const unsigned row = (m | (m << 1)) << zLocal;  // bit zLocal + z: node lo.z + z, at most 16 bits
+            const Coord c = lo.offsetBy(x, y, 0), start(c.x(), c.y(), c.z() & ~(kLeafDim - 1));
+            setNodeRow(nodes, start, row & 0xffu);
+            setNodeRow(nodes, start.offsetBy(0, 0, kLeafDim), row >> 8);
+        }
+}
+
+/// The cells (relative to the leaf's first cell, `log2Spacing` bits shifted out) of the active
+/// voxels of a leaf whose value mask is `mask`: bit z of cells[x][y] for cell (x, y, z). The
+/// leaf's origin is a multiple of 8, so voxel v of an axis is in cell v >> log2Spacing (0 from 3 up).
+template <class Mask>
+void activeCells(const Mask& mask, int log2Spacing, std::uint8_t (&cells)[kLeafDim][kLeafDim]) {
+    const int shift = std::min(log2Spacing, 3);
+    for (int x = 0; x < kLeafDim; ++x) {
+        std::uint64_t word = mask.template getWord<openvdb::Index64>(x);  // bit 8 y + z
+        if (!word) continue;
+        for (int level = 0; level < shift; ++level) {  // in every byte at once: bit z -> bit z / 2
+            word = (word | (word >> 1)) & 0x5555555555555555ull;
+            word = (word | (word >> 1)) & 0x3333333333333333ull;
+            word = (word | (word >> 2)) & 0x0f0f0f0f0f0f0f0full;
+        }
+        for (int y = 0; y < kLeafDim; ++y) cells[x >> shift][y >> shift] |= std::uint8_t(word >> (8 * y));
+    }
 }
 
 /// The nodes every sample needs: the 8 corners of the node cell of each active voxel of `band`
@@ -173,12 +213,8 @@ openvdb::MaskTree::Ptr neededNodes(const openvdb::FloatTree* band, const std::ve
             MaskAccessor nodes(local.local());
             const Coord o = leaf.origin(), lo(o.x() >> log2Spacing, o.y() >> log2Spacing, o.z() >> log2Spacing);
             const int n = ((o.x() + kLeafDim - 1) >> log2Spacing) - lo.x() + 1;
-            bool cells[512] = {};
-            for (auto it = leaf.cbeginValueOn(); it; ++it) {
-                const Coord c = it.getCoord();
-                cells[64 * ((c.x() >> log2Spacing) - lo.x()) + 8 * ((c.y() >> log2Spacing) - lo.y()) +
-                      ((c.z() >> log2Spacing) - lo.z())] = true;
-            }
+            std::uint8_t cells[kLeafDim][kLeafDim] = {};
+            activeCells(leaf.getValueMask(), log2Spacing, cells);
             addCornerNodes(lo, n, cells, nodes);
         });
     }
@@ -195,8 +231,8 @@ openvdb::MaskTree::Ptr neededNodes(const openvdb::FloatTree* band, const std::ve
         openvdb::tree::LeafManager<const openvdb::MaskTree> leaves(all);
         leaves.foreach([&](const openvdb::MaskTree::LeafNodeType& leaf, std::size_t) {
             MaskAccessor nodes(local.local());
-            bool cells[512];
-            for (int i = 0; i < 512; ++i) cells[i] = leaf.isValueOn(openvdb::Index(i));
+            std::uint8_t cells[kLeafDim][kLeafDim] = {};
+            activeCells(leaf.getValueMask(), 0, cells);
             addCornerNodes(leaf.origin(), kLeafDim, cells, nodes);
         });
     }
@@ -217,6 +253,15 @@ struct NodeLattice {
 inline int floorWide(double t) { return int(t + 1048576.0) - 1048576; }
 inline int ceilWide(double t) { return -floorWide(-t); }
 
+/// The fastest version of velocity::addShepardParticle on this processor (the same bits).
+using ShepardParticleKernel = void (*)(const velocity::LeafParticle&, const std::uint64_t*, velocity::LeafSums);
+ShepardParticleKernel shepardParticleKernel() {
+#if defined(ANISO_HAVE_AVX2_SHEPARD)
+    if (cpuRunsAvx2()) return &velocity::addShepardParticleAvx2;
+#endif
+    return &velocity::addShepardParticle;
+}
+
 /// Numbers the nodes of `lattice` and sums the particles within h of each: leaf by leaf, each
 /// particle of the leaf's and the neighbouring buckets adds its kernel to the active nodes within
 /// h (in node units relative to the leaf: exact far from the origin). A node's sum runs over the
@@ -230,15 +275,17 @@ void sumNodes(NodeLattice& lattice, const BucketedParticles& p, double h, double
     const bool exactInverse = velocity::hasExactInverse(hn);  // at the defaults hn = 4
     const double invHn = 1.0 / hn;
     const int reach = std::max(1, int(std::ceil(hn / kLeafDim)));  // buckets on each side
+    auto* const addParticle = shepardParticleKernel();
     leaves.foreach([&](IndexTree::LeafNodeType& leaf, std::size_t l) {
         const Coord o = leaf.origin(), b(o.x() >> 3, o.y() >> 3, o.z() >> 3);
         std::uint64_t words[kLeafDim];  // active nodes: bit 8 y + z of word x
         for (int x = 0; x < kLeafDim; ++x) words[x] = leaf.getValueMask().template getWord<openvdb::Index64>(x);
-        alignas(16) double w[512], sx[512], sy[512], sz[512];  // node 64 x + 8 y + z
+        alignas(32) double w[512], sx[512], sy[512], sz[512];  // node 64 x + 8 y + z
         std::fill(w, w + 512, 0.0);
         std::fill(sx, sx + 512, 0.0);
         std::fill(sy, sy + 512, 0.0);
         std::fill(sz, sz + 512, 0.0);
+        const velocity::LeafSums sums{w, {sx, sy, sz}};
         for (int bx = -reach; bx <= reach; ++bx)
             for (int by = -reach; by <= reach; ++by)
                 for (int bz = -reach; bz <= reach; ++bz) {
@@ -256,44 +303,51 @@ void sumNodes(NodeLattice& lattice, const BucketedParticles& p, double h, double
                             misses = lo[a] > hi[a];
                         }
                         if (misses) continue;
-                        const unsigned zRange = ((2u << hi[2]) - 1u) & ~((1u << lo[2]) - 1u);
-                        velocity::RowParticle row{u[2], 0, hn, hn2, invHn, exactInverse, p.velocity[j].data()};
-                        for (int x = lo[0]; x <= hi[0]; ++x) {
-                            const double dx2 = (x - u[0]) * (x - u[0]);
-                            if (!words[x] || !(dx2 < hn2)) continue;
-                            for (int y = lo[1]; y <= hi[1]; ++y) {
-                                unsigned bits = unsigned(words[x] >> (8 * y)) & 0xffu;
-                                const double dxy2 = dx2 + (y - u[1]) * (y - u[1]);
-                                bits &= zRange;  // the row's own test (d < h) is exact
-                                if (!bits || !(dxy2 < hn2)) continue;
-                                row.dxy2 = dxy2;
-                                const int n = 64 * x + 8 * y;
-                                velocity::addShepardRow(row, bits, velocity::RowSums{w + n, {sx + n, sy + n, sz + n}});
-                            }
-                        }
+                        const velocity::LeafParticle particle{{u[0], u[1], u[2]},
+                                                              {lo[0], lo[1]},
+                                                              {hi[0], hi[1]},
+                                                              ((2u << hi[2]) - 1u) & ~((1u << lo[2]) - 1u),
+                                                              hn, hn2, invHn, exactInverse, p.velocity[j].data()};
+                        addParticle(particle, words, sums);
                     }
                 }
-        std::uint32_t i = first[l];
-        for (auto it = leaf.beginValueOn(); it; ++it, ++i) {
-            it.setValue(i);
-            const openvdb::Index n = it.pos();
-            lattice.sums[i] = NodeSum{w[n], {sx[n], sy[n], sz[n]}};
-        }
+        std::uint32_t i = first[l];  // the active nodes in leaf order (ascending offset)
+        std::uint32_t* const indices = leaf.buffer().data();
+        for (int x = 0; x < kLeafDim; ++x)
+            for (std::uint64_t word = words[x]; word; word &= word - 1, ++i) {
+                const int n = 64 * x + __builtin_ctzll(word);
+                indices[n] = i;
+                lattice.sums[i] = NodeSum{w[n], {sx[n], sy[n], sz[n]}};
+            }
     });
 }
 
 /// (1 - t) a + t b, sum by sum: one step of the trilinear interpolation.
-NodeSum lerp(const NodeSum& a, const NodeSum& b, double t) {
+/// SSE2: the same operations two sums at a time.
+inline NodeSum lerp(const NodeSum& a, const NodeSum& b, double t) {
     NodeSum r;
+#if defined(__SSE2__)
+    const __m128d ta = _mm_set1_pd(1 - t), tb = _mm_set1_pd(t);
+    _mm_store_pd(&r.w, _mm_add_pd(_mm_mul_pd(ta, _mm_load_pd(&a.w)), _mm_mul_pd(tb, _mm_load_pd(&b.w))));
+    _mm_store_pd(r.s + 1, _mm_add_pd(_mm_mul_pd(ta, _mm_load_pd(a.s + 1)), _mm_mul_pd(tb, _mm_load_pd(b.s + 1))));
+#else
     r.w = (1 - t) * a.w + t * b.w;
     for (int k = 0; k < 3; ++k) r.s[k] = (1 - t) * a.s[k] + t * b.s[k];
+#endif
     return r;
 }
 
 /// v = S / W of interpolated sums; zero where W is (no particle within reach of any node).
-Vec3f ratio(const NodeSum& n) {
+/// SSE2: two of the divisions (and roundings to float) at once, the same bits.
+inline Vec3f ratio(const NodeSum& n) {
     if (!(n.w > 0)) return Vec3f::Zero();
+#if defined(__SSE2__)
+    alignas(16) float xy[4];
+    _mm_store_ps(xy, _mm_cvtpd_ps(_mm_div_pd(_mm_loadu_pd(n.s), _mm_set1_pd(n.w))));
+    return Vec3f(xy[0], xy[1], float(n.s[2] / n.w));
+#else
     return Vec3f(float(n.s[0] / n.w), float(n.s[1] / n.w), float(n.s[2] / n.w));
+#endif
 }
 
 const NodeSum kNoSum{};
@@ -335,15 +389,17 @@ openvdb::Vec3SGrid::Ptr sampleBand(const NodeLattice& lattice, const openvdb::Fl
         const int m = ((o.x() + kLeafDim - 1) >> log2Spacing) - lo.x() + 2;  // nodes per axis, <= 9
         const AxisPlace px = axisPlace(o.x(), log2Spacing), py = axisPlace(o.y(), log2Spacing),
                         pz = axisPlace(o.z(), log2Spacing);
-        // Only what the active voxels need: the columns (y, z) holding one, their node rows.
-        bool column[kLeafDim][kLeafDim] = {}, nodeX[kLeafDim + 1] = {}, nodeY[kLeafDim + 1] = {};
-        for (auto it = leaf.cbeginValueOn(); it; ++it) {
-            const openvdb::Index n = it.pos();
-            const int x = int(n >> 6), y = int((n >> 3) & 7), z = int(n & 7);
-            column[y][z] = true;
+        // Only what the active voxels need: the columns (y, z) holding one (bit 8 y + z), their node rows.
+        std::uint64_t words[kLeafDim], columns = 0;  // active voxels: bit 8 y + z of word x
+        bool nodeX[kLeafDim + 1] = {}, nodeY[kLeafDim + 1] = {};
+        for (int x = 0; x < kLeafDim; ++x) {
+            words[x] = leaf.getValueMask().template getWord<openvdb::Index64>(x);
+            if (!words[x]) continue;
+            columns |= words[x];
             nodeX[px.cell[x]] = nodeX[px.cell[x] + 1] = true;
-            nodeY[py.cell[y]] = nodeY[py.cell[y] + 1] = true;
         }
+        for (int y = 0; y < kLeafDim; ++y)
+            if ((columns >> (8 * y)) & 0xffu) nodeY[py.cell[y]] = nodeY[py.cell[y] + 1] = true;
         NodeSum alongZ[kLeafDim + 1][kLeafDim + 1][kLeafDim];  // [node x][node y][voxel z]
         for (int x = 0; x < m; ++x)
             for (int y = 0; y < m && nodeX[x]; ++y) {
@@ -353,18 +409,40 @@ openvdb::Vec3SGrid::Ptr sampleBand(const NodeLattice& lattice, const openvdb::Fl
                 for (int z = 0; z < kLeafDim; ++z) alongZ[x][y][z] = lerp(*row[pz.cell[z]], *row[pz.cell[z] + 1], pz.t[z]);
             }
         NodeSum alongY[kLeafDim + 1][kLeafDim][kLeafDim];  // [node x][voxel y][voxel z]
-        for (int x = 0; x < m; ++x)
-            for (int y = 0; y < kLeafDim && nodeX[x]; ++y)
-                for (int z = 0; z < kLeafDim; ++z)
-                    if (column[y][z]) alongY[x][y][z] = lerp(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
-        for (auto it = leaf.beginValueOn(); it; ++it) {
-            const openvdb::Index n = it.pos();
-            const int x = int(n >> 6), y = int((n >> 3) & 7), z = int(n & 7);
-            const Vec3f u = ratio(lerp(alongY[px.cell[x]][y][z], alongY[px.cell[x] + 1][y][z], px.t[x]));
-            it.setValue(openvdb::Vec3s(u.x(), u.y(), u.z()));
+        for (int x = 0; x < m; ++x) {
+            if (!nodeX[x]) continue;
+            for (std::uint64_t c = columns; c; c &= c - 1) {
+                const int n = __builtin_ctzll(c), y = n >> 3, z = n & 7;
+                alongY[x][y][z] = lerp(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
+            }
         }
+        openvdb::Vec3s* const out = leaf.buffer().data();
+        for (int x = 0; x < kLeafDim; ++x)
+            for (std::uint64_t voxels = words[x]; voxels; voxels &= voxels - 1) {
+                const int n = __builtin_ctzll(voxels), y = n >> 3, z = n & 7;
+                const Vec3f u = ratio(lerp(alongY[px.cell[x]][y][z], alongY[px.cell[x] + 1][y][z], px.t[x]));
+                out[64 * x + n] = openvdb::Vec3s(u.x(), u.y(), u.z());
+            }
     });
     return v;
+}
+
+/// The sums of the 8 nodes c + (x, y, z), at 4 x + 2 y + z: from the leaf's values directly when
+/// the 8 lie in one leaf (7 cells in 8 along each axis), else node by node.
+void cornerSums(const NodeLattice& lattice, openvdb::tree::ValueAccessor<const IndexTree>& index, const Coord& c,
+                const NodeSum* corner[8]) {
+    if ((c.x() & 7) != 7 && (c.y() & 7) != 7 && (c.z() & 7) != 7) {
+        if (const IndexTree::LeafNodeType* leaf = index.probeConstLeaf(c)) {
+            const std::uint32_t* values = leaf->buffer().data();
+            const int first = 64 * (c.x() & 7) + 8 * (c.y() & 7) + (c.z() & 7);
+            for (int d = 0; d < 8; ++d) {
+                const std::uint32_t i = values[first + 64 * (d >> 2) + 8 * ((d >> 1) & 1) + (d & 1)];
+                corner[d] = i == kNoNode ? &kNoSum : &lattice.sums[i];
+            }
+            return;
+        }
+    }
+    for (int d = 0; d < 8; ++d) corner[d] = &nodeSum(lattice, index, c.offsetBy(d >> 2, (d >> 1) & 1, d & 1));
 }
 
 std::vector<Vec3f> sampleVertices(const NodeLattice& lattice, const std::vector<Vec3f>& vertices,
@@ -374,11 +452,11 @@ std::vector<Vec3f> sampleVertices(const NodeLattice& lattice, const std::vector<
         openvdb::tree::ValueAccessor<const IndexTree> index(lattice.index);
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
             const CellPoint p = cellPoint(vertices[i], origin, nodeSpacingWorld);
+            const NodeSum* corner[8];  // node cell + (x, y, z) at 4 x + 2 y + z
+            cornerSums(lattice, index, p.cell, corner);
             NodeSum alongZ[2][2], alongY[2];
             for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y)
-                    alongZ[x][y] = lerp(nodeSum(lattice, index, p.cell.offsetBy(x, y, 0)),
-                                        nodeSum(lattice, index, p.cell.offsetBy(x, y, 1)), p.t[2]);
+                for (int y = 0; y < 2; ++y) alongZ[x][y] = lerp(*corner[4 * x + 2 * y], *corner[4 * x + 2 * y + 1], p.t[2]);
             for (int x = 0; x < 2; ++x) alongY[x] = lerp(alongZ[x][0], alongZ[x][1], p.t[1]);
             out[i] = ratio(lerp(alongY[0], alongY[1], p.t[0]));
         }

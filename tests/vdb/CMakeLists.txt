@@ -32,6 +32,9 @@ target_include_directories(test_reconstruct PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 # The tiling chosen before stage 1 under a memory limit (vdb/TileChoice.h).
 aniso_add_test(test_tile_choice SOURCES test_TileChoice.cc LIBS aniso_vdb)
 target_include_directories(test_tile_choice PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-# The velocity lattice's row kernel: SSE2 and scalar bit for bit (no OpenVDB).
-aniso_add_test(test_shepard_row SOURCES test_ShepardRow.cc LIBS aniso_core)
+# The velocity lattice's row kernel: SSE2, AVX2 (where src/vdb builds it) and scalar bit for bit.
+aniso_add_test(test_shepard_row SOURCES test_ShepardRow.cc LIBS aniso_vdb)
 target_include_directories(test_shepard_row PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_definitions(test_shepard_row PRIVATE ANISO_HAVE_AVX2_SHEPARD)  # as src/vdb/CMakeLists.txt
+endif()
