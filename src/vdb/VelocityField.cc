@@ -227,7 +227,7 @@ openvdb::MaskTree::Ptr neededNodes(const openvdb::FloatTree* band, const std::ve
                                   cells.setValueOn(cellPoint(vertices[i], origin, nodeSpacingWorld).cell);
                           });
         openvdb::MaskTree all;
-        for (const auto& t : vertexCells) all.topologyUnion(t);
+        for (auto& t : vertexCells) all.merge(t);  // the union, the nodes moved rather than copied
         openvdb::tree::LeafManager<const openvdb::MaskTree> leaves(all);
         leaves.foreach([&](const openvdb::MaskTree::LeafNodeType& leaf, std::size_t) {
             MaskAccessor nodes(local.local());
@@ -237,7 +237,7 @@ openvdb::MaskTree::Ptr neededNodes(const openvdb::FloatTree* band, const std::ve
         });
     }
     auto nodes = std::make_shared<openvdb::MaskTree>();
-    for (const auto& t : local) nodes->topologyUnion(t);
+    for (auto& t : local) nodes->merge(t);
     return nodes;
 }
 
@@ -337,6 +337,11 @@ inline NodeSum lerp(const NodeSum& a, const NodeSum& b, double t) {
     return r;
 }
 
+/// lerp where t may be 0 (half the voxels at s = 2): a itself, the bits of lerp(a, b, 0) = 1 a + 0 b
+/// since no sum is -0 (sums start at +0; their magnitudes, and so the lerps', stay far above the
+/// subnormals: products of weights >= 2^-158 and float velocities).
+inline NodeSum lerpFrom(const NodeSum& a, const NodeSum& b, double t) { return t == 0 ? a : lerp(a, b, t); }
+
 /// v = S / W of interpolated sums; zero where W is (no particle within reach of any node).
 /// SSE2: two of the divisions (and roundings to float) at once, the same bits.
 inline Vec3f ratio(const NodeSum& n) {
@@ -406,21 +411,21 @@ openvdb::Vec3SGrid::Ptr sampleBand(const NodeLattice& lattice, const openvdb::Fl
                 if (!nodeY[y]) continue;
                 const NodeSum* row[kLeafDim + 1];
                 for (int z = 0; z < m; ++z) row[z] = &nodeSum(lattice, index, lo.offsetBy(x, y, z));
-                for (int z = 0; z < kLeafDim; ++z) alongZ[x][y][z] = lerp(*row[pz.cell[z]], *row[pz.cell[z] + 1], pz.t[z]);
+                for (int z = 0; z < kLeafDim; ++z) alongZ[x][y][z] = lerpFrom(*row[pz.cell[z]], *row[pz.cell[z] + 1], pz.t[z]);
             }
         NodeSum alongY[kLeafDim + 1][kLeafDim][kLeafDim];  // [node x][voxel y][voxel z]
         for (int x = 0; x < m; ++x) {
             if (!nodeX[x]) continue;
             for (std::uint64_t c = columns; c; c &= c - 1) {
                 const int n = __builtin_ctzll(c), y = n >> 3, z = n & 7;
-                alongY[x][y][z] = lerp(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
+                alongY[x][y][z] = lerpFrom(alongZ[x][py.cell[y]][z], alongZ[x][py.cell[y] + 1][z], py.t[y]);
             }
         }
         openvdb::Vec3s* const out = leaf.buffer().data();
         for (int x = 0; x < kLeafDim; ++x)
             for (std::uint64_t voxels = words[x]; voxels; voxels &= voxels - 1) {
                 const int n = __builtin_ctzll(voxels), y = n >> 3, z = n & 7;
-                const Vec3f u = ratio(lerp(alongY[px.cell[x]][y][z], alongY[px.cell[x] + 1][y][z], px.t[x]));
+                const Vec3f u = ratio(lerpFrom(alongY[px.cell[x]][y][z], alongY[px.cell[x] + 1][y][z], px.t[x]));
                 out[64 * x + n] = openvdb::Vec3s(u.x(), u.y(), u.z());
             }
     });
