@@ -139,14 +139,14 @@ struct CellPoint {
     double t[3];
 };
 
-/// The lattice cell of the vertex at world position origin + x (in double: exact far out).
 /// std::floor(u) for |u| < 2^62, but by a truncation (std::floor is a call without SSE4.1); +0
-/// for -0 (t = u - c is then -0, made +0 below: the bits of std::floor's u - c, never -0).
+/// for -0 (t = u - c is then -0, made +0 in cellPoint: the bits of std::floor's u - c, never -0).
 inline double floorOf(double u) {
     const double c = double(std::int64_t(u));
     return c > u ? c - 1 : c;
 }
 
+/// The lattice cell of the vertex at world position origin + x (in double: exact far out).
 CellPoint cellPoint(const Vec3f& x, const Eigen::Vector3d& origin, double nodeSpacingWorld) {
     CellPoint p;
     for (int a = 0; a < 3; ++a) {
@@ -157,7 +157,7 @@ CellPoint cellPoint(const Vec3f& x, const Eigen::Vector3d& origin, double nodeSp
     return p;
 }
 
-/// Sets the nodes (x, rowStart.y, rowStart.z + z) of bit z of `bits` (rowStart.z a multiple of 8).
+/// Sets the nodes rowStart + (0, 0, z) for the bits z of `bits` (rowStart.z a multiple of 8: one leaf's row).
 void setNodeRow(MaskAccessor& nodes, const Coord& rowStart, unsigned bits) {
     if (!bits) return;
     openvdb::MaskTree::LeafNodeType* leaf = nodes.touchLeaf(rowStart);

@@ -23,8 +23,9 @@
 //   voxel's `v` (to rounding); node sums depend on the node's position only, not on which points are sampled.
 // Cost: leaf by leaf of the node lattice (8^3 nodes), each particle of the leaf's and the
 // neighbouring buckets (particles bucketed by leaf) adds its kernel to the active nodes within h:
-// one kernel per particle and node, the nodes about a fifth of the band's voxels at s = 2; then 8
-// nodes per sample, interpolated along z, y, x. Within a bucket the particles are sorted by the
+// one kernel per particle and node, the nodes about a fifth of the band's voxels at s = 2 (rows of
+// 8 nodes, 4 at a time in AVX2 where the processor has it, else 2 in SSE2: the same bits,
+// vdb/ShepardRow.h); then 8 nodes per sample, interpolated along z, y, x. Within a bucket the particles are sorted by the
 // bits of their position and velocity, so every sum runs in a fixed order: byte-identical across
 // thread counts and across any reordering of the particles. Distances are taken in node units
 // relative to the leaf (x_j / (s voxel) - leaf origin, in double): exact far from the origin.
