@@ -1,6 +1,7 @@
 #include "vdb/MeshLevelSet.h"
 
 #include "vdb/LeafBuckets.h"
+#include "vdb/SeedBox.h"
 #include "vdb/ShellBlocks.h"
 
 #include <openvdb/tools/Prune.h>
@@ -25,68 +26,6 @@ using openvdb::Coord;
 using openvdb::Vec3d;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 constexpr double kSeedRadius = 1.0;  // voxels: seeds take their closest point from the triangles
-
-/// Triangle abc prepared for many closest-point queries (Ericson, "Real-Time Collision
-/// Detection", 2005, 5.1.5, with the squared distance from the dot products: two dot products
-/// and the plane's distance a query). Safe on degenerate triangles.
-class PreparedTriangle {
-public:
-    struct Query {
-        double distanceSquared;
-        double v, w;    ///< the closest point a + v (b - a) + w (c - a)
-        bool interior;  ///< inside the triangle, not on an edge or a corner
-    };
-
-    PreparedTriangle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
-        : mA(a), mAB(b - a), mAC(c - a), mNormal(mAB.cross(mAC)), mABAB(mAB.dot(mAB)), mABAC(mAB.dot(mAC)),
-          mACAC(mAC.dot(mAC)) {
-        const double length = mNormal.length();
-        mHasNormal = length > 0;
-        if (mHasNormal) mNormal /= length;
-    }
-
-    const Vec3d& unitNormal() const { return mNormal; }  ///< (b - a) x (c - a), normalised; 0 if degenerate
-    Vec3d point(const Query& q) const { return mA + q.v * mAB + q.w * mAC; }
-
-    /// The closest point to p, unless the plane alone shows it is not nearer than `bound`
-    /// (squared distance; then distanceSquared = bound).
-    Query query(const Vec3d& p, double bound) const {
-        const Vec3d ap = p - mA;
-        const double h = mHasNormal ? mNormal.dot(ap) : 0.0;
-        if (h * h >= bound) return {bound, 0, 0, false};
-        const double d1 = mAB.dot(ap), d2 = mAC.dot(ap), ap2 = ap.lengthSqr();
-        if (d1 <= 0 && d2 <= 0) return {ap2, 0, 0, false};
-        const double d3 = d1 - mABAB, d4 = d2 - mABAC;
-        if (d3 >= 0 && d4 <= d3) return {clamp(ap2 - 2 * d1 + mABAB), 1, 0, false};
-        const double vc = d1 * d4 - d3 * d2;
-        if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-            const double v = mABAB > 0 ? d1 / mABAB : 0.0;
-            return {clamp(ap2 - 2 * v * d1 + v * v * mABAB), v, 0, false};
-        }
-        const double d5 = d1 - mABAC, d6 = d2 - mACAC;
-        if (d6 >= 0 && d5 <= d6) return {clamp(ap2 - 2 * d2 + mACAC), 0, 1, false};
-        const double vb = d5 * d2 - d1 * d6;
-        if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-            const double w = mACAC > 0 ? d2 / mACAC : 0.0;
-            return {clamp(ap2 - 2 * w * d2 + w * w * mACAC), 0, w, false};
-        }
-        const double va = d3 * d6 - d5 * d4;
-        if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {  // edge bc: b + w (c - b)
-            const double bc2 = (d4 - d3) + (d5 - d6), w = bc2 > 0 ? (d4 - d3) / bc2 : 0.0;
-            const double bp2 = ap2 - 2 * d1 + mABAB;
-            return {clamp(bp2 - 2 * w * (d4 - d3) + w * w * bc2), 1 - w, w, false};
-        }
-        const double sum = va + vb + vc;
-        if (!(sum > 0) || !mHasNormal) return {ap2, 0, 0, false};
-        return {h * h, vb / sum, vc / sum, true};
-    }
-
-private:
-    static double clamp(double d2) { return d2 > 0 ? d2 : 0.0; }
-    Vec3d mA, mAB, mAC, mNormal;
-    double mABAB, mABAC, mACAC;
-    bool mHasNormal = false;
-};
 
 class Seeding {
 public:
@@ -147,65 +86,60 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
 
     // 1. Seeds: the exact closest point on the mesh for every voxel within kSeedRadius of it,
     //    each leaf from the triangles whose range meets it, with the signed distance (voxels).
-    const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return seeding.voxelRange(t); });
+    std::vector<openvdb::CoordBBox> ranges(mesh.triangles.size());  // each triangle's voxelRange, asked once
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ranges.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t t = r.begin(); t != r.end(); ++t) ranges[t] = seeding.voxelRange(t);
+    });
+    const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return ranges[t]; });
     const std::size_t leafCount = buckets.leafCount();
     std::vector<std::unique_ptr<SeedLeaf>> seeds(leafCount);
-    struct Nearest {  // the closest point found so far, valid where `reached` is on
-        PreparedTriangle::Query query;
-        std::uint32_t triangle;  ///< its position in the leaf's bucket
-    };
+    const auto seedBox = seeds::seedBoxAvx2Runs() ? seeds::seedBoxAvx2 : seeds::seedBoxScalar;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
         throwIfInterrupted(interrupt, "level set");  // the leaves are owned: nothing leaks
         auto sideAcc = side.getConstAccessor();
-        std::vector<Nearest> best(FloatLeaf::SIZE);
-        std::vector<PreparedTriangle> prepared;
+        auto best = std::make_unique<seeds::SeedLeafBest>();
+        std::vector<seeds::PreparedTriangle> prepared;
         for (std::size_t g = r.begin(); g != r.end(); ++g) {
             const Coord leafOrigin = buckets.leafOrigins[g];
             const openvdb::CoordBBox leafBox(leafOrigin, leafOrigin.offsetBy(FloatLeaf::DIM - 1));
-            FloatLeaf::NodeMaskType reached;
+            const Vec3d leafLocal = seeding.local(leafOrigin);
+            best->reset(kSeedRadius * kSeedRadius);
             prepared.clear();
             for (std::size_t i = buckets.start[g]; i < buckets.start[g + 1]; ++i) {
                 const std::uint32_t t = buckets.items[i];
                 const auto& tri = mesh.triangles[t];
-                prepared.emplace_back(seeding.vertex(tri[0]), seeding.vertex(tri[1]), seeding.vertex(tri[2]));
-                const PreparedTriangle& triangle = prepared.back();
-                openvdb::CoordBBox box = seeding.voxelRange(t);
+                const Vec3d a = seeding.vertex(tri[0]), b = seeding.vertex(tri[1]), c = seeding.vertex(tri[2]);
+                prepared.push_back(seeds::prepareTriangle(a.asPointer(), b.asPointer(), c.asPointer()));
+                openvdb::CoordBBox box = ranges[t];
                 box.intersect(leafBox);
-                for (int x = box.min().x(); x <= box.max().x(); ++x)
-                    for (int y = box.min().y(); y <= box.max().y(); ++y)
-                        for (int z = box.min().z(); z <= box.max().z(); ++z) {
-                            const Coord ijk(x, y, z);
-                            const openvdb::Index offset = FloatLeaf::coordToOffset(ijk);
-                            const double bound = reached.isOn(offset) ? best[offset].query.distanceSquared
-                                                                      : kSeedRadius * kSeedRadius;
-                            const PreparedTriangle::Query q = triangle.query(seeding.local(ijk), bound);
-                            if (q.distanceSquared < bound) {
-                                best[offset] = {q, std::uint32_t(prepared.size() - 1)};
-                                reached.setOn(offset);
-                            }
-                        }
+                seeds::SeedBox local{{leafLocal.x(), leafLocal.y(), leafLocal.z()}, {}, {}};
+                for (int k = 0; k < 3; ++k) {
+                    local.lo[k] = box.min()[k] - leafOrigin[k];
+                    local.hi[k] = box.max()[k] - leafOrigin[k];
+                }
+                seedBox(prepared.back(), std::uint32_t(prepared.size() - 1), local, *best);
             }
             auto seedLeaf = std::make_unique<SeedLeaf>();
             seedLeaf->origin = leafOrigin;
-            seedLeaf->on = reached;
-            for (auto it = reached.beginOn(); it; ++it) {
-                const openvdb::Index offset = it.pos();
-                const PreparedTriangle::Query& q = best[offset].query;
-                const std::uint32_t k = best[offset].triangle;
+            for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
+                if (!(best->distanceSquared[offset] < kSeedRadius * kSeedRadius)) continue;
+                seedLeaf->on.setOn(offset);
+                const std::uint32_t k = best->triangle[offset];
                 const auto& tri = mesh.triangles[buckets.items[buckets.start[g] + k]];
-                const PreparedTriangle& triangle = prepared[k];
+                const seeds::PreparedTriangle& triangle = prepared[k];
+                const double qv = best->v[offset], qw = best->w[offset];
                 const Coord ijk = leafOrigin + FloatLeaf::offsetToLocalCoord(offset);
                 const Vec3d p = seeding.local(ijk);
-                const Vec3d closest = triangle.point(q);
+                const Vec3d closest = Vec3d(triangle.a) + qv * Vec3d(triangle.ab) + qw * Vec3d(triangle.ac);
                 const Vec3d towards = p - closest;
                 // Sign: the face normal in the interior (exact); on an edge or a corner the vertex
                 // normals at the closest point, unless nearly tangent there; else the side field.
                 double s = 0;
-                if (q.interior) {
-                    s = towards.dot(triangle.unitNormal());
+                if (best->interior[offset]) {
+                    s = towards.dot(Vec3d(triangle.normal));
                 } else if (haveNormals) {
                     Vec3d n(0.0);
-                    const double weight[3] = {1 - q.v - q.w, q.v, q.w};
+                    const double weight[3] = {1 - qv - qw, qv, qw};
                     for (int j = 0; j < 3; ++j) {
                         const auto& nj = mesh.normals[tri[j]];
                         n += weight[j] * Vec3d(nj.x(), nj.y(), nj.z());
@@ -214,13 +148,15 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                     if (along * along >= 0.04 * towards.lengthSqr() * n.lengthSqr()) s = along;
                 }
                 if (s == 0) s = sideSign.inside(sideAcc.getValue(ijk)) ? -1 : 1;
-                const double d = std::sqrt(q.distanceSquared);
+                const double d = std::sqrt(best->distanceSquared[offset]);
                 seedLeaf->distance[offset] = float(s < 0 ? -d : d);
                 seedLeaf->closest[offset] = openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z()));
             }
             seeds[g] = std::move(seedLeaf);
         }
     });
+
+    std::vector<openvdb::CoordBBox>().swap(ranges);
 
     // 2. Outwards: ceil(halfWidth - 1) shells (a voxel at distance d < halfWidth has one within
     //    d - shells < 1 of the mesh, a seed, that many voxels towards it), each voxel taking the
