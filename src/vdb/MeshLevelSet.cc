@@ -170,9 +170,12 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
         throwIfInterrupted(interrupt, "level set");  // (the leaves are owned: nothing leaks)
         auto leaf = std::make_unique<FloatLeaf>(leafOrigin, w, false);
         const FloatLeaf* sideLeaf = side.tree().probeConstLeaf(leafOrigin);
+        const float* sideValues = sideLeaf ? sideLeaf->buffer().data() : nullptr;
         const float sideTile = sideLeaf ? 0.0f : side.tree().getValue(leafOrigin);
+        float* values = leaf->buffer().data();  // written directly, the mask set once
+        FloatLeaf::NodeMaskType active;
         for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
-            const bool inside = sideSign.inside(sideLeaf ? sideLeaf->getValue(offset) : sideTile);
+            const bool inside = sideSign.inside(sideValues ? sideValues[offset] : sideTile);
             float v = inside ? -w : w;
             if (in.seeds && in.seeds->on.isOn(offset)) {
                 v = float(double(in.seeds->distance[offset]) * voxel);
@@ -181,9 +184,14 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                 const double d = (p - Vec3d(in.closest[offset])).length();
                 v = float((inside ? -d : d) * voxel);
             }
-            if (std::fabs(v) < w) leaf->setValueOn(offset, v);
-            else leaf->setValueOff(offset, v > 0 ? w : -w);
+            if (std::fabs(v) < w) {
+                values[offset] = v;
+                active.setOn(offset);
+            } else {
+                values[offset] = v > 0 ? w : -w;
+            }
         }
+        leaf->setValueMask(active);
         return leaf;
     });
     seeds.clear();
