@@ -25,15 +25,11 @@ target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_io aniso_core OpenVDB
 # The rasteriser's rows of 8 voxels also in AVX2 (vdb/SplatRowKernels.h), chosen at run time on
 # processors that have it: only that file is compiled with -mavx2. No contraction to fused
 # multiply-adds in either file, whatever the flags: every version gives the same bits.
-set_source_files_properties(SplatRows.cc KernelSetup.cc SeedBox.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(SplatRows.cc KernelSetup.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_sources(aniso_vdb PRIVATE SplatRowsAvx2.cc)
   set_source_files_properties(SplatRowsAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
   set_source_files_properties(SplatRows.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_ROWS)
-  # The level set's seeds likewise (vdb/SeedBox.h): 4 voxels an instruction, the same bits.
-  target_sources(aniso_vdb PRIVATE SeedBoxAvx2.cc)
-  set_source_files_properties(SeedBoxAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
-  set_source_files_properties(SeedBox.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_SEEDS)
 endif()
 
 # aniso_vdb_points: the OpenVDB points reader (.vdb PointDataGrid -> ParticleFrame), registered

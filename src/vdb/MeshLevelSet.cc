@@ -93,7 +93,6 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return ranges[t]; });
     const std::size_t leafCount = buckets.leafCount();
     std::vector<std::unique_ptr<SeedLeaf>> seeds(leafCount);
-    const auto seedBox = seeds::seedBoxAvx2Runs() ? seeds::seedBoxAvx2 : seeds::seedBoxScalar;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
         throwIfInterrupted(interrupt, "level set");  // the leaves are owned: nothing leaks
         auto sideAcc = side.getConstAccessor();
@@ -117,7 +116,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                     local.lo[k] = box.min()[k] - leafOrigin[k];
                     local.hi[k] = box.max()[k] - leafOrigin[k];
                 }
-                seedBox(prepared.back(), std::uint32_t(prepared.size() - 1), local, *best);
+                seeds::seedBox(prepared.back(), std::uint32_t(prepared.size() - 1), local, *best);
             }
             auto seedLeaf = std::make_unique<SeedLeaf>();
             seedLeaf->origin = leafOrigin;

@@ -1,8 +1,6 @@
-// The scalar seeds of a box (vdb/SeedBox.h): Ericson's closest point, a voxel at a time, and the
-// triangle's preparation. Built with -ffp-contract=off: the AVX2 version's bits are these.
+// The seeds of a box (vdb/SeedBox.h): Ericson's closest point a voxel at a time, and the
+// triangle's preparation.
 #include "vdb/SeedBox.h"
-
-#include "core/CpuFeatures.h"
 
 #include <cmath>
 
@@ -73,7 +71,7 @@ PreparedTriangle prepareTriangle(const double a[3], const double b[3], const dou
     return t;
 }
 
-void seedBoxScalar(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
+void seedBox(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
     for (int x = box.lo[0]; x <= box.hi[0]; ++x)
         for (int y = box.lo[1]; y <= box.hi[1]; ++y)
             for (int z = box.lo[2]; z <= box.hi[2]; ++z) {
@@ -90,19 +88,5 @@ void seedBoxScalar(const PreparedTriangle& t, std::uint32_t triangle, const Seed
                 }
             }
 }
-
-bool seedBoxAvx2Runs() {
-#if defined(ANISO_HAVE_AVX2_SEEDS)
-    return cpuRunsAvx2();
-#else
-    return false;
-#endif
-}
-
-#if !defined(ANISO_HAVE_AVX2_SEEDS)
-void seedBoxAvx2(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
-    seedBoxScalar(t, triangle, box, best);  // not built: never chosen (seedBoxAvx2Runs is false)
-}
-#endif
 
 }  // namespace aniso::seeds

@@ -1,8 +1,7 @@
 // The level set's seeds (vdb/SeedBox.h): the closest point on a triangle for the voxels of a box
-// in one leaf, scalar and AVX2. The seeds are the closest points (checked against points spread
-// over each triangle), and the two versions give the same bits on meshes made of ties: exact
-// Voronoi-region boundaries (vertices on the voxel lattice), the same triangle repeated with its
-// corners turned (equal distances: the first wins), slivers and degenerate triangles.
+// in one leaf. The seeds are the closest points (checked against points spread over each
+// triangle), and of equal distances the first triangle keeps the voxel, on meshes made of ties:
+// vertices on the voxel lattice (exact Voronoi-region boundaries), slivers, degenerate triangles.
 #include "vdb/SeedBox.h"
 
 #include <gtest/gtest.h>
@@ -36,7 +35,7 @@ SeedBox boxOf(const Triangle& t, const Point& leafOrigin) {
     return box;
 }
 
-std::unique_ptr<SeedLeafBest> seedsOf(const std::vector<Triangle>& mesh, const Point& leafOrigin, bool avx2) {
+std::unique_ptr<SeedLeafBest> seedsOf(const std::vector<Triangle>& mesh, const Point& leafOrigin) {
     auto best = std::make_unique<SeedLeafBest>();
     best->reset(kBound);
     for (std::size_t i = 0; i < mesh.size(); ++i) {
@@ -44,7 +43,7 @@ std::unique_ptr<SeedLeafBest> seedsOf(const std::vector<Triangle>& mesh, const P
         const PreparedTriangle p = prepareTriangle(t[0].data(), t[1].data(), t[2].data());
         const SeedBox box = boxOf(t, leafOrigin);
         if (box.lo[0] > box.hi[0] || box.lo[1] > box.hi[1] || box.lo[2] > box.hi[2]) continue;
-        (avx2 ? seedBoxAvx2 : seedBoxScalar)(p, std::uint32_t(i), box, *best);
+        seedBox(p, std::uint32_t(i), box, *best);
     }
     return best;
 }
@@ -94,39 +93,41 @@ std::vector<Triangle> tiedMesh(const Point& leafOrigin, unsigned seed) {
 
 }  // namespace
 
-// A lane's region, triangle or comparison that differs from the scalar version's shows here: the
-// distance, the closest point's (v, w), interior and the triangle are compared bit for bit.
-TEST(SeedBox, Avx2GivesTheScalarBitsOnTies) {
-    if (!seedBoxAvx2Runs()) GTEST_SKIP() << "no AVX2 on this processor";
-    std::size_t reached = 0, interior = 0, edges = 0, corners = 0, ties = 0;  // over all runs
+// Each triangle twice in a row: the first copy keeps every voxel (a tie: `<`, not `<=`), with
+// the bits of the mesh without the copies.
+TEST(SeedBox, TheFirstOfEqualTrianglesKeepsTheVoxel) {
+    std::size_t reached = 0, interior = 0, edges = 0, corners = 0;  // over all runs
     for (const Point& origin : {Point{0, 0, 0}, Point{-8, 16, 24}, Point{4096, -8192, 1048576}}) {
-        for (unsigned seed = 1; seed <= 6; ++seed) {
+        for (unsigned seed = 1; seed <= 4; ++seed) {
             const std::vector<Triangle> mesh = tiedMesh(origin, seed);
-            const auto scalar = seedsOf(mesh, origin, false);
-            const auto avx2 = seedsOf(mesh, origin, true);
+            std::vector<Triangle> twice;
+            for (const Triangle& t : mesh) {
+                twice.push_back(t);
+                twice.push_back(t);
+            }
+            const auto once = seedsOf(mesh, origin);
+            const auto both = seedsOf(twice, origin);
             for (int o = 0; o < kLeafVoxels; ++o) {
-                ASSERT_TRUE(sameBits(scalar->distanceSquared[o], avx2->distanceSquared[o])) << "voxel " << o;
-                if (!(scalar->distanceSquared[o] < kBound)) continue;
+                ASSERT_TRUE(sameBits(once->distanceSquared[o], both->distanceSquared[o])) << "voxel " << o;
+                if (!(once->distanceSquared[o] < kBound)) continue;
                 ++reached;
-                ASSERT_TRUE(sameBits(scalar->v[o], avx2->v[o])) << "voxel " << o;
-                ASSERT_TRUE(sameBits(scalar->w[o], avx2->w[o])) << "voxel " << o;
-                ASSERT_EQ(scalar->interior[o], avx2->interior[o]) << "voxel " << o;
-                ASSERT_EQ(scalar->triangle[o], avx2->triangle[o]) << "voxel " << o;
-                const double v = scalar->v[o], w = scalar->w[o];
-                interior += scalar->interior[o];
-                corners += !scalar->interior[o] && (v == 0 || v == 1) && (w == 0 || w == 1);
-                edges += !scalar->interior[o] && !((v == 0 || v == 1) && (w == 0 || w == 1));
-                // a lattice triangle won: its turned copies are at the same distance
-                ties += scalar->triangle[o] < 180;
+                ASSERT_EQ(both->triangle[o], 2 * once->triangle[o]) << "voxel " << o;
+                ASSERT_TRUE(sameBits(once->v[o], both->v[o])) << "voxel " << o;
+                ASSERT_TRUE(sameBits(once->w[o], both->w[o])) << "voxel " << o;
+                ASSERT_EQ(once->interior[o], both->interior[o]) << "voxel " << o;
+                const double v = once->v[o], w = once->w[o];
+                const bool corner = (v == 0 || v == 1) && (w == 0 || w == 1);
+                interior += once->interior[o];
+                corners += !once->interior[o] && corner;
+                edges += !once->interior[o] && !corner;
             }
         }
     }
-    // every kind of region was met, and many exact ties
-    EXPECT_GT(reached, 5000u);
-    EXPECT_GT(interior, 500u);
-    EXPECT_GT(edges, 2000u);
-    EXPECT_GT(corners, 500u);
-    EXPECT_GT(ties, 1000u);
+    // every kind of region was met
+    EXPECT_GT(reached, 3000u);
+    EXPECT_GT(interior, 300u);
+    EXPECT_GT(edges, 1000u);
+    EXPECT_GT(corners, 300u);
 }
 
 // The seeds are the closest points: no point spread over any triangle is nearer (up to the
@@ -142,9 +143,8 @@ TEST(SeedBox, SeedsAreTheClosestPoints) {
         mesh.push_back({a, Point{a[0] + step(rng), a[1] + step(rng), a[2] + step(rng)},
                         Point{a[0] + step(rng), a[1] + step(rng), a[2] + step(rng)}});
     }
-    for (const bool avx2 : {false, true}) {
-        if (avx2 && !seedBoxAvx2Runs()) continue;
-        const auto best = seedsOf(mesh, origin, avx2);
+    {
+        const auto best = seedsOf(mesh, origin);
         std::size_t reached = 0;
         constexpr int kSteps = 64;  // points a + (i ab + j ac) / kSteps
         for (int o = 0; o < kLeafVoxels; ++o) {
