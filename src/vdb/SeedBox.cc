@@ -17,13 +17,22 @@ struct Query {
     bool interior;
 };
 
-/// The closest point on t to p, unless the plane alone shows it is not nearer than `bound`
-/// (squared distance; then distanceSquared = bound). Safe on degenerate triangles.
-Query query(const PreparedTriangle& t, const double p[3], double bound) {
-    const double ap[3] = {p[0] - t.a[0], p[1] - t.a[1], p[2] - t.a[2]};
-    const double h = dot(t.normal, ap);  // +-0 where degenerate (the normal is 0)
+/// The x and y terms of the dot products with ap = p - a, the same for a row of voxels along z
+/// (u . ap = (u0 ap0 + u1 ap1) + u2 ap2: the z term added last, as dot() adds it).
+struct RowTerms {
+    double h, d1, d2, ap2;
+    RowTerms(const PreparedTriangle& t, double ap0, double ap1)
+        : h(t.normal[0] * ap0 + t.normal[1] * ap1), d1(t.ab[0] * ap0 + t.ab[1] * ap1),
+          d2(t.ac[0] * ap0 + t.ac[1] * ap1), ap2(ap0 * ap0 + ap1 * ap1) {}
+};
+
+/// The closest point on t to p (ap = p - a: the row's terms and z component apz), unless the
+/// plane alone shows it is not nearer than `bound` (squared distance; then distanceSquared =
+/// bound). Safe on degenerate triangles.
+Query query(const PreparedTriangle& t, const RowTerms& row, double apz, double bound) {
+    const double h = row.h + t.normal[2] * apz;  // +-0 where degenerate (the normal is 0)
     if (h * h >= bound) return {bound, 0, 0, false};
-    const double d1 = dot(t.ab, ap), d2 = dot(t.ac, ap), ap2 = dot(ap, ap);
+    const double d1 = row.d1 + t.ab[2] * apz, d2 = row.d2 + t.ac[2] * apz, ap2 = row.ap2 + apz * apz;
     if (d1 <= 0 && d2 <= 0) return {ap2, 0, 0, false};
     const double d3 = d1 - t.abab, d4 = d2 - t.abac;
     if (d3 >= 0 && d4 <= d3) return {clamp(ap2 - 2 * d1 + t.abab), 1, 0, false};
@@ -73,12 +82,12 @@ PreparedTriangle prepareTriangle(const double a[3], const double b[3], const dou
 
 void seedBox(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
     for (int x = box.lo[0]; x <= box.hi[0]; ++x)
-        for (int y = box.lo[1]; y <= box.hi[1]; ++y)
+        for (int y = box.lo[1]; y <= box.hi[1]; ++y) {
+            const RowTerms row(t, (box.origin[0] + x) - t.a[0], (box.origin[1] + y) - t.a[1]);
             for (int z = box.lo[2]; z <= box.hi[2]; ++z) {
                 const int offset = (x * kLeafDim + y) * kLeafDim + z;
-                const double p[3] = {box.origin[0] + x, box.origin[1] + y, box.origin[2] + z};
                 const double bound = best.distanceSquared[offset];
-                const Query q = query(t, p, bound);
+                const Query q = query(t, row, (box.origin[2] + z) - t.a[2], bound);
                 if (q.distanceSquared < bound) {
                     best.distanceSquared[offset] = q.distanceSquared;
                     best.v[offset] = q.v;
@@ -87,6 +96,7 @@ void seedBox(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& b
                     best.triangle[offset] = triangle;
                 }
             }
+        }
 }
 
 }  // namespace aniso::seeds
