@@ -26,6 +26,8 @@ using openvdb::Coord;
 using openvdb::Vec3d;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 constexpr double kSeedRadius = 1.0;  // voxels: seeds take their closest point from the triangles
+static_assert(seeds::kLeafVoxels == int(FloatLeaf::SIZE) && seeds::kLeafDim == int(FloatLeaf::DIM),
+              "vdb/SeedBox numbers a leaf's voxels as OpenVDB does (offset 64 x + 8 y + z)");
 
 class Seeding {
 public:
