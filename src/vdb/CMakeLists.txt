@@ -9,6 +9,7 @@ aniso_add_library(aniso_vdb vdb
   MeshField.cc
   LeafBuckets.cc
   MeshLevelSet.cc
+  SeedBox.cc
   ShellBlocks.cc
   ZhuBridson.cc
   SurfacePipeline.cc
