@@ -135,7 +135,8 @@ std::unique_ptr<MeshSpill> meshSpill(const MeshFrameJob& job, const MeshFrameHoo
                                      const ResolvedSettings& settings) {
     const bool mayTile = options.tiles != std::array<int, 3>{1, 1, 1} ||
                          (options.tileWhenOverMemory && std::isfinite(settings.memoryLimitBytes));
-    if (!mayTile || hooks.surface || job.objPath.empty() || !job.plyPath.empty() || !job.usdPath.empty() ||
+    // The decimation needs the whole mesh in memory.
+    if (!mayTile || settings.decimation.maxError > 0 || hooks.surface || job.objPath.empty() || !job.plyPath.empty() || !job.usdPath.empty() ||
         isWrittenInPlace(job.objPath))
         return nullptr;
     const std::filesystem::path folder = std::filesystem::path(job.objPath).parent_path();

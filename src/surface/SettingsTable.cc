@@ -141,6 +141,12 @@ std::vector<SettingDescriptor> makeTable() {
                 "(bench/edge_sharpening.md)",
                 "0: off; ~70 % of the smoothing's cost at 2", &S::sharpenEdgesIterations),
              "sharpen_edges_iters", [](const R& r) { return double(r.edgeSharpening.iterations); }),
+        json(real("decimationErrorVoxels", "decimationError", "", "voxels", closed(0, 100),
+             "decimation of the finished mesh (after the smoothing; the .vdb is unchanged): edge collapses onto "
+             "surviving vertices while the quadric error stays below this; fewer triangles where the surface is flat",
+             "0: off", &S::decimationErrorVoxels),
+             "decimation_error_voxels",  // before a voxel size is resolved (NaN), maxError holds the voxels given
+             [](const R& r) { return r.voxelSize > 0 ? r.decimation.maxError / r.voxelSize : r.decimation.maxError; }),
     };
 }
 

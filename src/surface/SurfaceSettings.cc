@@ -136,6 +136,7 @@ ResolvedSettings resolveSettings(const SurfaceSettings& s, double cacheRadius, b
         out.meshSmoothing.passBand = std::min(0.5, d.passBand * q * q);
     }
     out.edgeSharpening.iterations = s.sharpenEdgesIterations;
+    out.decimation.maxError = s.decimationErrorVoxels * out.voxelSize;
     return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include "core/Errors.h"
 #include "surface/EdgeSharpening.h"
+#include "surface/MeshDecimation.h"
 #include "surface/MeshSmoothing.h"
 
 #include <limits>
@@ -95,6 +96,11 @@ struct SurfaceSettings {
     double meshSmoothingFeatureAngle = MeshSmoothingSettings{}.featureAngle;
     /// Edge-aware steps after the smoothing (surface/EdgeSharpening.h); 0: off. Default 0; [0, 1000].
     int sharpenEdgesIterations = EdgeSharpeningSettings{}.iterations;
+    /// Decimation of the finished mesh (surface/MeshDecimation.h), after the smoothing and the
+    /// level set (a .vdb is unchanged): the largest error an edge collapse may add, voxels.
+    /// 0: off (default; bench/adaptive_mesh.md, decimation); [0, 100]. Fewer triangles where the
+    /// surface is flat; surviving vertices keep their positions, normals and velocities.
+    double decimationErrorVoxels = 0.0;
 };
 
 /// Settings with every length in world units: what the stages read.
@@ -119,6 +125,8 @@ struct ResolvedSettings {
     MeshSmoothingSettings meshSmoothing;
     /// The edge-aware step after the smoothing, in mesh edges (voxels).
     EdgeSharpeningSettings edgeSharpening;
+    /// The decimation of the finished mesh, its error bound in world units.
+    MeshDecimationSettings decimation;
 
     /// Build the narrow-band level set `surface` (and `v` on its band): only a .vdb needs it, and
     /// it costs as much as the rest of the pipeline. Set by the program from the outputs asked for.

@@ -2,6 +2,7 @@
 
 #include "core/Errors.h"
 #include "core/ParticleValidation.h"
+#include "surface/MeshDecimation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -76,6 +77,7 @@ std::vector<std::string> plannedStages(const ResolvedSettings& s, bool hasVeloci
     if (s.buildLevelSet) stages.push_back("level set");
     stages.push_back("mesh");
     if (s.buildVelocities && hasVelocities) stages.push_back("velocity");
+    if (s.decimation.maxError > 0) stages.push_back("decimate");
     return stages;
 }
 
@@ -110,11 +112,14 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s,
     try {
         const InterruptQuery* interrupt = interrupter ? &query : nullptr;
         std::vector<TileReport> reports;
+        MeshSpill* const spill = s.decimation.maxError > 0 ? nullptr : options.meshSpill;  // decimation: mesh held
         SurfaceResult result =
             options.tiles != std::array<int, 3>{1, 1, 1}
-                ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt, options.meshSpill)
-            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, options.meshSpill)
+                ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt, spill)
+            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, spill)
                                          : reconstructSurface(frame, s, timer, interrupt);
+        // After the level set and the velocities: the .vdb is unchanged, the survivors keep theirs.
+        decimateMesh(result.mesh, s.decimation, timer);
         if (options.tileReports) *options.tileReports = std::move(reports);
         if (interrupter) interrupter->end();
         timer.setListener(std::move(previous));

@@ -104,7 +104,8 @@ struct ReconstructOptions {
     /// One report per tile when the frame was tiled (emptied when it was not). Optional.
     std::vector<TileReport>* tileReports = nullptr;
     /// When the frame is tiled, its merged mesh goes here tile by tile instead of into the
-    /// result (vdb/TiledSurface.h, io/MeshSpill.h: finished() then). Optional.
+    /// result (vdb/TiledSurface.h, io/MeshSpill.h: finished() then). Optional; not used when the
+    /// settings decimate the mesh (which needs it whole).
     MeshSpill* meshSpill = nullptr;
 };
 

@@ -4,6 +4,9 @@ aniso_add_test(test_vdb
   LIBS aniso_vdb)
 target_include_directories(test_vdb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 
+# The decimation of the smoothed mesh (surface/MeshDecimation.h) through the pipeline.
+aniso_add_test(test_decimated_mesh SOURCES test_DecimatedMesh.cc LIBS aniso_vdb)
+target_include_directories(test_decimated_mesh PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 aniso_add_test(test_external_frames SOURCES test_ExternalFrames.cc LIBS aniso_vdb aniso_formats)
 target_include_directories(test_external_frames PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 

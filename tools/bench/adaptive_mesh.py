@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
-"""Triangles against error for vdb_aniso_mesh --adaptivity (issue 13, point 1).
+"""Triangles against error for vdb_aniso_mesh --adaptivity or --decimate-error (issue 13, point 1).
+
+`--flag` names the option swept (default --adaptivity; --decimate-error for the decimation of the
+smoothed mesh, values in voxels); `--adaptivity` holds its values, the first the reference.
 
 Two parts, each a table in markdown on stdout (bench/adaptive_mesh.md holds a run):
 
@@ -46,8 +49,12 @@ def read_obj_normals(path):
     return np.array(" ".join(vn).split(), dtype=np.float64).reshape(-1, 3)
 
 
+FLAG = "--adaptivity"  # the option swept (main: --flag)
+EXTRA = []  # options added to every run (main: --extra)
+
+
 def mesh(exe, inp, out_obj, adaptivity, extra, stats=None):
-    cmd = [exe, inp, "--obj", out_obj, "--adaptivity", str(adaptivity), "-q"] + extra
+    cmd = [exe, inp, "--obj", out_obj, FLAG, str(adaptivity), "-q"] + extra + EXTRA
     if stats:
         cmd += ["--stats", stats]
     subprocess.run(cmd, check=True)
@@ -168,13 +175,17 @@ def frame_rows(exe, frames, adaptivities, work):
             topo = metrics.topology(Vw, Fw)
             row = dict(frame=os.path.basename(path), A=A, triangles=len(F), vertices=len(V),
                        mesh_s=st.get("mesh", 0), smooth_s=st.get("smooth mesh", 0), write_s=st.get("write obj", 0),
+                       decimate_s=st.get("decimate", 0),
                        **{k: topo[k] for k in ("closed", "manifold", "oriented", "boundary_edges", "nonmanifold_edges",
                                                "components")})
             if ref is None:
                 ref = (V, N, NearestVertex(V, 2 * voxel))
-                row.update(bias=0.0, roughness=0.0, p99=0.0, face_deg=0.0, vn_deg=0.0)
+                ref_rows = {tuple(v) for v in np.concatenate([V, N], axis=1)}
+                row.update(bias=0.0, roughness=0.0, p99=0.0, face_deg=0.0, vn_deg=0.0, subset=True)
             else:
                 Vr, Nr, nn = ref
+                # Every vertex (position and normal, as written) one of the reference mesh's.
+                row["subset"] = all(tuple(v) in ref_rows for v in np.concatenate([V, N], axis=1))
                 # At the centroids, weighted by area (one nearest-vertex query per triangle).
                 a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
                 cross = np.cross(b - a, c - a)
@@ -199,29 +210,36 @@ def frame_rows(exe, frames, adaptivities, work):
 
 
 def frame_table(rows):
-    out = ["| frame | A | triangles | x A=0 | closed | manifold | boundary / non-manifold edges | components | "
-           "bias vox | roughness vox | p99 vox | face normal deg | vn deg | mesh s | smooth s | write obj s |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| frame | A | triangles | x A=0 | closed | manifold | oriented | vertices of A=0 | boundary / non-manifold edges | components | "
+           "bias vox | roughness vox | p99 vox | face normal deg | vn deg | mesh s | smooth s | decimate s | write obj s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     base = {}
     for r in rows:
         b = base.setdefault(r["frame"], r["triangles"])
         out.append(f"| {r['frame']} | {r['A']:g} | {r['triangles']:,} | {r['triangles'] / b:.2f} | "
                    f"{'yes' if r['closed'] else 'no'} | {'yes' if r['manifold'] else 'no'} | "
+                   f"{'yes' if r.get('oriented') else 'no'} | {'yes' if r.get('subset') else 'no'} | "
                    f"{r['boundary_edges']} / {r['nonmanifold_edges']} | {r['components']} | {r['bias']:+.3f} | "
                    f"{r['roughness']:.3f} | {r['p99']:.3f} | {r['face_deg']:.2f} | {r['vn_deg']:.2f} | "
-                   f"{r['mesh_s']:.3f} | {r['smooth_s']:.3f} | {r['write_s']:.3f} |")
+                   f"{r['mesh_s']:.3f} | {r['smooth_s']:.3f} | {r.get('decimate_s', 0):.3f} | {r['write_s']:.3f} |")
     return "\n".join(out)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--build", default="build")
-    ap.add_argument("--adaptivity", default="0,0.005,0.01,0.02,0.05", help="comma list; the first is the reference")
+    ap.add_argument("--flag", default="--adaptivity", choices=["--adaptivity", "--decimate-error"],
+                    help="the option swept")
+    ap.add_argument("--adaptivity", default="0,0.005,0.01,0.02,0.05",
+                    help="comma list of the swept option's values; the first is the reference")
+    ap.add_argument("--extra", default="", help="more options for every run, space-separated")
     ap.add_argument("--shapes", default="sphere,box,torus,sheet,droplets", help="comma list, or '' for none")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--frame", action="append", default=[], help="FILE:RADIUS (repeatable)")
     ap.add_argument("--json", help="also write the rows as JSON here")
     a = ap.parse_args(argv)
+    global FLAG, EXTRA
+    FLAG, EXTRA = a.flag, a.extra.split()
     exe = run_accuracy.find_exe(a.build)
     adaptivities = [float(x) for x in a.adaptivity.split(",")]
     out = {}

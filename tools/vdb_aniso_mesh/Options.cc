@@ -179,6 +179,7 @@ const SettingFlag kSettingFlags[] = {
     {"meshSmoothingIterations", "--mesh-smoothing-iters", "N"},
     {"meshSmoothingFeatureAngle", "--mesh-smoothing-feature-angle", "DEGREES"},
     {"sharpenEdgesIterations", "--sharpen-edges", "N"},
+    {"decimationErrorVoxels", "--decimate-error", "VOXELS"},
 };
 
 const SettingFlag* flagOfSetting(const std::string& field) {

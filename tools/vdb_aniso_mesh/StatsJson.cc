@@ -50,6 +50,7 @@ Json settingsObject(const SurfaceSettings& g, const std::optional<ResolvedSettin
         s.meshSmoothing.passBand = nan;
         s.meshSmoothing.featureAngle = g.meshSmoothingFeatureAngle;
         s.edgeSharpening.iterations = g.sharpenEdgesIterations;
+        s.decimation.maxError = g.decimationErrorVoxels;  // no voxel size yet: as given, in voxels
     }
     // One pair a row of the settings table (surface/SettingsTable.h), in the groups the JSON
     // has always had: the choices before the lengths, the lengths as given, the radius and
