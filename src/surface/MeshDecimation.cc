@@ -4,6 +4,7 @@
 #include <meshoptimizer.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -26,7 +27,8 @@ void compact(std::vector<T>& values, const std::vector<std::uint8_t>& kept) {
 }
 
 /// The vertices of every edge of `indices` (triangles) that is not shared by exactly two
-/// triangles in opposite directions: empty when the mesh is closed, oriented and edge-manifold.
+/// triangles in opposite directions, and of triangles on the same three vertices: empty when the
+/// mesh is closed, oriented and edge-manifold without flat folds.
 std::vector<unsigned int> badEdgeVertices(const Indices& indices) {
     std::vector<std::uint64_t> directed;
     directed.reserve(indices.size());
@@ -35,6 +37,16 @@ std::vector<unsigned int> badEdgeVertices(const Indices& indices) {
             directed.push_back(std::uint64_t(indices[t + std::size_t(e)]) << 32 | indices[t + std::size_t(e + 1) % 3]);
     std::sort(directed.begin(), directed.end());
     std::vector<unsigned int> bad;
+    // Two triangles on the same three vertices (a droplet or a neck collapsed flat): every edge
+    // twice in opposite directions, but no volume.
+    std::vector<std::array<unsigned int, 3>> sorted(indices.size() / 3);
+    for (std::size_t t = 0; t < sorted.size(); ++t) {
+        sorted[t] = {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
+        std::sort(sorted[t].begin(), sorted[t].end());
+    }
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t t = 1; t < sorted.size(); ++t)
+        if (sorted[t] == sorted[t - 1]) bad.insert(bad.end(), sorted[t].begin(), sorted[t].end());
     for (std::size_t k = 0; k < directed.size(); ++k) {
         const std::uint64_t key = directed[k], back = key << 32 | key >> 32;
         const bool repeated = (k > 0 && directed[k - 1] == key) || (k + 1 < directed.size() && directed[k + 1] == key);
@@ -46,14 +58,14 @@ std::vector<unsigned int> badEdgeVertices(const Indices& indices) {
     return bad;
 }
 
-/// Whether triangle t of `indices` turns 75 degrees or more from the normals of its vertices
-/// (their sum): a sliver standing across the surface, or one facing inwards.
+/// Whether triangle t of `indices` faces against the normals of its vertices (their sum): a
+/// sliver folded over.
 bool facesInward(const Indices& indices, std::size_t t, const std::vector<Eigen::Vector3f>& vertices,
                  const std::vector<Eigen::Vector3f>& normals) {
     const unsigned a = indices[t], b = indices[t + 1], c = indices[t + 2];
     const Eigen::Vector3f face = (vertices[b] - vertices[a]).cross(vertices[c] - vertices[a]);
     const Eigen::Vector3f n = normals[a] + normals[b] + normals[c];
-    return face.dot(n) <= 0.25f * face.norm() * n.norm();  // cos 75.5 degrees
+    return face.dot(n) <= 0;
 }
 
 /// The vertices of the triangles of `indices` that face inwards (facesInward) and have a vertex

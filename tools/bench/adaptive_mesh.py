@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Triangles against error for vdb_aniso_mesh --adaptivity or --decimate-error (issue 13, point 1).
 
-`--flag` names the option swept (default --adaptivity; --decimate-error for the decimation of the
+`--flag` names the option swept (default adaptivity; decimate-error for the decimation of the
 smoothed mesh, values in voxels); `--adaptivity` holds its values, the first the reference.
 
 Two parts, each a table in markdown on stdout (bench/adaptive_mesh.md holds a run):
@@ -228,8 +228,8 @@ def frame_table(rows):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--build", default="build")
-    ap.add_argument("--flag", default="--adaptivity", choices=["--adaptivity", "--decimate-error"],
-                    help="the option swept")
+    ap.add_argument("--flag", default="adaptivity", choices=["adaptivity", "decimate-error"],
+                    help="the option swept (without its dashes)")
     ap.add_argument("--adaptivity", default="0,0.005,0.01,0.02,0.05",
                     help="comma list of the swept option's values; the first is the reference")
     ap.add_argument("--extra", default="", help="more options for every run, space-separated")
@@ -239,7 +239,7 @@ def main(argv=None):
     ap.add_argument("--json", help="also write the rows as JSON here")
     a = ap.parse_args(argv)
     global FLAG, EXTRA
-    FLAG, EXTRA = a.flag, a.extra.split()
+    FLAG, EXTRA = "--" + a.flag, a.extra.split()
     exe = run_accuracy.find_exe(a.build)
     adaptivities = [float(x) for x in a.adaptivity.split(",")]
     out = {}
