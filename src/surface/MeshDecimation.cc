@@ -80,6 +80,33 @@ void inwardTriangleVertices(const Indices& indices, const std::vector<Eigen::Vec
             out.insert(out.end(), {indices[t], indices[t + 1], indices[t + 2]});
 }
 
+/// The connected component of each vertex of `indices` (triangles sharing a vertex), numbered
+/// by the root of a union-find.
+std::vector<unsigned int> components(const Indices& indices, std::size_t vertexCount) {
+    std::vector<unsigned int> parent(vertexCount);
+    for (std::size_t v = 0; v < vertexCount; ++v) parent[v] = unsigned(v);
+    const auto find = [&](unsigned x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    };
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+        const unsigned a = find(indices[k - k % 3]), b = find(indices[k]);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    for (std::size_t v = 0; v < vertexCount; ++v) parent[v] = find(unsigned(v));
+    return parent;
+}
+
+/// The vertices of every component of the input (`component`, of every vertex) that has no
+/// triangle left in `kept`: a small droplet collapsed away.
+void vanishedComponentVertices(const Indices& indices, const Indices& kept, const std::vector<unsigned int>& component,
+                               std::vector<unsigned int>& out) {
+    std::vector<std::uint8_t> present(component.size(), 0);
+    for (unsigned v : kept) present[component[v]] = 1;
+    for (unsigned v : indices)
+        if (!present[component[v]]) out.push_back(v);
+}
+
 /// Flags `seeds` and every vertex within `rings` edges of them in the mesh `indices`.
 void flagRings(const Indices& indices, std::size_t vertexCount, const std::vector<unsigned int>& seeds, int rings,
                std::vector<std::uint8_t>& flagged) {
@@ -150,12 +177,14 @@ MeshDecimationReport decimateMesh(TriangleMesh& mesh, const MeshDecimationSettin
             if (facesInward(indices, t, mesh.vertices, mesh.normals))
                 asMeshed[indices[t]] = asMeshed[indices[t + 1]] = asMeshed[indices[t + 2]] = 1;
     std::vector<std::uint8_t> locked = asMeshed;
+    const std::vector<unsigned int> component = components(indices, mesh.vertices.size());
     Indices kept;
     bool closed = false;
     for (int attempt = 0, rings = 2; attempt < kAttempts && !closed; ++attempt, rings *= 2) {
         kept = simplify(indices, mesh.vertices, relativeError, locked);
         std::vector<unsigned int> bad = badEdgeVertices(kept);
         inwardTriangleVertices(kept, mesh.vertices, mesh.normals, asMeshed, bad);
+        vanishedComponentVertices(indices, kept, component, bad);
         closed = bad.empty();
         if (!closed) flagRings(indices, mesh.vertices.size(), bad, rings, locked);
         report.attempts = attempt + 1;

@@ -32,8 +32,9 @@ struct MeshDecimationReport {
 
 /// Decimates `mesh` in place (vertices, normals, velocities and triangles); nothing when
 /// settings.maxError <= 0, the mesh has no triangles or is not closed and edge-manifold. The
-/// result is closed, oriented and edge-manifold, has no two triangles on the same vertices, and
-/// no triangle faces against its vertices' normals that did not as meshed: where a collapse would break that (meshopt has no link
+/// result is closed, oriented and edge-manifold, has no two triangles on the same vertices, keeps
+/// every component (droplet), and no triangle faces against its vertices' normals that did not
+/// as meshed: where a collapse would break that (meshopt has no link
 /// condition, and a weaker flip test), the vertices near it are locked and the mesh simplified
 /// again (up to 6 calls), else the mesh stays as it was. Stage "decimate" on `timer`.
 MeshDecimationReport decimateMesh(TriangleMesh& mesh, const MeshDecimationSettings& settings, StageTimer& timer);
