@@ -1,6 +1,7 @@
 #include "vdb/TileChoice.h"
 
 #include "core/MemoryBudget.h"
+#include "core/ResourceUsage.h"
 #include "vdb/TileStages.h"
 
 #include <tbb/blocked_range.h>
@@ -79,8 +80,51 @@ std::vector<SurfaceSize> tileSizesBeforeStatistics(const ParticleFrame& frame, c
     return sizes;
 }
 
-TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s, int maxTilesPerAxis) {
+double residentBytesNow(const ParticleFrame& frame) {
+    const double mib = currentMemoryMiB();
+    return mib > 0 ? mib * 1048576.0 : kBaseBytes + frameBytes(frame);
+}
+
+double tileFieldWorkBytes(const SurfaceSize& size) { return estimateSurfaceBytes(size) - kBaseBytes; }
+
+double meshPhaseBytes(const ParticleFrame& frame, const openvdb::FloatGrid& density, const ResolvedSettings& s,
+                      const TileCounts& counts, double residentBytes) {
+    const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
+    const int margin = tileHalo(s).meshMarginVoxels;
+    std::vector<CoordBBox> boxes;
+    for (const Tile& t : tiles) boxes.push_back(t.bbox(margin));
+    std::vector<double> leaves(tiles.size(), 0.0);
+    for (auto it = density.tree().cbeginLeaf(); it; ++it)
+        for (std::size_t t = 0; t < boxes.size(); ++t) leaves[t] += boxes[t].isInside(it->origin());
+    const double work = kMeshPhaseBytesPerVoxel * 512.0 * *std::max_element(leaves.begin(), leaves.end());
+    const bool velocities = s.buildLevelSet && s.buildVelocities && frame.velocity.size() == frame.size();
+    const double merged = double(density.memUsage()) * (kMergedPerColourField + (velocities ? kMergedPerColourFieldVelocity : 0.0));
+    return residentBytes + merged + work + (s.buildLevelSet ? kVdbWriteBufferBytes : 0.0);
+}
+
+void requireMeshPhaseWithinMemory(const ParticleFrame& frame, const openvdb::FloatGrid& density, const ResolvedSettings& s,
+                                  const TileCounts& counts, double residentBytes, int maxTilesPerAxis) {
+    const double need = meshPhaseBytes(frame, density, s, counts, residentBytes);
+    if (!(need > s.memoryLimitBytes)) return;
+    int fits = 0;
+    for (int k = std::max({counts.n[0], counts.n[1], counts.n[2]}) + 1; k <= maxTilesPerAxis && fits == 0; ++k) {
+        TileCounts next;
+        next.n = {k, k, k};
+        if (!(meshPhaseBytes(frame, density, s, next, residentBytes) > s.memoryLimitBytes)) fits = k;
+    }
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "the frame's mesh phase as %dx%dx%d tiles needs an estimated %s (the %s resident after the colour "
+                  "field, plus its largest tile's mesh work and the merged grids), more than the memory limit of %s%s",
+                  counts.n[0], counts.n[1], counts.n[2], formatGiB(need).c_str(), formatGiB(residentBytes).c_str(),
+                  formatGiB(s.memoryLimitBytes).c_str(), fits ? "" : " for every tiling tried");
+    throw MeshPhaseOverMemory(text, fits);
+}
+
+TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s, int maxTilesPerAxis,
+                                       double residentBytes) {
     TileChoice choice;
+    if (std::isnan(residentBytes)) residentBytes = kBaseBytes + frameBytes(frame);
     if (frame.empty()) return choice;
     // Most frames fit whole by far: bound the pass's count from above (every splat at its
     // most leaves) and skip the pass when even that fits.
@@ -102,13 +146,13 @@ TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const Resolve
         choice.perAxis = k;
         choice.estimatedBytes = 0;
         for (const SurfaceSize& size : sizes) {
-            const double need = estimateSurfaceBytes(size) + (k > 1 ? frameBytes(frame) : 0.0);
+            const double need = k > 1 ? residentBytes + tileFieldWorkBytes(size) : estimateSurfaceBytes(size);
             if (need > choice.estimatedBytes) choice.estimatedBytes = need, largest = size;
         }
         if (!(choice.estimatedBytes > s.memoryLimitBytes)) return choice;
     }
     char detail[200];
-    std::snprintf(detail, sizeof detail, "the largest of %d^3 tiles: %zu particles, %.3g leaf visits, and the frame's arrays",
+    std::snprintf(detail, sizeof detail, "the largest of %d^3 tiles: %zu particles, %.3g leaf visits, and what the process holds",
                   choice.perAxis, largest.particles, largest.leafVisits);
     requireMemory(choice.estimatedBytes, s.memoryLimitBytes, "the frame", detail);
     return choice;

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 
 namespace aniso {
@@ -102,7 +103,7 @@ TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& 
         // A. The colour field of the box and of the mesh margin around it, in one pass.
         openvdb::FloatGrid::Ptr field;
         tiles::fieldOfTile(frame, s, tiles::grown(t, halo.meshMarginVoxels), t, lattice, halo, timer, field,
-                           nearSurface, report);
+                           nearSurface, report, std::numeric_limits<double>::quiet_NaN());
         if (field) {
             // B. The mesh piece and the level set of the box.
             tiles::MergedMesh merged;

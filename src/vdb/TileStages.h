@@ -136,10 +136,12 @@ struct MergedMesh {
 
 /// Stage A on the particles near box `t` (box + halo): the colour field's leaves and tiles of
 /// `t` into `density` (created when null); the counts of box `own` (within t) into
-/// `nearSurface` and `report`.
+/// `nearSurface` and `report`. The memory guard gets what `residentBytes` (the process as the
+/// tiles started; NaN: the model's base plus the frame's arrays) and `density` leave of the limit.
 void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
-                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report);
+                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
+                 double residentBytes);
 
 /// Stage B of tile t from `density` (which must hold the colour field of t plus
 /// halo.meshMarginVoxels): its triangles into `merged` (index space relative to `origin`,

@@ -3,6 +3,7 @@
 #include "vdb/TileStages.h"
 
 #include "core/Errors.h"
+#include "core/FreedMemory.h"
 #include "core/ResidentPeak.h"
 #include "core/ResourceUsage.h"
 #include "surface/FieldSplats.h"
@@ -164,9 +165,11 @@ double frameBytes(const ParticleFrame& f) {
 // leave of the limit.
 void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
-                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report) {
-    ResolvedSettings s = settings;
-    s.memoryLimitBytes -= frameBytes(frame) + (density ? double(density->memUsage()) : 0.0);
+                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
+                 double residentBytes) {
+    ResolvedSettings s = settings;  // its guard adds the model's base back: what the process holds counts once
+    s.memoryLimitBytes -= (std::isnan(residentBytes) ? frameBytes(frame) : residentBytes - kBaseBytes) +
+                          (density ? double(density->memUsage()) : 0.0);
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");
@@ -340,7 +343,7 @@ TileHalo tileHalo(const ResolvedSettings& s) {
 
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                                       StageTimer& timer, std::vector<TileReport>* reports,
-                                      const InterruptQuery* interrupt, MeshSpill* spill) {
+                                      const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
     openvdb::initialize();
@@ -360,7 +363,8 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         ResidentPeak peak;
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
-        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
+        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i],
+                    residentBytes);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         if (rep[i].estimatedBytes > result.estimatedBytes) {
@@ -374,6 +378,14 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     const openvdb::FloatGrid& density = *result.grids->density;
     result.activeVoxels = density.activeVoxelCount();
     result.leafNodes = density.tree().leafCount();
+    if (std::isfinite(s.memoryLimitBytes)) {  // the mesh phase, from what stage A left resident
+        returnFreedMemory();
+        const double mib = currentMemoryMiB();
+        const double resident = mib > 0 ? mib * 1048576.0
+                                         : (std::isnan(residentBytes) ? kBaseBytes + frameBytes(frame) : residentBytes) +
+                                               double(density.memUsage());
+        requireMeshPhaseWithinMemory(frame, density, s, counts, resident, kMaxTilesPerAxis);
+    }
 
     // B. Mesh, smoothing and level set, tile by tile, relative to the untiled origin.
     const Coord origin = particleMeshOrigin(frame.position, s.voxelSize);
@@ -427,11 +439,13 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
                                              const InterruptQuery* interrupt, MeshSpill* spill) {
     reports.clear();
+    const double resident = residentBytesNow(frame);  // the program, its libraries and the frame
     // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
     const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
                           maxTilesPerAxis >= 2;
     // Before stage 1: a frame too big whole goes to tiles without running its statistics whole.
-    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis).perAxis : 1;
+    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis, resident).perAxis
+                                                          : 1;
     if (k == 1) {
         try {
             return reconstructSurface(frame, s, timer, interrupt);
@@ -440,13 +454,17 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
             k = 2;
         }
     }
-    for (;; ++k) {
+    for (;;) {
         try {
             TileCounts counts;
             counts.n = {k, k, k};
-            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill);
+            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill, resident);
+        } catch (const MeshPhaseOverMemory& e) {  // its k is computed from the colour field, the same for every tiling
+            if (e.tilesPerAxis <= k || e.tilesPerAxis > maxTilesPerAxis) throw MemoryLimitError(e.what());
+            k = e.tilesPerAxis;
         } catch (const MemoryLimitError&) {
             if (k >= maxTilesPerAxis) throw;
+            ++k;
         }
     }
 }

@@ -33,11 +33,15 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace aniso {
 
 class MeshSpill;
+
+/// The most tiles per axis reconstructSurfaceWithinMemory tries (8^3 = 512 tiles).
+inline constexpr int kMaxTilesPerAxis = 8;
 
 /// Tiles along x, y, z (each >= 1).
 struct TileCounts {
@@ -80,22 +84,28 @@ struct TileReport {
 /// With `spill` (io/MeshSpill.h), the merged mesh goes to it tile by tile (OutputError when it
 /// cannot) and is not held: the result's mesh has no vertices, only its origin (the spill's,
 /// finished), and no vertex velocities are computed (the grids are the same).
+/// Under a finite limit the guard counts the whole process (vdb/TileChoice.h): stage A's tiles
+/// `residentBytes` (what the process holds as the tiles start; NaN: the model's base plus the
+/// frame's arrays) plus the merged colour field; after stage A, the mesh phase from the resident
+/// set measured then and the merged field's leaves (MeshPhaseOverMemory, naming a tiling that fits).
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& settings,
                                       const TileCounts& tiles, StageTimer& timer,
                                       std::vector<TileReport>* reports = nullptr,
-                                      const InterruptQuery* interrupt = nullptr, MeshSpill* spill = nullptr);
+                                      const InterruptQuery* interrupt = nullptr, MeshSpill* spill = nullptr,
+                                      double residentBytes = std::numeric_limits<double>::quiet_NaN());
 
 /// The frame whole (reconstructSurface) or tile by tile, k x k x k tiles for k = 2 ..
 /// maxTilesPerAxis: the first k that the estimate before stage 1 (vdb/TileChoice.h) finds within
 /// settings.memoryLimitBytes, so a frame too big whole never runs its statistics whole; then, when
 /// a stage's guard still refuses (MemoryLimitError: its later counts exceed the limit, with the
-/// frame's particles and the merged colour field resident), the next k. `reports` is left empty
+/// frame's particles and the merged colour field resident), the next k; when the mesh phase does
+/// not fit (MeshPhaseOverMemory, after stage A), the k it names. `reports` is left empty
 /// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
 /// tiled) the whole frame's. `spill` as reconstructSurfaceTiled's, used (finished) only when the
 /// frame is tiled.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
-                                             int maxTilesPerAxis = 8, const InterruptQuery* interrupt = nullptr,
+                                             int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
                                              MeshSpill* spill = nullptr);
 
 }  // namespace aniso

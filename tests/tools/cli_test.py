@@ -255,6 +255,68 @@ def test_tiles_peak(c):
     check(obj_sets(c.path("u.obj")) == obj_sets(c.path("t.obj")), "--memory-limit: the tiled OBJ differs")
 
 
+def vdb_same_but_limit(a, b):
+    """Whether two .vdb files of one frame differ only where a run's --memory-limit shows: the
+    header's file UUID (hashed from the rest, vdb/VdbWriter.h) and the one digit of the limit in
+    the aniso_settings metadata (the limits given as 0.xyz and 9.xyz)."""
+    with open(a, "rb") as f, open(b, "rb") as g:
+        x, y = f.read(), g.read()
+    if len(x) != len(y):
+        return False
+    uuid = range(21, 21 + 36)  # magic 8, file version 4, library version 8, offsets flag 1, UUID 36 chars
+    other = [i for i in range(len(x)) if x[i] != y[i] and i not in uuid]
+    return len(other) <= 1 and all({x[i], y[i]} == {ord("0"), ord("9")} for i in other)
+
+
+def test_memory_peak(c):
+    """--memory-limit bounds the whole process (the budget counts the resident set measured as
+    the tiles start and after their colour field, and the mesh phase: vdb/TileChoice.h): on a
+    64,000-particle block (`--vdb --obj`, its untiled peak P ~87 MiB, ~45 MiB of it the program and
+    the frame), a limit of 1.12 P is met (the old budget, a 70 MB model base plus the frame, refused
+    it), with the untiled grids and mesh; at 0.92 P the run is refused (exit 4) or meets it. The
+    peaks are --stats peak_memory_mib and wait4's ru_maxrss. Every run comes before the OBJs are
+    read: a child's ru_maxrss starts from this process's resident set at the fork. 2-4 s a run."""
+    block = [c.cache("block.h5part", "--n", "40"), "-q"]
+
+    def measured(*args):
+        proc = subprocess.Popen([c.exe, *block, *args], cwd=c.work, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        stderr = proc.stderr.read().decode(errors="replace")
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.stderr.close()
+        proc.returncode = code = os.waitstatus_to_exitcode(status)
+        print(f"$ vdb_aniso_mesh {' '.join(args)}\n-> exit {code}, ru_maxrss {usage.ru_maxrss / 1024:.1f} MiB\nstderr: {stderr[:2000]}")
+        return code, usage.ru_maxrss / 1024.0, stderr
+
+    def stats(name):
+        with open(c.path(name)) as f:
+            return json.load(f)["frames"][0]
+
+    code, _, _ = measured("--vdb", "u.vdb", "--obj", "u.obj", "--stats", "u.json")
+    check(code == 0, f"untiled run: exit {code}")
+    whole = stats("u.json")["peak_memory_mib"]
+    runs = []
+    for share, must_fit in ((1.12, True), (0.92, False)):
+        limit = f"{share * whole / 1024:.3f}"  # GiB, "0.xyz"
+        tag = f"m{share}"
+        code, rss, stderr = measured("--vdb", f"{tag}.vdb", "--obj", f"{tag}.obj", "--memory-limit", limit, "--stats", f"{tag}.json")
+        if code == 0:  # the untiled run with a limit of the same digits, 9.xyz GiB: the same .vdb but for that digit
+            check(measured("--vdb", f"{tag}.w.vdb", "--obj", f"{tag}.w.obj", "--memory-limit", "9" + limit[1:])[0] == 0,
+                  f"untiled run with --memory-limit 9{limit[1:]} failed")
+        runs.append((share, must_fit, limit, tag, code, rss, stderr))
+    for share, must_fit, limit, tag, code, rss, stderr in runs:
+        limit_mib = float(limit) * 1024
+        what = f"--memory-limit {limit} ({limit_mib:.1f} MiB, {share} x the untiled peak {whole:.1f} MiB)"
+        if code == 4 and not must_fit:
+            check("not enough memory" in stderr and "memory limit of" in stderr, f"{what}: refused without saying why")
+            continue
+        check(code == 0, f"{what}: exit {code}")
+        peak = stats(f"{tag}.json")["peak_memory_mib"]
+        check(peak <= limit_mib, f"{what}: peak {peak:.1f} MiB (--stats) over the limit")
+        check(rss <= limit_mib, f"{what}: ru_maxrss {rss:.1f} MiB over the limit")
+        check(vdb_same_but_limit(c.path(f"{tag}.vdb"), c.path(f"{tag}.w.vdb")), f"{what}: the .vdb differs from the untiled one")
+        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"{tag}.obj")), f"{what}: the OBJ differs from the untiled one")
+
+
 def test_frame_pattern(c):
     for frame in (1, 2, 3):
         c.cache(f"fluid.{frame:04d}.h5part", "--frame", str(frame))
