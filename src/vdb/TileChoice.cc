@@ -146,7 +146,10 @@ TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const Resolve
         choice.perAxis = k;
         choice.estimatedBytes = 0;
         for (const SurfaceSize& size : sizes) {
-            const double need = k > 1 ? residentBytes + tileFieldWorkBytes(size) : estimateSurfaceBytes(size);
+            // k > 1: what the process holds, and the larger of the tile's field work and the .vdb
+            // write's buffers (a floor of the mesh phase, which comes with the merged field too).
+            const double need = k > 1 ? residentBytes + std::max(tileFieldWorkBytes(size), s.buildLevelSet ? kVdbWriteBufferBytes : 0.0)
+                                      : estimateSurfaceBytes(size);
             if (need > choice.estimatedBytes) choice.estimatedBytes = need, largest = size;
         }
         if (!(choice.estimatedBytes > s.memoryLimitBytes)) return choice;

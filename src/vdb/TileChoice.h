@@ -60,7 +60,8 @@ struct TileChoice {
 };
 
 /// The smallest k in 1 .. maxTilesPerAxis whose every tile's estimate (k = 1: the frame's; k > 1:
-/// `residentBytes`, what the process holds as the tiles start, plus a tile's field work) is
+/// `residentBytes`, what the process holds as the tiles start, plus a tile's field work or, with
+/// the level set, the .vdb write's buffers where larger: a floor of the mesh phase) is
 /// within settings.memoryLimitBytes. `residentBytes` NaN: the model's base plus the frame's arrays.
 /// Throws MemoryLimitError naming the largest tile's estimate at maxTilesPerAxis and the limit
 /// when none is.

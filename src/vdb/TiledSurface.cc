@@ -346,6 +346,8 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
                                       const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
+    const bool measured = std::isnan(residentBytes);
+    const double startBytes = measured ? residentBytesNow(frame) : residentBytes;
     openvdb::initialize();
     const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
     const TileHalo halo = tileHalo(s);
@@ -364,7 +366,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
         fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i],
-                    residentBytes);
+                    startBytes);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         if (rep[i].estimatedBytes > result.estimatedBytes) {
@@ -379,11 +381,9 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     result.activeVoxels = density.activeVoxelCount();
     result.leafNodes = density.tree().leafCount();
     if (std::isfinite(s.memoryLimitBytes)) {  // the mesh phase, from what stage A left resident
-        returnFreedMemory();
-        const double mib = currentMemoryMiB();
-        const double resident = mib > 0 ? mib * 1048576.0
-                                         : (std::isnan(residentBytes) ? kBaseBytes + frameBytes(frame) : residentBytes) +
-                                               double(density.memUsage());
+        if (measured) returnFreedMemory();
+        const double mib = measured ? currentMemoryMiB() : 0.0;
+        const double resident = mib > 0 ? mib * 1048576.0 : startBytes + double(density.memUsage());
         requireMeshPhaseWithinMemory(frame, density, s, counts, resident, kMaxTilesPerAxis);
     }
 
@@ -437,9 +437,9 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt, MeshSpill* spill) {
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     reports.clear();
-    const double resident = residentBytesNow(frame);  // the program, its libraries and the frame
+    const double resident = std::isnan(residentBytes) ? residentBytesNow(frame) : residentBytes;
     // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
     const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
                           maxTilesPerAxis >= 2;
@@ -458,7 +458,7 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
         try {
             TileCounts counts;
             counts.n = {k, k, k};
-            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill, resident);
+            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill, residentBytes);
         } catch (const MeshPhaseOverMemory& e) {  // its k is computed from the colour field, the same for every tiling
             if (e.tilesPerAxis <= k || e.tilesPerAxis > maxTilesPerAxis) throw MemoryLimitError(e.what());
             k = e.tilesPerAxis;

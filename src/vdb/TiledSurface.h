@@ -85,9 +85,10 @@ struct TileReport {
 /// cannot) and is not held: the result's mesh has no vertices, only its origin (the spill's,
 /// finished), and no vertex velocities are computed (the grids are the same).
 /// Under a finite limit the guard counts the whole process (vdb/TileChoice.h): stage A's tiles
-/// `residentBytes` (what the process holds as the tiles start; NaN: the model's base plus the
-/// frame's arrays) plus the merged colour field; after stage A, the mesh phase from the resident
-/// set measured then and the merged field's leaves (MeshPhaseOverMemory, naming a tiling that fits).
+/// `residentBytes` (what the process holds as the tiles start: the program, its libraries, the
+/// frame) plus the merged colour field; after stage A, the mesh phase from the resident set then
+/// (`residentBytes` plus the merged field) and the merged field's leaves (MeshPhaseOverMemory,
+/// naming a tiling that fits). `residentBytes` NaN: measured, as the tiles start and after stage A.
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& settings,
                                       const TileCounts& tiles, StageTimer& timer,
                                       std::vector<TileReport>* reports = nullptr,
@@ -101,11 +102,13 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 /// frame's particles and the merged colour field resident), the next k; when the mesh phase does
 /// not fit (MeshPhaseOverMemory, after stage A), the k it names. `reports` is left empty
 /// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
-/// tiled) the whole frame's. `spill` as reconstructSurfaceTiled's, used (finished) only when the
+/// tiled) the whole frame's. `spill` and `residentBytes` as reconstructSurfaceTiled's (the tile
+/// choice before stage 1 counts `residentBytes` too), `spill` used (finished) only when the
 /// frame is tiled.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
                                              int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
-                                             MeshSpill* spill = nullptr);
+                                             MeshSpill* spill = nullptr,
+                                             double residentBytes = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace aniso

@@ -197,6 +197,14 @@ def test_tiles(c):
     OBJ the same vertices and triangles, every tile in the stats."""
     data = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data", "external")
     small = [os.path.join(data, "dam_break_frame_9_6859_particles.bgeo"), "--radius", "0.025", "-q"]
+    # 51 MiB, a few MiB above the program and the frame: refused, or met (here: 8 tiles, ~47 MiB).
+    # First: a child's ru_maxrss starts from this process's resident set, which reading OBJs grows.
+    proc = c.run(*small, "--obj", "z.obj", "--memory-limit", "0.05", "--stats", "z.json")
+    check(proc.returncode in (0, 4), f"--memory-limit 0.05: exit {proc.returncode}")
+    if proc.returncode == 0:
+        with open(c.path("z.json")) as f:
+            peak = json.load(f)["frames"][0]["peak_memory_mib"]
+        check(peak <= 0.05 * 1024, f"--memory-limit 0.05: peak {peak:.1f} MiB over the limit")
     c.run(*small, "--vdb", "u.vdb", "--density", "--obj", "u.obj", expect=0)
     for tiles in ("2x1x1", "2x2x2"):
         c.run(*small, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
@@ -222,7 +230,6 @@ def test_tiles(c):
     check(obj_sets(c.path("h.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the tiled OBJ differs")
     with open(c.path("m.json")) as f:
         check(len(json.load(f)["frames"][0].get("tiles", [])) >= 8, "--memory-limit: not done as tiles")
-    c.run(*small, "--obj", "z.obj", "--memory-limit", "0.05", expect=4)  # below the base: no tiling fits
     for bad, needle in (("2x2", "NxMxK"), ("0x1x1", "1..64"), ("2x2x2x", "NxMxK")):
         proc = c.run(*small, "--obj", "b.obj", "--tiles", bad, expect=2)
         check(needle in proc.stderr, f"--tiles {bad}: the message does not say {needle!r}")

@@ -69,14 +69,17 @@ TEST(TileChoice, LimitTilesBeforeTheStatistics) {
     const SurfaceResult whole = reconstructSurface(f, s, timer);
     const double wholeEarly = estimateSurfaceBytes(tileSizesBeforeStatistics(f, s, TileCounts{})[0]);
     s.memoryLimitBytes = std::min(wholeEarly, whole.estimatedBytes) - 1;
-    const TileChoice choice = chooseTilesBeforeStatistics(f, s, 8);
+    // What the process holds as the tiles start, given (the model's base and the frame's
+    // positions) rather than this test process's resident set, which earlier tests grew.
+    const double resident = kBaseBytes + double(f.size() * sizeof(Vec3d));
+    const TileChoice choice = chooseTilesBeforeStatistics(f, s, 8, resident);
     ASSERT_GE(choice.perAxis, 2);
     ASSERT_LE(choice.estimatedBytes, s.memoryLimitBytes);
     int statisticsRuns = 0;
     StageTimer counted;
     counted.setListener([&](const std::string& stage, double) { statisticsRuns += stage == "statistics"; });
     std::vector<TileReport> reports;
-    const SurfaceResult tiled = reconstructSurfaceWithinMemory(f, s, counted, reports);
+    const SurfaceResult tiled = reconstructSurfaceWithinMemory(f, s, counted, reports, 8, nullptr, nullptr, resident);
     ASSERT_EQ(reports.size(), std::size_t(choice.perAxis * choice.perAxis * choice.perAxis)) << "not the tiling chosen";
     int tilesWithParticles = 0;
     for (const TileReport& r : reports) {
@@ -87,5 +90,5 @@ TEST(TileChoice, LimitTilesBeforeTheStatistics) {
     EXPECT_EQ(tiled.mesh.triangles.size(), whole.mesh.triangles.size());
     // Nothing fits below the model's base: refused, naming the limit.
     s.memoryLimitBytes = 0.5 * kBaseBytes;
-    EXPECT_THROW(chooseTilesBeforeStatistics(f, s, 3), MemoryLimitError);
+    EXPECT_THROW(chooseTilesBeforeStatistics(f, s, 3, resident), MemoryLimitError);
 }
