@@ -161,7 +161,8 @@ double frameBytes(const ParticleFrame& f) {
            double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
 }
 
-// Stage A (TileStages.h). The memory guard of the tile gets what the frame and the merged field
+// Stage A (TileStages.h). The memory guard of the tile gets what the process held as the tiles
+// started (residentBytes, NaN: the frame's arrays with the model's base) and the merged field
 // leave of the limit.
 void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
