@@ -3,6 +3,7 @@
 #include "vdb/TileStages.h"
 
 #include "core/Errors.h"
+#include "core/FreedMemory.h"
 #include "core/ResidentPeak.h"
 #include "core/ResourceUsage.h"
 #include "surface/FieldSplats.h"
@@ -160,13 +161,16 @@ double frameBytes(const ParticleFrame& f) {
            double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
 }
 
-// Stage A (TileStages.h). The memory guard of the tile gets what the frame and the merged field
+// Stage A (TileStages.h). The memory guard of the tile gets what the process held as the tiles
+// started (residentBytes, NaN: the frame's arrays with the model's base) and the merged field
 // leave of the limit.
 void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
-                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report) {
-    ResolvedSettings s = settings;
-    s.memoryLimitBytes -= frameBytes(frame) + (density ? double(density->memUsage()) : 0.0);
+                 openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
+                 double residentBytes) {
+    ResolvedSettings s = settings;  // its guard adds the model's base back: what the process holds counts once
+    s.memoryLimitBytes -= (std::isnan(residentBytes) ? frameBytes(frame) : residentBytes - kBaseBytes) +
+                          (density ? double(density->memUsage()) : 0.0);
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");
@@ -340,9 +344,11 @@ TileHalo tileHalo(const ResolvedSettings& s) {
 
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                                       StageTimer& timer, std::vector<TileReport>* reports,
-                                      const InterruptQuery* interrupt, MeshSpill* spill) {
+                                      const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
+    const bool measured = std::isnan(residentBytes);
+    const double startBytes = measured ? residentBytesNow(frame) : residentBytes;
     openvdb::initialize();
     const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
     const TileHalo halo = tileHalo(s);
@@ -360,7 +366,8 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         ResidentPeak peak;
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
-        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i]);
+        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i],
+                    startBytes);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         if (rep[i].estimatedBytes > result.estimatedBytes) {
@@ -374,6 +381,12 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     const openvdb::FloatGrid& density = *result.grids->density;
     result.activeVoxels = density.activeVoxelCount();
     result.leafNodes = density.tree().leafCount();
+    if (std::isfinite(s.memoryLimitBytes)) {  // the mesh phase, from what stage A left resident
+        if (measured) returnFreedMemory();
+        const double mib = measured ? currentMemoryMiB() : 0.0;
+        const double resident = mib > 0 ? mib * 1048576.0 : startBytes + double(density.memUsage());
+        requireMeshPhaseWithinMemory(frame, density, s, counts, resident, kMaxTilesPerAxis);
+    }
 
     // B. Mesh, smoothing and level set, tile by tile, relative to the untiled origin.
     const Coord origin = particleMeshOrigin(frame.position, s.voxelSize);
@@ -425,13 +438,15 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt, MeshSpill* spill) {
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     reports.clear();
+    const double resident = std::isnan(residentBytes) ? residentBytesNow(frame) : residentBytes;
     // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
     const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
                           maxTilesPerAxis >= 2;
     // Before stage 1: a frame too big whole goes to tiles without running its statistics whole.
-    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis).perAxis : 1;
+    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis, resident).perAxis
+                                                          : 1;
     if (k == 1) {
         try {
             return reconstructSurface(frame, s, timer, interrupt);
@@ -440,13 +455,17 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
             k = 2;
         }
     }
-    for (;; ++k) {
+    for (;;) {
         try {
             TileCounts counts;
             counts.n = {k, k, k};
-            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill);
+            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill, residentBytes);
+        } catch (const MeshPhaseOverMemory& e) {  // its k is computed from the colour field, the same for every tiling
+            if (e.tilesPerAxis <= k || e.tilesPerAxis > maxTilesPerAxis) throw MemoryLimitError(e.what());
+            k = e.tilesPerAxis;
         } catch (const MemoryLimitError&) {
             if (k >= maxTilesPerAxis) throw;
+            ++k;
         }
     }
 }
