@@ -36,7 +36,7 @@ struct MeshDecimationReport {
 /// every component (droplet), and no triangle faces against its vertices' normals that did not
 /// as meshed: where a collapse would break that (meshopt has no link
 /// condition, and a weaker flip test), the vertices near it are locked and the mesh simplified
-/// again (up to 6 calls), else the mesh stays as it was. Stage "decimate" on `timer`.
+/// again (up to 8 calls), else the mesh stays as it was. Stage "decimate" on `timer`.
 MeshDecimationReport decimateMesh(TriangleMesh& mesh, const MeshDecimationSettings& settings, StageTimer& timer);
 
 /// The same without a timer.

@@ -101,7 +101,16 @@ case $ks in
   CANCELLED*) ok "task cancelled while running"
               [ "$(restarts "${kill_id}_3")" = 0 ] && ok "cancelled task not requeued" \
                 || fail "cancelled task requeued $(restarts "${kill_id}_3") times"
-              [ ! -e mesh/tiny.0003.vdb ] || fail "a cancelled task left mesh/tiny.0003.vdb" ;;
+              # No output, or (the cancel landed after the files were renamed into place) both
+              # whole: a frame's files appear together, each complete.
+              if [ -e mesh/tiny.0003.vdb ] || [ -e mesh/tiny.0003.obj ]; then
+                [ -e mesh/tiny.0003.vdb ] && [ -e mesh/tiny.0003.obj ] && vdb_print mesh/tiny.0003.vdb > /dev/null \
+                  && tail -c 1 mesh/tiny.0003.obj | od -An -c | grep -q '\\n' \
+                  && ok "the cancel came after the frame's files were in place: both whole" \
+                  || fail "a cancelled task left a partial frame 3"
+              else
+                ok "a cancelled task left no output"
+              fi ;;
   COMPLETED*) echo "note: the task finished before the cancel arrived (nothing to check)" ;;
   *) fail "cancelled task in state $ks" ;;
 esac

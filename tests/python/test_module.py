@@ -172,7 +172,7 @@ def test_bad_arrays_raise_value_error():
 def test_defaults_and_keywords_come_from_one_table():
     rows = vam.settings_table()
     keywords = [row["keyword"] for row in rows]
-    assert len(set(keywords)) == len(keywords) == 21  # SurfaceSettings has 21 fields (test_settings_table counts them)
+    assert len(set(keywords)) == len(keywords) == 22  # SurfaceSettings has 22 fields (test_settings_table counts them)
     by_keyword = {row["keyword"]: row for row in rows}
     assert by_keyword["allowed_anisotropy_ratio"]["symbol"] == "k_r"
     assert by_keyword["allowed_anisotropy_ratio"]["default"] == 4
