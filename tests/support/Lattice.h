@@ -3,6 +3,7 @@
 
 #include "core/ParticleFrame.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -24,6 +25,36 @@ inline ParticleFrame latticeFrame(double radius, int halfCells, const std::funct
                 if (inside(p)) f.position.push_back(p + offset);
             }
     return f;
+}
+
+/// latticeFrame(radius, halfCells, inside) with every particle moved by up to 0.1 r along each
+/// axis (uniform, seeded): lattice shapes without the lattice's exact ties.
+inline ParticleFrame jitteredLatticeFrame(double radius, int halfCells, const std::function<bool(const Vec3d&)>& inside,
+                                          unsigned seed) {
+    ParticleFrame f = latticeFrame(radius, halfCells, inside);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> j(-0.1 * radius, 0.1 * radius);
+    for (auto& p : f.position) p += Vec3d(j(rng), j(rng), j(rng));
+    return f;
+}
+
+/// The signed distance to the box |x_i| <= b_i (world units, negative inside).
+inline double boxSignedDistance(const Vec3d& p, const Vec3d& b) {
+    const Vec3d q = p.cwiseAbs() - b;
+    return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+}
+
+/// The outward normal of the face of the box |x_i| <= b_i nearest to p, or zero within `edgeMargin`
+/// (world units) of that face's edges, where the normal is not the face's.
+inline Vec3d boxFaceNormal(const Vec3d& p, const Vec3d& b, double edgeMargin) {
+    const Vec3d q = p.cwiseAbs() - b;
+    int axis = 0;
+    q.maxCoeff(&axis);
+    for (int k = 0; k < 3; ++k)
+        if (k != axis && q[k] > -edgeMargin) return Vec3d::Zero();
+    Vec3d n = Vec3d::Zero();
+    n[axis] = p[axis] < 0 ? -1 : 1;
+    return n;
 }
 
 /// The paper's 925-particle sphere: lattice points within 6 spacings of the centre.

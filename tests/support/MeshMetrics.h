@@ -28,6 +28,17 @@ inline bool isClosedManifold(const TriangleMesh& m) {
     return !m.triangles.empty();
 }
 
+/// V - E + F of a closed mesh (E = 3F/2), V the vertices used: 2 for one genus-0 surface whose
+/// every vertex has one fan.
+inline long eulerCharacteristic(const TriangleMesh& m) {
+    std::vector<bool> used(m.vertices.size(), false);
+    long v = 0;
+    for (const auto& t : m.triangles)
+        for (std::uint32_t i : t)
+            if (!used[i]) used[i] = true, ++v;
+    return v - long(3 * m.triangles.size() / 2) + long(m.triangles.size());
+}
+
 /// Connected components of triangles sharing a vertex.
 inline int componentCount(const TriangleMesh& m) {
     std::vector<std::uint32_t> parent(m.vertices.size());

@@ -32,22 +32,6 @@ SurfaceResult reconstruct(const ParticleFrame& f, double adaptivity) {
     return reconstructSurface(f, resolveSettings(s, kR), t);
 }
 
-/// Lattice particles inside `inside`, jittered by up to 0.1 r (seeded).
-ParticleFrame jittered(int halfCells, const std::function<bool(const Vec3d&)>& inside, unsigned seed) {
-    ParticleFrame f = shapes::latticeFrame(kR, halfCells, inside);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> j(-0.1 * kR, 0.1 * kR);
-    for (auto& p : f.position) p += Vec3d(j(rng), j(rng), j(rng));
-    return f;
-}
-
-/// V - E + F of a closed mesh (E = 3F/2): 2 for one genus-0 surface whose every vertex has one fan.
-long eulerCharacteristic(const TriangleMesh& m) {
-    std::set<std::uint32_t> used;
-    for (const auto& t : m.triangles) used.insert(t.begin(), t.end());
-    return long(used.size()) - long(3 * m.triangles.size() / 2) + long(m.triangles.size());
-}
-
 struct Checked {
     std::size_t triangles;
     double rms, max;        // vertex distances to the shape, world units
@@ -62,7 +46,7 @@ Checked checkMesh(const SurfaceResult& res, const std::function<double(const Vec
     const TriangleMesh& m = res.mesh;
     EXPECT_TRUE(shapes::isClosedManifold(m)) << what;
     EXPECT_EQ(shapes::componentCount(m), 1) << what;
-    EXPECT_EQ(eulerCharacteristic(m), 2) << what;  // a sphere: no handle, no pinched vertex
+    EXPECT_EQ(shapes::eulerCharacteristic(m), 2) << what;  // a sphere: no handle, no pinched vertex
     EXPECT_NEAR(shapes::signedVolume(m) / volume, 1.0, 0.1) << what;  // > 0: counter-clockwise outside
     // No fixed vertex: the smoothing moved every one (VertexRings: fixed only at a boundary, a
     // non-manifold edge or a degenerate triangle).
@@ -127,7 +111,7 @@ std::vector<std::size_t> checkAdaptivities(const ParticleFrame& f, const char* s
 // the error bounds; higher adaptivity, fewer triangles.
 TEST(AdaptiveMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
     const double R0 = 8 * 2 * kR;
-    const ParticleFrame f = jittered(9, [&](const Vec3d& p) { return p.norm() <= R0; }, 3);
+    const ParticleFrame f = shapes::jitteredLatticeFrame(kR, 9, [&](const Vec3d& p) { return p.norm() <= R0; }, 3);
     const double d = 2 * kR, volume = double(f.size()) * d * d * d;  // the particles' cells
     const double R = std::cbrt(3 * volume / (4 * kPi));
     const auto sdf = [&](const Vec3d& p) { return p.norm() - R; };
@@ -146,23 +130,11 @@ TEST(AdaptiveMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
 // triangles, so the adaptive meshes stay as close as the uniform one (measured 0.10-0.19 r RMS).
 TEST(AdaptiveMesh, BoxIsClosedManifoldOutwardAndNearTheBox) {
     const Vec3d half = Vec3d(8, 6, 4) * 2 * kR;
-    const ParticleFrame f = jittered(9, [&](const Vec3d& p) { return (p.cwiseAbs() - half).maxCoeff() <= 0; }, 5);
+    const ParticleFrame f = shapes::jitteredLatticeFrame(kR, 9, [&](const Vec3d& p) { return (p.cwiseAbs() - half).maxCoeff() <= 0; }, 5);
     const double d = 2 * kR, volume = double(f.size()) * d * d * d;
     const Vec3d b = half + Vec3d::Constant(kR);  // the cells' faces lie r beyond the outer particles
-    const auto sdf = [&](const Vec3d& p) {
-        const Vec3d q = p.cwiseAbs() - b;
-        return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
-    };
-    const auto normal = [&](const Vec3d& p) {  // the nearest face's, 2 r or more from its edges
-        const Vec3d q = p.cwiseAbs() - b;
-        int axis = 0;
-        q.maxCoeff(&axis);
-        for (int k = 0; k < 3; ++k)
-            if (k != axis && q[k] > -2 * kR) return Vec3d(Vec3d::Zero());
-        Vec3d n = Vec3d::Zero();
-        n[axis] = p[axis] < 0 ? -1 : 1;
-        return n;
-    };
+    const auto sdf = [&](const Vec3d& p) { return shapes::boxSignedDistance(p, b); };
+    const auto normal = [&](const Vec3d& p) { return shapes::boxFaceNormal(p, b, 2 * kR); };  // 2 r from edges
     // measured: 0.15 / 0.44 r / 0; 0.10 / 0.44 r / 0; 0.11 / 0.45 r / 0.003 %; 0.19 / 0.90 r / 0.31 %
     const std::vector<std::size_t> triangles = checkAdaptivities(
         f, "box",

@@ -40,21 +40,6 @@ SurfaceResult reconstruct(const ParticleFrame& f, double errorVoxels, bool level
     return reconstructSurface(f, resolveSettings(s, kR), o);
 }
 
-/// Lattice particles inside `inside`, jittered by up to 0.1 r (seeded).
-ParticleFrame jittered(int halfCells, const std::function<bool(const Vec3d&)>& inside, unsigned seed) {
-    ParticleFrame f = shapes::latticeFrame(kR, halfCells, inside);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> j(-0.1 * kR, 0.1 * kR);
-    for (auto& p : f.position) p += Vec3d(j(rng), j(rng), j(rng));
-    return f;
-}
-
-long eulerCharacteristic(const TriangleMesh& m) {  // V - E + F of a closed mesh (E = 3F/2)
-    std::set<std::uint32_t> used;
-    for (const auto& t : m.triangles) used.insert(t.begin(), t.end());
-    return long(used.size()) - long(3 * m.triangles.size() / 2) + long(m.triangles.size());
-}
-
 /// Every vertex of `small` (position, normal) is one of `full`'s, and they come in `full`'s order.
 bool isOrderedSubset(const TriangleMesh& small, const TriangleMesh& full) {
     if (small.origin != full.origin || small.normals.size() != small.vertices.size()) return false;
@@ -81,7 +66,7 @@ Checked checkMesh(const TriangleMesh& m, const TriangleMesh& full, double errorB
                   const std::string& what) {
     EXPECT_TRUE(shapes::isClosedManifold(m)) << what;  // every edge twice, in opposite directions
     EXPECT_EQ(shapes::componentCount(m), 1) << what;
-    EXPECT_EQ(eulerCharacteristic(m), 2) << what;  // genus 0, no pinched vertex
+    EXPECT_EQ(shapes::eulerCharacteristic(m), 2) << what;  // genus 0, no pinched vertex
     const double volumeRatio = shapes::signedVolume(m) / shapes::signedVolume(full);  // > 0: counter-clockwise
     EXPECT_NEAR(volumeRatio, 1.0, 2 * errorBound * shapes::meshArea(full) / shapes::signedVolume(full)) << what;
     EXPECT_TRUE(isOrderedSubset(m, full)) << what;
@@ -133,7 +118,7 @@ std::vector<std::size_t> checkBounds(const ParticleFrame& f, const char* shape, 
 }
 
 const double kSphereR0 = 8 * 2 * kR;
-ParticleFrame sphere() { return jittered(9, [](const Vec3d& p) { return p.norm() <= kSphereR0; }, 3); }
+ParticleFrame sphere() { return shapes::jitteredLatticeFrame(kR, 9, [](const Vec3d& p) { return p.norm() <= kSphereR0; }, 3); }
 
 }  // namespace
 
@@ -156,22 +141,10 @@ TEST(DecimatedMesh, SphereIsClosedManifoldOutwardAndNearTheSphere) {
 // 2 r or more from an edge.
 TEST(DecimatedMesh, BoxIsClosedManifoldOutwardAndNearTheBox) {
     const Vec3d half = Vec3d(8, 6, 4) * 2 * kR;
-    const ParticleFrame f = jittered(9, [&](const Vec3d& p) { return (p.cwiseAbs() - half).maxCoeff() <= 0; }, 5);
+    const ParticleFrame f = shapes::jitteredLatticeFrame(kR, 9, [&](const Vec3d& p) { return (p.cwiseAbs() - half).maxCoeff() <= 0; }, 5);
     const Vec3d b = half + Vec3d::Constant(kR);  // the cells' faces lie r beyond the outer particles
-    const auto sdf = [&](const Vec3d& p) {
-        const Vec3d q = p.cwiseAbs() - b;
-        return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
-    };
-    const auto normal = [&](const Vec3d& p) {
-        const Vec3d q = p.cwiseAbs() - b;
-        int axis = 0;
-        q.maxCoeff(&axis);
-        for (int k = 0; k < 3; ++k)
-            if (k != axis && q[k] > -2 * kR) return Vec3d(Vec3d::Zero());
-        Vec3d n = Vec3d::Zero();
-        n[axis] = p[axis] < 0 ? -1 : 1;
-        return n;
-    };
+    const auto sdf = [&](const Vec3d& p) { return shapes::boxSignedDistance(p, b); };
+    const auto normal = [&](const Vec3d& p) { return shapes::boxFaceNormal(p, b, 2 * kR); };  // 2 r from edges
     const std::vector<std::size_t> triangles = checkBounds(f, "box", {0.01, 0.1, 0.5, 1.0}, 1.5, sdf, normal);
     EXPECT_LT(triangles[2], triangles[0] / 10);  // measured 0.03 x at 0.1 voxel
 }
