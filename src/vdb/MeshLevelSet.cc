@@ -88,11 +88,9 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
 
     // 1. Seeds: the exact closest point on the mesh for every voxel within kSeedRadius of it,
     //    each leaf from the triangles whose range meets it, with the signed distance (voxels).
-    std::vector<openvdb::CoordBBox> ranges(mesh.triangles.size());  // each triangle's voxelRange, asked once
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ranges.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t t = r.begin(); t != r.end(); ++t) ranges[t] = seeding.voxelRange(t);
-    });
-    const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return ranges[t]; });
+    // Each triangle's voxelRange is asked twice (here and per leaf below) rather than kept: an
+    // array of them (24 B a triangle) raised the peak of a 933,000-triangle frame by 7 MiB.
+    const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return seeding.voxelRange(t); });
     const std::size_t leafCount = buckets.leafCount();
     std::vector<std::unique_ptr<SeedLeaf>> seeds(leafCount);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leafCount), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -111,7 +109,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                 const auto& tri = mesh.triangles[t];
                 const Vec3d a = seeding.vertex(tri[0]), b = seeding.vertex(tri[1]), c = seeding.vertex(tri[2]);
                 prepared.push_back(seeds::prepareTriangle(a.asPointer(), b.asPointer(), c.asPointer()));
-                openvdb::CoordBBox box = ranges[t];
+                openvdb::CoordBBox box = seeding.voxelRange(t);
                 box.intersect(leafBox);
                 seeds::SeedBox local{{leafLocal.x(), leafLocal.y(), leafLocal.z()}, {}, {}};
                 for (int k = 0; k < 3; ++k) {
@@ -156,8 +154,6 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
             seeds[g] = std::move(seedLeaf);
         }
     });
-
-    std::vector<openvdb::CoordBBox>().swap(ranges);
 
     // 2. Outwards: ceil(halfWidth - 1) shells (a voxel at distance d < halfWidth has one within
     //    d - shells < 1 of the mesh, a seed, that many voxels towards it), each voxel taking the
