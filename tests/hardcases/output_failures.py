@@ -333,11 +333,14 @@ def test_stale_temporaries(r):
     for n in names.values():
         open(os.path.join(out, n), "w").write("partial")
         os.utime(os.path.join(out, n), (old, old))
-    recent = f".o.2.obj.tmp.{host}.{ns}.{dead.pid}.fedcba9876543210"  # changed after the run started
+    # Changed after the run started: written before it, but dated 30 s ahead, so the run's clean-up
+    # always sees it (a file written while the run starts raced with a slow start under load).
+    recent = f".o.2.obj.tmp.{host}.{ns}.{dead.pid}.fedcba9876543210"
+    open(os.path.join(out, recent), "w").write("partial")
+    ahead = time.time() + 30
+    os.utime(os.path.join(out, recent), (ahead, ahead))
     try:
         proc = subprocess.Popen([r.a.mesh, *r.mesh_args("stale")], cwd=r.work, stderr=subprocess.PIPE, text=True)
-        time.sleep(0.3)
-        open(os.path.join(out, recent), "w").write("partial")
         _, err = proc.communicate(timeout=300)
         check(proc.returncode == 0, f"exit {proc.returncode}: {err}")
     finally:
