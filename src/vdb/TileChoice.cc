@@ -80,9 +80,11 @@ std::vector<SurfaceSize> tileSizesBeforeStatistics(const ParticleFrame& frame, c
     return sizes;
 }
 
+double modelResidentBytes(const ParticleFrame& frame) { return kBaseBytes + frameBytes(frame); }
+
 double residentBytesNow(const ParticleFrame& frame) {
     const double mib = currentMemoryMiB();
-    return mib > 0 ? mib * 1048576.0 : kBaseBytes + frameBytes(frame);
+    return mib > 0 ? mib * 1048576.0 : modelResidentBytes(frame);
 }
 
 double tileFieldWorkBytes(const SurfaceSize& size) { return estimateSurfaceBytes(size) - kBaseBytes; }
@@ -124,7 +126,7 @@ void requireMeshPhaseWithinMemory(const ParticleFrame& frame, const openvdb::Flo
 TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& s, int maxTilesPerAxis,
                                        double residentBytes) {
     TileChoice choice;
-    if (std::isnan(residentBytes)) residentBytes = kBaseBytes + frameBytes(frame);
+    if (std::isnan(residentBytes)) residentBytes = modelResidentBytes(frame);
     if (frame.empty()) return choice;
     // Most frames fit whole by far: bound the pass's count from above (every splat at its
     // most leaves) and skip the pass when even that fits.

@@ -34,8 +34,13 @@
 
 namespace aniso {
 
+/// What the model says the process holds with `frame` loaded, bytes: its base plus the frame's
+/// arrays (surface/SurfaceMemory.h, vdb/TileStages.h). The stand-in wherever no resident set is
+/// measured (NaN residentBytes below, and residentBytesNow where the system does not say).
+double modelResidentBytes(const ParticleFrame& frame);
+
 /// The resident set of the process now, bytes (core/ResourceUsage.h); where the system does not
-/// say, the model's base plus the frame's arrays (surface/SurfaceMemory.h, vdb/TileStages.h).
+/// say, modelResidentBytes(frame).
 double residentBytesNow(const ParticleFrame& frame);
 
 /// The bytes a tile's stage A adds to what is resident: the model of surface/SurfaceMemory.h

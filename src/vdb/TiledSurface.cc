@@ -169,8 +169,8 @@ void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, c
                  openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
                  double residentBytes) {
     ResolvedSettings s = settings;  // its guard adds the model's base back: what the process holds counts once
-    s.memoryLimitBytes -= (std::isnan(residentBytes) ? frameBytes(frame) : residentBytes - kBaseBytes) +
-                          (density ? double(density->memUsage()) : 0.0);
+    const double resident = std::isnan(residentBytes) ? modelResidentBytes(frame) : residentBytes;
+    s.memoryLimitBytes -= resident - kBaseBytes + (density ? double(density->memUsage()) : 0.0);
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");

@@ -15,8 +15,8 @@
 #include <stdexcept>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,10 +30,6 @@ namespace _internal {
 // random UUID on every write; we replace it by one hashed from the rest of the file, so the
 // same grids give the same bytes (farm re-runs and thread counts compare byte for byte).
 constexpr std::size_t kUuidOffset = 21, kUuidLength = 36;
-
-std::vector<char> readAll(std::istream& in) {
-    return std::vector<char>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 constexpr std::uint64_t kPrime = 1099511628211ull;
 constexpr std::size_t kBlock = std::size_t(1) << 20;
@@ -112,10 +108,6 @@ std::optional<std::string> fileContentUuid(const std::string& path, std::size_t 
 }
 
 
-/// io::File::write's own call (Archive::write on a seekable stream, File.cc), with each leaf
-/// buffer compressed once (vdb/SinglePassArchive.h).
-using ArchiveWriter = SinglePassArchive;
-
 std::uint32_t compressionFlags(VdbCompression c) {
     switch (c) {
         case VdbCompression::Blosc: return openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK;
@@ -139,9 +131,10 @@ openvdb::MetaMap fileMetadata(const VdbWriteOptions& o) {
 }
 
 /// The .vdb file of `grids` with the options' compression and file metadata, into `os`
-/// (seekable), its UUID still OpenVDB's random one.
+/// (seekable), its UUID still OpenVDB's random one: io::File::write's own call (Archive::write on
+/// a seekable stream, File.cc), with each leaf buffer compressed once (vdb/SinglePassArchive.h).
 void writeArchive(std::ostream& os, const openvdb::GridPtrVec& grids, const VdbWriteOptions& o) {
-    ArchiveWriter writer;
+    SinglePassArchive writer;
     writer.setCompression(compressionFlags(o.compression));
     writer.writeTo(os, grids, fileMetadata(o));
 }
@@ -180,11 +173,19 @@ void streamVdb(const openvdb::GridPtrVec& grids, const VdbWriteOptions& o, Atomi
 }  // namespace _internal
 
 bool vdbMatchesItsUuid(const std::string& path) {
+    // The file read back in blocks, as a streamed .vdb is hashed (not held whole).
+    std::error_code error;
+    const std::uintmax_t size = std::filesystem::file_size(path, error);
     std::ifstream f(path, std::ios::binary);
-    if (!f) return false;
-    const std::vector<char> bytes = _internal::readAll(f);
-    return _internal::hasUuidLayout(bytes) &&
-           _internal::contentUuid(bytes) == std::string(bytes.data() + _internal::kUuidOffset, _internal::kUuidLength);
+    std::string stored(_internal::kUuidLength, '\0');
+    if (error || !f.seekg(std::streamoff(_internal::kUuidOffset)) || !f.read(stored.data(), std::streamsize(stored.size())))
+        return false;
+    try {
+        const std::optional<std::string> uuid = _internal::fileContentUuid(path, std::size_t(size));
+        return uuid && *uuid == stored;
+    } catch (const std::runtime_error&) {  // unreadable: not a file of ours
+        return false;
+    }
 }
 
 namespace _internal {
