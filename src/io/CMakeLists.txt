@@ -3,6 +3,7 @@ aniso_add_library(aniso_io io
   AtomicFile.cc
   AtomicFileBuffer.cc
   ObjWriter.cc
+  ShortestFloat.cc
   MeshSpill.cc
   PlyWriter.cc
   UsdaWriter.cc)

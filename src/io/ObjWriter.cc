@@ -6,7 +6,9 @@
 #include "io/MeshWriter.h"
 
 #include "io/AtomicFile.h"
+#include "io/DecimalDigits.h"
 #include "io/MeshSource.h"
+#include "io/ShortestFloat.h"
 #include "core/Errors.h"
 
 #include <tbb/parallel_for.h>
@@ -46,7 +48,9 @@ public:
         mSize += n;
     }
     void put(char c) { mData[mSize++] = c; }
-    void putFloat(float x) { advance(std::to_chars(end(), end() + 32, x).ptr); }
+    /// The bytes of std::to_chars; writes up to kShortestFloatRoom bytes from end() (a line's 80
+    /// bytes and the block's slack of 64 hold them).
+    void putFloat(float x) { advance(writeShortestFloat(end(), x)); }
     void putDouble(double x) { advance(std::to_chars(end(), end() + 32, x).ptr); }
     /// x in [-1.5, 1.5] as [-]d.ddddd (rounded to nearest); anything else as putFloat.
     void putUnit(float x) {
@@ -56,12 +60,27 @@ public:
         if (k == 0) return put('0');
         char* p = end();
         if (x < 0) *p++ = '-';
-        *p++ = char('0' + k / 100000);
-        *p++ = '.';
-        for (std::uint32_t d = 10000, r = k % 100000; d > 0; d /= 10) *p++ = char('0' + (r / d) % 10);
-        advance(p);
+        p[0] = char('0' + k / 100000);
+        p[1] = '.';
+        writeZeroPaddedDigits8(p + 2, k % 100000, 5);  // 8 bytes: within the line's room
+        advance(p + 7);
     }
-    void putIndex(std::uint64_t i) { advance(std::to_chars(end(), end() + 24, i).ptr); }
+    /// " i" (withNormals: " i//i") for an OBJ index i (1 .. 2^32): the digits once, copied.
+    /// Writes up to 16 bytes past the line's end (within the block's slack of 64).
+    void putFaceCorner(std::uint64_t i, bool withNormals) {
+        char* p = end();
+        *p++ = ' ';
+        const std::size_t n = std::size_t(decimalDigitCount(i));
+        writeDecimalDigits(p, i, int(n));
+        if (withNormals) {
+            char copy[16];
+            std::memcpy(copy, p, sizeof copy);
+            p[n] = '/', p[n + 1] = '/';
+            std::memcpy(p + n + 2, copy, sizeof copy);
+            return advance(p + 2 * n + 2);
+        }
+        advance(p + n);
+    }
     char* end() { return mData.get() + mSize; }
     const char* data() const { return mData.get(); }
     std::size_t size() const { return mSize; }
@@ -226,16 +245,7 @@ void writeObj(const MeshSource& mesh, AtomicFile& atomic) {
             },
             [&](LineBuffer& out, const Triangle& tri) {
                 out.put('f');
-                for (std::uint32_t i : tri) {
-                    out.put(' ');
-                    char* index = out.end();
-                    out.putIndex(std::uint64_t(i) + 1);  // OBJ indices are 1-based
-                    if (withNormals) {
-                        const std::size_t digits = static_cast<std::size_t>(out.end() - index);
-                        out.put("//", 2);
-                        out.put(index, digits);
-                    }
-                }
+                for (std::uint32_t i : tri) out.putFaceCorner(std::uint64_t(i) + 1, withNormals);  // OBJ indices are 1-based
                 out.put('\n');
             });
     }

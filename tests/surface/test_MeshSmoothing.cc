@@ -371,6 +371,50 @@ TEST(MeshSmoothing, OneIterationAndFixedOnlyMeshesAreFine) {
     EXPECT_EQ(triangle.normals[0], Eigen::Vector3f(0, 0, 1));
 }
 
+TEST(MeshSmoothing, ExactlyTheVerticesOfAClosedOrientedFanMove) {
+    // A noisy plane with defects of the valences 3 .. 8 the smoothing's unrolled kernels see: a
+    // flipped triangle, a duplicated one, a degenerate one, a triangle joining far vertices (a
+    // second fan), a hole of two triangles, a fan with a corner twice. A vertex is interior when every directed edge v -> a of its corners occurs
+    // once and a -> v once, with no degenerate corner; exactly those move, all others stay bit
+    // for bit (the boundary and every vertex of a defect).
+    TriangleMesh m = noisyPlane(14, 0.3f);
+    const auto id = [](int i, int j) { return std::uint32_t(i * 15 + j); };
+    std::swap(m.triangles[2 * (3 * 14 + 3)][1], m.triangles[2 * (3 * 14 + 3)][2]);  // flipped
+    m.triangles.push_back(m.triangles[2 * (3 * 14 + 10) + 1]);                     // duplicated
+    m.triangles.push_back({id(10, 3), id(10, 4), id(10, 4)});                       // degenerate
+    m.triangles.push_back({id(10, 10), id(7, 12), id(12, 7)});                      // a second fan
+    const auto hole = m.triangles.begin() + 2 * (7 * 14 + 5);                       // a hole: valences 4, 5
+    m.triangles.erase(hole, hole + 2);
+    // Apart: v with the next corners a, a, c and the previous c, y, a (each next corner once
+    // among the previous ones, but a twice among the next).
+    const std::uint32_t v = std::uint32_t(m.vertices.size()), a = v + 1, c = v + 2, y = v + 3;
+    for (int k = 0; k < 4; ++k) m.vertices.emplace_back(20.0f + float(k % 2), 20.0f + float(k / 2), 0.1f * float(k));
+    m.triangles.insert(m.triangles.end(), {{v, a, c}, {v, a, y}, {v, c, a}});
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+    for (const auto& t : m.triangles)
+        for (int c = 0; c < 3; ++c) ++directed[{t[c], t[(c + 1) % 3]}];
+    std::vector<char> interior(m.vertices.size(), 1), used(m.vertices.size(), 0);
+    for (const auto& t : m.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t v = t[c], a = t[(c + 1) % 3], b = t[(c + 2) % 3];
+            used[v] = 1;
+            if (a == v || b == v || a == b || directed[{v, a}] != 1 || directed[{a, v}] != 1) interior[v] = 0;
+        }
+    int moving = 0, valences[9] = {};
+    const VertexRings rings = buildVertexRings(m);
+    for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+        moving += used[v] && interior[v];
+        valences[std::min<std::uint32_t>(8, rings.offsets[v + 1] - rings.offsets[v])] += !interior[v];
+        EXPECT_EQ(rings.fixed[v], used[v] && interior[v] ? 0 : 1) << v;
+    }
+    EXPECT_EQ(moving, 13 * 13 - 3 - 3 - 2 - 3 - 4 + 1);  // + c: (v, a, c) and (v, c, a) close its fan
+    for (int n = 3; n <= 8; ++n) EXPECT_GT(valences[n], 0) << "no fixed vertex of valence " << n;
+    const TriangleMesh before = m;
+    smoothMesh(m, MeshSmoothingSettings{});
+    for (std::size_t v = 0; v < m.vertices.size(); ++v)
+        EXPECT_EQ(m.vertices[v] != before.vertices[v], bool(used[v] && interior[v])) << v;
+}
+
 TEST(MeshSmoothing, SettingsOutsideTheirRangesThrow) {
     TriangleMesh m = noisySphere(1, 1, 0.1f);
     const auto bad = [&](auto set) {

@@ -8,3 +8,6 @@ target_link_libraries(raster_rows PRIVATE aniso_vdb aniso_formats)
 # smooth_stage: the smooth mesh stage's seconds alone on a frame's mesh, with a hash of its result.
 add_executable(smooth_stage smooth_stage.cc)
 target_link_libraries(smooth_stage PRIVATE aniso_vdb aniso_formats)
+# shortest_float_check: writeShortestFloat against std::to_chars on every float of its fast range.
+add_executable(shortest_float_check shortest_float_check.cc)
+target_link_libraries(shortest_float_check PRIVATE aniso_io TBB::tbb)
