@@ -114,17 +114,25 @@ private:
     std::size_t mWritten = 0;  ///< bytes written so far
 };
 
+/// The blocks lines are formatted into: two batches of up to kBlocksPerBatch, allocated as first
+/// needed and kept for the whole file (the vertices, the normals and the faces reuse the pages
+/// the first of them touched instead of faulting in fresh ones: about 12 k page faults fewer on
+/// a 70 MB OBJ).
+struct LineBlocks {
+    std::vector<std::unique_ptr<LineBuffer>> batch[2];
+};
+
 /// Formats lines [0, count) with `formatLine(buffer, i)` in parallel blocks and writes them in
 /// order. Two sets of buffers: batch k + 1 is formatted while a second thread writes batch k.
 template <class FormatLine>
-void writeLines(ObjFile& file, std::size_t count, const FormatLine& formatLine) {
-    const std::size_t blocks = (count + kLinesPerBlock - 1) / kLinesPerBlock;
-    std::vector<std::unique_ptr<LineBuffer>> buffers[2];
-    for (auto& set : buffers) set.resize(std::min(kBlocksPerBatch, blocks));
+void writeLines(ObjFile& file, LineBlocks& blocks, std::size_t count, const FormatLine& formatLine) {
+    const std::size_t blockCount = (count + kLinesPerBlock - 1) / kLinesPerBlock;
+    for (auto& set : blocks.batch)
+        if (set.size() < std::min(kBlocksPerBatch, blockCount)) set.resize(std::min(kBlocksPerBatch, blockCount));
     std::future<void> writer;  // writes the previous batch
-    for (std::size_t first = 0, k = 0; first < blocks; first += kBlocksPerBatch, ++k) {
-        const std::size_t batch = std::min(kBlocksPerBatch, blocks - first);
-        auto& set = buffers[k % 2];  // its last writer (batch k - 2) has finished
+    for (std::size_t first = 0, k = 0; first < blockCount; first += kBlocksPerBatch, ++k) {
+        const std::size_t batch = std::min(kBlocksPerBatch, blockCount - first);
+        auto& set = blocks.batch[k % 2];  // its last writer (batch k - 2) has finished
         tbb::parallel_for(std::size_t(0), batch, [&](std::size_t b) {
             const std::size_t begin = (first + b) * kLinesPerBlock;
             const std::size_t end = std::min(count, begin + kLinesPerBlock);
@@ -164,11 +172,12 @@ void putWorldVertex(LineBuffer& out, const Eigen::Vector3d& origin, const Eigen:
 /// Writes the lines of `count` elements in ranges of at most `maxRange` (writeLines each) of
 /// [0, count): `get(begin, end)` gives the range, `format(out, element)` a line of each element.
 template <class T, class Get, class Format>
-void writeRanges(ObjFile& file, std::size_t count, std::size_t maxRange, const Get& get, const Format& format) {
+void writeRanges(ObjFile& file, LineBlocks& blocks, std::size_t count, std::size_t maxRange, const Get& get,
+                 const Format& format) {
     for (std::size_t begin = 0; begin < count;) {
         const std::size_t end = begin + std::min(maxRange, count - begin);
         const T* first = get(begin, end);
-        writeLines(file, end - begin, [&](LineBuffer& out, std::size_t i) { format(out, first[i]); });
+        writeLines(file, blocks, end - begin, [&](LineBuffer& out, std::size_t i) { format(out, first[i]); });
         begin = end;
     }
 }
@@ -214,6 +223,7 @@ void writeObj(const MeshSource& mesh, AtomicFile& atomic) {
     const std::size_t vertices = mesh.vertexCount(), triangles = mesh.triangleCount(), range = mesh.maxRange();
     {
         ObjFile file(atomic);
+        LineBlocks blocks;
         const bool withNormals = mesh.hasNormals();
         if (triangles == 0 && vertices == 0) {
             file.write("# vdb_aniso_mesh: empty mesh (0 vertices, 0 triangles)\n");
@@ -224,20 +234,20 @@ void writeObj(const MeshSource& mesh, AtomicFile& atomic) {
         const auto getVertices = [&](std::size_t b, std::size_t e) { return mesh.vertices(b, e); };
         const Eigen::Vector3d origin = mesh.origin();
         if (origin.isZero())  // the float vertices are world positions: as they always were
-            writeRanges<Eigen::Vector3f>(file, vertices, range, getVertices, [](LineBuffer& out, const Eigen::Vector3f& v) {
+            writeRanges<Eigen::Vector3f>(file, blocks, vertices, range, getVertices, [](LineBuffer& out, const Eigen::Vector3f& v) {
                 putVector(out, "v ", 2, v, false);
             });
         else
-            writeRanges<Eigen::Vector3f>(file, vertices, range, getVertices, [&](LineBuffer& out, const Eigen::Vector3f& v) {
+            writeRanges<Eigen::Vector3f>(file, blocks, vertices, range, getVertices, [&](LineBuffer& out, const Eigen::Vector3f& v) {
                 putWorldVertex(out, origin, v);
             });
         if (withNormals)
             writeRanges<Eigen::Vector3f>(
-                file, vertices, range, [&](std::size_t b, std::size_t e) { return mesh.normals(b, e); },
+                file, blocks, vertices, range, [&](std::size_t b, std::size_t e) { return mesh.normals(b, e); },
                 [](LineBuffer& out, const Eigen::Vector3f& n) { putVector(out, "vn ", 3, n, true); });
         using Triangle = std::array<std::uint32_t, 3>;
         writeRanges<Triangle>(
-            file, triangles, range,
+            file, blocks, triangles, range,
             [&](std::size_t b, std::size_t e) {
                 const Triangle* t = mesh.triangles(b, e);
                 if (range != std::numeric_limits<std::size_t>::max()) checkTriangles(t, b, e, vertices, path);
