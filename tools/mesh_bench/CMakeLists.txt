@@ -11,3 +11,6 @@ target_link_libraries(smooth_stage PRIVATE aniso_vdb aniso_formats)
 # shortest_float_check: writeShortestFloat against std::to_chars on every float of its fast range.
 add_executable(shortest_float_check shortest_float_check.cc)
 target_link_libraries(shortest_float_check PRIVATE aniso_io TBB::tbb)
+# obj_stage: writeObj alone on a mesh read from an OBJ, CPU and wall seconds per write.
+add_executable(obj_stage obj_stage.cc)
+target_link_libraries(obj_stage PRIVATE aniso_io TBB::tbb)
