@@ -1,8 +1,9 @@
 // Wavefront OBJ output. Lines are formatted in parallel, block by block, and written in order,
-// so the bytes do not depend on the thread count. Positions use std::to_chars (shortest text
-// that reads back as the same float, or for a mesh with a local origin as the same double
-// origin + vertex: exact far from the world origin); unit normals are written with 5 decimals (error <= 5e-6,
-// under 1e-5 radians: a third of the formatting time of a round-trip float).
+// so the bytes do not depend on the thread count. Positions are the bytes of std::to_chars
+// (io/ShortestFloat: the shortest text that reads back as the same float, or for a mesh with a
+// local origin std::to_chars of the double origin + vertex: exact far from the world origin);
+// unit normals are written with 5 decimals (error <= 5e-6, under 1e-5 radians: a third of the
+// formatting time of a round-trip float); indices with io/DecimalDigits.
 #include "io/MeshWriter.h"
 
 #include "io/AtomicFile.h"
@@ -116,8 +117,8 @@ private:
 
 /// The blocks lines are formatted into: two batches of up to kBlocksPerBatch, allocated as first
 /// needed and kept for the whole file (the vertices, the normals and the faces reuse the pages
-/// the first of them touched instead of faulting in fresh ones: about 12 k page faults fewer on
-/// a 70 MB OBJ).
+/// the first of them touched instead of faulting in fresh ones; violent_splash's run: median
+/// page faults 59.1 k -> 54.1 k over 7 runs, from 51 k to 61 k run to run).
 struct LineBlocks {
     std::vector<std::unique_ptr<LineBuffer>> batch[2];
 };
