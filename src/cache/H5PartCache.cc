@@ -7,6 +7,7 @@
 // Every HDF5 failure becomes InputError("<path>: step <k>: <problem>") on read and
 // OutputError("<path>: <problem>") on write; HDF5's own error printing is switched off.
 #include "cache/H5PartCache.h"
+#include "cache/H5PartRead.h"
 
 #include "io/AtomicFile.h"
 #include "cache/Hdf5FileImage.h"
@@ -38,43 +39,12 @@
 
 namespace aniso {
 
-namespace {
+namespace h5part {
 
 namespace fs = std::filesystem;
 
 
 // ---- small HDF5 helpers --------------------------------------------------------------------
-
-/// Owns one HDF5 identifier and closes it with the matching H5xclose.
-class Hid {
-public:
-    Hid() = default;
-    Hid(hid_t id, herr_t (*close)(hid_t)) : mId(id), mClose(close) {}
-    Hid(Hid&& o) noexcept : mId(std::exchange(o.mId, -1)), mClose(o.mClose) {}
-    Hid& operator=(Hid&& o) noexcept {
-        reset();
-        mId = std::exchange(o.mId, -1);
-        mClose = o.mClose;
-        return *this;
-    }
-    ~Hid() { reset(); }
-    void reset() {
-        if (mId >= 0 && mClose) mClose(mId);
-        mId = -1;
-    }
-    /// Closes now and reports failure (H5Fclose flushes: this is where a full disk shows).
-    bool close() {
-        const bool ok = mId < 0 || !mClose || mClose(mId) >= 0;
-        mId = -1;
-        return ok;
-    }
-    hid_t get() const { return mId; }
-    bool valid() const { return mId >= 0; }
-
-private:
-    hid_t mId = -1;
-    herr_t (*mClose)(hid_t) = nullptr;
-};
 
 /// File access without HDF5 file locks: caches live on NFS/Lustre farm storage where locking
 /// fails ("unable to lock file"), and our atomic rename already keeps readers off partial files.
@@ -113,18 +83,6 @@ const std::set<std::string> kReservedNames = {"x",          "y",          "z",  
                                               "mass",       "coords_0",   "coords_1", "coords_2"};
 
 // ---- reading -------------------------------------------------------------------------------
-
-/// Reader context: the file path and current step, for messages.
-struct Reader {
-    std::string path;
-    int step = -1;
-    std::uintmax_t fileSize = 0;  // bytes; bounds the array lengths a corrupt header may claim
-
-    [[noreturn]] void fail(const std::string& problem) const {
-        throw InputError(path + (step >= 0 ? ": step " + std::to_string(step) : std::string()) + ": " +
-                         problem);
-    }
-};
 
 /// Checks the file exists, is a regular non-empty file with the HDF5 signature, and opens it.
 Hid openForRead(Reader& r) {
@@ -256,16 +214,9 @@ StepIndex& stepIndex(Reader& r, hid_t file, bool withFrames) {
     return *index;
 }
 
-bool hasLink(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
+int stepCount(Reader& r, hid_t file) { return stepIndex(r, file, false).count; }
 
-/// A 1-D numeric dataset: its length and HDF5 type class.
-struct DatasetInfo {
-    hsize_t length = 0;
-    H5T_class_t cls = H5T_NO_CLASS;
-    std::size_t typeSize = 0;
-    int rank = 0;
-    std::string shape;  // e.g. "10x3", for messages
-};
+bool hasLink(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
 DatasetInfo inspect(const Reader& r, hid_t ds, const std::string& name) {
     DatasetInfo info;
@@ -309,23 +260,25 @@ std::string unavailableFilter(hid_t ds) {
     return {};
 }
 
+void failRead(const Reader& r, hid_t ds, const std::string& name) {
+    const std::string detail = hdf5Detail();
+    if (const std::string filter = unavailableFilter(ds); !filter.empty())
+        r.fail("cannot read dataset " + name + ": unsupported HDF5 filter " + filter +
+               ", not in this HDF5 library (rewrite the cache without it where the filter is available; h5py has LZF)");
+    r.fail("cannot read dataset " + name + " (truncated or corrupt?)" + detail);
+}
+
 /// Reads a whole 1-D dataset converted to `memType` (HDF5 converts int/float widths).
 template <typename T>
 std::vector<T> readArray(const Reader& r, hid_t ds, const std::string& name, hsize_t n, hid_t memType) {
     std::vector<T> values(static_cast<std::size_t>(n));
-    if (n > 0 && H5Dread(ds, memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0) {
-        const std::string detail = hdf5Detail();
-        if (const std::string filter = unavailableFilter(ds); !filter.empty())
-            r.fail("cannot read dataset " + name + ": unsupported HDF5 filter " + filter +
-                   ", not in this HDF5 library (rewrite the cache without it where the filter is available; h5py has LZF)");
-        r.fail("cannot read dataset " + name + " (truncated or corrupt?)" + detail);
-    }
+    if (n > 0 && H5Dread(ds, memType, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0) failRead(r, ds, name);
     return values;
 }
 
 /// Opens dataset `name` in `group`, requiring 1-D, a numeric class and (if given) a length.
 Hid openArray(const Reader& r, hid_t group, const std::string& name, DatasetInfo& info, bool needFloat,
-              const hsize_t* expectLength, const std::string& lengthOf = "x") {
+              const hsize_t* expectLength, const std::string& lengthOf) {
     H5O_info_t oinfo;
     if (H5Oget_info_by_name(group, name.c_str(), &oinfo, H5P_DEFAULT) < 0 || oinfo.type != H5O_TYPE_DATASET)
         r.fail(name + " is not a dataset");
@@ -537,6 +490,24 @@ ParticleFrame readStep(Reader& r, hid_t file, int step) {
     return frame;
 }
 
+int stepOfFrame(Reader& r, hid_t file, std::int64_t frame) {
+    const StepIndex& index = stepIndex(r, file, true);
+    const int count = index.count;
+    const auto found = index.stepsOfFrame.find(frame);
+    if (found != index.stepsOfFrame.end()) {
+        const std::vector<int>& steps = found->second;
+        if (steps.size() > 1)
+            r.fail("frame " + std::to_string(frame) + ": steps " + stepName(steps[0]) + " and " +
+                   stepName(steps[1]) + (steps.size() > 2 ? " (and " + std::to_string(steps.size() - 2) + " more)" : "") +
+                   " both have frame attribute " + std::to_string(frame) + ": which one is meant is unknown");
+        return steps.front();
+    }
+    if (!index.anyFrameAttr && frame >= 0 && frame < count) return static_cast<int>(frame);
+    r.fail("frame " + std::to_string(frame) + ": not in this file (" + std::to_string(count) + " steps, " +
+           (index.anyFrameAttr ? "none with frame attribute " + std::to_string(frame)
+                               : "no frame attributes and no step index " + std::to_string(frame)) + ")");
+}
+
 /// Runs `body(reader, file)` under the HDF5 lock, turning allocation failures into InputError.
 template <typename F>
 auto withFile(const std::string& path, F&& body) {
@@ -552,6 +523,13 @@ auto withFile(const std::string& path, F&& body) {
         r.fail("an array is too large to read (corrupt file?)");
     }
 }
+
+}  // namespace h5part
+
+namespace {
+
+using namespace h5part;
+namespace fs = std::filesystem;
 
 // ---- writing -------------------------------------------------------------------------------
 
@@ -731,23 +709,7 @@ ParticleFrame readH5PartStep(const std::string& path, int step) {
 }
 
 ParticleFrame readH5PartFrame(const std::string& path, std::int64_t frame) {
-    return withFile(path, [frame](Reader& r, hid_t file) {
-        const StepIndex& index = stepIndex(r, file, true);
-        const int count = index.count;
-        const auto found = index.stepsOfFrame.find(frame);
-        if (found != index.stepsOfFrame.end()) {
-            const std::vector<int>& steps = found->second;
-            if (steps.size() > 1)
-                r.fail("frame " + std::to_string(frame) + ": steps " + stepName(steps[0]) + " and " +
-                       stepName(steps[1]) + (steps.size() > 2 ? " (and " + std::to_string(steps.size() - 2) + " more)" : "") +
-                       " both have frame attribute " + std::to_string(frame) + ": which one is meant is unknown");
-            return readStep(r, file, steps.front());
-        }
-        if (!index.anyFrameAttr && frame >= 0 && frame < count) return readStep(r, file, static_cast<int>(frame));
-        r.fail("frame " + std::to_string(frame) + ": not in this file (" + std::to_string(count) + " steps, " +
-               (index.anyFrameAttr ? "none with frame attribute " + std::to_string(frame)
-                                   : "no frame attributes and no step index " + std::to_string(frame)) + ")");
-    });
+    return withFile(path, [frame](Reader& r, hid_t file) { return readStep(r, file, stepOfFrame(r, file, frame)); });
 }
 
 std::uint64_t h5partIndexVisits() { return gIndexVisits.load(); }

@@ -8,6 +8,7 @@ aniso_add_library(aniso_core core
   MemoryBudget.cc
   FileProblem.cc
   ParticleValidation.cc
+  TileParticleSource.cc
   Interruption.cc
   FreedMemory.cc
   CpuFeatures.cc)

@@ -23,9 +23,35 @@ void compact(std::vector<T>& v, const std::vector<char>& keep) {
 
 }  // namespace
 
+bool NonFiniteParticles::add(std::size_t index, bool position, bool velocity, bool density, bool mass) {
+    const bool finite[] = {position, velocity, density, mass};
+    bool ok = true;
+    for (int a = 0; a < 4; ++a) {
+        if (finite[a]) continue;
+        if (mArrays[a].count++ == 0) mArrays[a].first = index;
+        ok = false;
+    }
+    if (!ok && mBad++ == 0) mFirst = index;
+    return ok;
+}
+
+void NonFiniteParticles::fail(const std::string& where) const {
+    std::string names, atFirst;
+    for (const Bad& a : mArrays) {
+        if (a.count == 0) continue;
+        names += (names.empty() ? "" : " or ") + std::string(a.name);
+        if (a.first == mFirst && atFirst.empty()) atFirst = a.name;
+    }
+    throw InputError(where + ": " + std::to_string(mBad) + " particles with non-finite " + names + ", first at index " +
+                     std::to_string(mFirst) + " (" + atFirst + "; use --drop-invalid to drop them)");
+}
+
+std::string frameWhere(const ParticleFrame& frame, const std::string& path) {
+    return path + (frame.frame == ParticleFrame::kNoFrame ? std::string() : ": frame " + std::to_string(frame.frame));
+}
+
 std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dropInvalid) {
-    const std::string where =
-        path + (frame.frame == ParticleFrame::kNoFrame ? std::string() : ": frame " + std::to_string(frame.frame));
+    const std::string where = frameWhere(frame, path);
     const std::size_t n = frame.size();
     auto checkLength = [&](const std::string& name, std::size_t size, bool optional) {
         if (size != n && !(optional && size == 0))
@@ -41,45 +67,20 @@ std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dr
     // One pass over every per-particle float array the stages use (extra arrays are only
     // carried through, never meshed: not checked).
     std::vector<char> keep(n, 1);
-    struct Bad {
-        const char* name;
-        std::size_t count = 0, first = 0;
-    };
-    Bad arrays[] = {{"positions"}, {"velocity"}, {"density"}, {"mass"}};
-    std::size_t bad = 0, first = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        const bool finite[] = {frame.position[i].allFinite(), frame.velocity.empty() || frame.velocity[i].allFinite(),
-                               frame.density.empty() || std::isfinite(frame.density[i]),
-                               frame.mass.empty() || std::isfinite(frame.mass[i])};
-        bool ok = true;
-        for (int a = 0; a < 4; ++a) {
-            if (finite[a]) continue;
-            if (arrays[a].count++ == 0) arrays[a].first = i;
-            ok = false;
-        }
-        if (ok) continue;
-        if (bad++ == 0) first = i;
-        keep[i] = 0;
-    }
-    if (bad == 0) return 0;
-    if (!dropInvalid) {
-        std::string names, atFirst;
-        for (const Bad& a : arrays) {
-            if (a.count == 0) continue;
-            names += (names.empty() ? "" : " or ") + std::string(a.name);
-            if (a.first == first && atFirst.empty()) atFirst = a.name;
-        }
-        throw InputError(where + ": " + std::to_string(bad) + " particles with non-finite " + names +
-                         ", first at index " + std::to_string(first) + " (" + atFirst +
-                         "; use --drop-invalid to drop them)");
-    }
+    NonFiniteParticles bad;
+    for (std::size_t i = 0; i < n; ++i)
+        keep[i] = bad.add(i, frame.position[i].allFinite(), frame.velocity.empty() || frame.velocity[i].allFinite(),
+                          frame.density.empty() || std::isfinite(frame.density[i]),
+                          frame.mass.empty() || std::isfinite(frame.mass[i]));
+    if (bad.count() == 0) return 0;
+    if (!dropInvalid) bad.fail(where);
     compact(frame.position, keep);
     compact(frame.id, keep);
     compact(frame.velocity, keep);
     compact(frame.density, keep);
     compact(frame.mass, keep);
     for (auto& [name, values] : frame.extra) compact(values, keep);
-    return bad;
+    return bad.count();
 }
 
 void checkPositionPrecision(const ParticleFrame& frame, double radius, const std::string& path,

@@ -18,6 +18,29 @@ namespace aniso {
 /// length differs from the particle count.
 std::size_t validateFrame(ParticleFrame& frame, const std::string& path, bool dropInvalid);
 
+/// validateFrame's count of the particles with a non-finite value, fed one particle at a time
+/// in index order (a frame read in runs, cache/H5PartTileReader.h, gets the same count and text).
+class NonFiniteParticles {
+public:
+    /// Particle `index`: whether its position, velocity, density and mass (true where absent)
+    /// are finite. Returns whether all are.
+    bool add(std::size_t index, bool position, bool velocity, bool density, bool mass);
+    std::size_t count() const { return mBad; }
+    /// Throws validateFrame's InputError; `where` is "<path>" or "<path>: frame <n>".
+    [[noreturn]] void fail(const std::string& where) const;
+
+private:
+    struct Bad {
+        const char* name;
+        std::size_t count = 0, first = 0;
+    };
+    Bad mArrays[4] = {{"positions"}, {"velocity"}, {"density"}, {"mass"}};
+    std::size_t mBad = 0, mFirst = 0;
+};
+
+/// "<path>" or "<path>: frame <n>": how validateFrame names the frame.
+std::string frameWhere(const ParticleFrame& frame, const std::string& path);
+
 /// Default limit of checkPositionPrecision: half a particle radius (the surface moves by at
 /// most a quarter radius through rounding).
 inline constexpr double kMaxFloatUlpInRadii = 0.5;

@@ -19,6 +19,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 
 namespace aniso {
@@ -159,19 +160,24 @@ std::string signalName(int sig) {
 
 }  // namespace
 
+void readHdf5InChildFirst(const std::string& path, const std::function<void()>& read, double timeoutSeconds) {
+    if (inIsolatedChild() || !looksLikeHdf5(path)) return;
+    const IsolatedResult r = runIsolated(read, timeoutSeconds);
+    if (r.outcome == IsolatedOutcome::Crashed)
+        throw InputError(path + ": corrupt HDF5 file: the HDF5 library crashed reading it (" +
+                         (r.signal ? signalName(r.signal) : "exit code " + std::to_string(r.exitCode)) +
+                         " in the checking child process)");
+    if (r.outcome == IsolatedOutcome::TimedOut)
+        throw InputError(path + ": corrupt HDF5 file? reading it took more than " + std::to_string(int(timeoutSeconds)) +
+                         " s in the checking child process");
+    // Ok, Threw (the read in this process throws the same InputError) or Unavailable.
+}
+
 ParticleFrame readParticleFile(const std::string& path, const ReadOptions& options) {
-    if (options.isolateHdf5 && !inIsolatedChild() && looksLikeHdf5(path)) {
+    if (options.isolateHdf5) {
         ReadOptions inner = options;
         inner.isolateHdf5 = false;
-        const IsolatedResult r = runIsolated([&] { (void)readParticleFile(path, inner); }, options.isolationTimeout);
-        if (r.outcome == IsolatedOutcome::Crashed)
-            throw InputError(path + ": corrupt HDF5 file: the HDF5 library crashed reading it (" +
-                             (r.signal ? signalName(r.signal) : "exit code " + std::to_string(r.exitCode)) +
-                             " in the checking child process)");
-        if (r.outcome == IsolatedOutcome::TimedOut)
-            throw InputError(path + ": corrupt HDF5 file? reading it took more than " +
-                             std::to_string(int(options.isolationTimeout)) + " s in the checking child process");
-        // Ok, Threw (the read below throws the same InputError) or Unavailable: read here.
+        readHdf5InChildFirst(path, [&] { (void)readParticleFile(path, inner); }, options.isolationTimeout);
     }
     std::string why;
     switch (detect(path, why)) {

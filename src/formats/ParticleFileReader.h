@@ -4,6 +4,7 @@
 #include "core/ParticleFrame.h"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace aniso {
@@ -44,6 +45,12 @@ struct ReadOptions {
     /// ~10 s from local disk.
     double isolationTimeout = 120;
 };
+
+/// For an HDF5 file: runs `read` (a read of `path`) first in a forked child process, as
+/// readParticleFile does with isolateHdf5, and throws its InputError when the HDF5 library crashed
+/// there or took more than `timeoutSeconds`; otherwise returns (the caller then reads here). Does
+/// nothing for other files and in such a child.
+void readHdf5InChildFirst(const std::string& path, const std::function<void()>& read, double timeoutSeconds = 120);
 
 /// Reads one frame from any supported format. Throws InputError naming the file and problem
 /// (also when the HDF5 library crashed or hung reading the file in the isolating child).

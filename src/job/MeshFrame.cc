@@ -8,6 +8,7 @@
 #include "io/AtomicFile.h"
 #include "io/MeshSpill.h"
 #include "io/MeshWriter.h"
+#include "job/TileByTileRead.h"
 
 #include <algorithm>
 #include <cmath>
@@ -187,12 +188,21 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     StageTimer ownTimer;
     StageTimer& timer = hooks.reconstruct.timer ? *hooks.reconstruct.timer : ownTimer;
     MeshFrameResult r;
-    ParticleFrame frame = read(job, timer);
+    // An H5Part frame that will be tiled is read tile by tile (job/TileByTileRead.h): `frame`
+    // then holds its attributes and the corners of its bounds, what the checks below read.
+    std::unique_ptr<H5PartTileReader> tiled;
+    ParticleFrame frame;
+    {
+        auto scope = timer.scope("read");
+        tiled = openTileByTile(job, given, hooks);
+    }
+    if (!tiled) frame = read(job, timer);
     {
         auto scope = timer.scope("validate");
-        r.dropped = validateFrame(frame, job.input, job.dropInvalid);
+        r.dropped = tiled ? validateTileByTile(*tiled, job) : validateFrame(frame, job.input, job.dropInvalid);
     }
-    r.particles = frame.size();
+    if (tiled) frame = boundingCornerFrame(*tiled);
+    r.particles = tiled ? tiled->size() : frame.size();
     const auto progressed = [&](MeshFrameHooks::Step step) {
         if (hooks.progressed) hooks.progressed(step, r);
     };
@@ -225,7 +235,7 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
             if (!surface) return r;
             r.surface = std::move(*surface);
         } else {
-            r.surface = reconstructSurface(frame, r.settings, options);
+            r.surface = tiled ? reconstructSurface(*tiled, r.settings, options) : reconstructSurface(frame, r.settings, options);
         }
     } catch (const MemoryLimitError& e) {  // name the frame of a file read without a frame number
         if (job.frame || frame.frame == ParticleFrame::kNoFrame) throw;
@@ -235,6 +245,7 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     // outputs are built, so they do not add to the write's peak (the .vdb's bytes, the merged grids).
     const double framesPerSecond = frame.fps;
     frame = ParticleFrame();
+    tiled.reset();
     returnFreedMemory();
     progressed(MeshFrameHooks::Step::Surfaced);
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before writing");

@@ -96,12 +96,18 @@ ParticleFrame toParticleFrame(const ParticleArrays& p) {
     return frame;
 }
 
-SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s, const ReconstructOptions& options) {
+namespace {
+
+/// The stages on `particles` (a ParticleFrame or a TileParticleSource): whole, tiled or within
+/// memory as `options` say, with their reporting and decimation. `whole` does the frame whole.
+template <typename Particles, typename Whole>
+SurfaceResult reconstructWith(const Particles& particles, bool hasVelocities, Whole&& whole, ResolvedSettings s,
+                              const ReconstructOptions& options) {
     s.buildLevelSet = options.buildLevelSet;
     s.buildVelocities = options.buildVelocities;
     StageTimer ownTimer;
     StageTimer& timer = options.timer ? *options.timer : ownTimer;
-    StageReporter reporter(options, s, !frame.velocity.empty());
+    StageReporter reporter(options, s, hasVelocities);
     StageTimer::Listener previous = timer.setListener(
         options.progress || options.timing
             ? StageTimer::Listener([&reporter](const std::string& stage, double seconds) { reporter.stageDone(stage, seconds); })
@@ -115,9 +121,9 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s,
         MeshSpill* const spill = s.decimation.maxError > 0 ? nullptr : options.meshSpill;  // decimation: mesh held
         SurfaceResult result =
             options.tiles != std::array<int, 3>{1, 1, 1}
-                ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt, spill)
-            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, spill)
-                                         : reconstructSurface(frame, s, timer, interrupt);
+                ? reconstructSurfaceTiled(particles, s, TileCounts{options.tiles}, timer, &reports, interrupt, spill)
+            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(particles, s, timer, reports, 8, interrupt, spill)
+                                         : whole(s, timer, interrupt);
         // After the level set and the velocities: the .vdb is unchanged, the survivors keep theirs.
         decimateMesh(result.mesh, s.decimation, timer);
         if (options.tileReports) *options.tileReports = std::move(reports);
@@ -129,6 +135,22 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s,
         timer.setListener(std::move(previous));
         throw;
     }
+}
+
+}  // namespace
+
+SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s, const ReconstructOptions& options) {
+    const auto whole = [&frame](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt) {
+        return reconstructSurface(frame, settings, timer, interrupt);
+    };
+    return reconstructWith(frame, !frame.velocity.empty(), whole, std::move(s), options);
+}
+
+SurfaceResult reconstructSurface(const TileParticleSource& particles, ResolvedSettings s, const ReconstructOptions& options) {
+    const auto whole = [&particles](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt) {
+        return reconstructSurface(particles.particlesNear([](const Vec3d&) { return true; }), settings, timer, interrupt);
+    };
+    return reconstructWith(particles, particles.hasVelocity(), whole, std::move(s), options);
 }
 
 SurfaceResult reconstructSurface(const ParticleArrays& particles, const SurfaceSettings& settings,

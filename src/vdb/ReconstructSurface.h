@@ -134,4 +134,10 @@ ParticleFrame toParticleFrame(const ParticleArrays& particles);
 SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings settings,
                                  const ReconstructOptions& options);
 
+/// The same from a source of particles (core/TileParticleSource.h): an H5Part cache read tile by
+/// tile (cache/H5PartTileReader.h) when the frame is tiled; a frame done whole reads them all.
+/// The same grids and mesh as from the frame read whole.
+SurfaceResult reconstructSurface(const TileParticleSource& particles, ResolvedSettings settings,
+                                 const ReconstructOptions& options);
+
 }  // namespace aniso

@@ -12,7 +12,8 @@
 //
 // The budget counts the whole process, not a tile alone. What stays resident while the tiles run
 // is measured, not modelled: the resident set as the tiles start (the program, its libraries and
-// the frame's particles: residentBytesNow) for stage A, and again after stage A (plus the merged
+// the frame's particles, or none of them for a frame read tile by tile from an H5Part cache,
+// cache/H5PartTileReader.h, whose tiles then count their read buffers: residentBytesNow) for stage A, and again after stage A (plus the merged
 // colour field) for stage B, whose need is then known from the merged field's leaves
 // (meshPhaseChoice): each tile's mesh work on the leaves within its box plus the mesh margin, the
 // merged level set and `v` (bounded by the colour field's bytes: their band leaves lie among its
@@ -38,10 +39,12 @@ namespace aniso {
 /// arrays (surface/SurfaceMemory.h, vdb/TileStages.h). The stand-in wherever no resident set is
 /// measured (NaN residentBytes below, and residentBytesNow where the system does not say).
 double modelResidentBytes(const ParticleFrame& frame);
+double modelResidentBytes(const TileParticleSource& particles);  ///< its base plus what `particles` holds
 
 /// The resident set of the process now, bytes (core/ResourceUsage.h); where the system does not
 /// say, modelResidentBytes(frame).
 double residentBytesNow(const ParticleFrame& frame);
+double residentBytesNow(const TileParticleSource& particles);
 
 /// The bytes a tile's stage A adds to what is resident: the model of surface/SurfaceMemory.h
 /// without its base (the process's bytes before a frame, measured instead).
@@ -55,6 +58,10 @@ inline constexpr double kVdbWriteBufferBytes = 17.0 * 1048576.0;
 /// before stage 1: particles within the field halo of the tile's box and their (leaf, splat)
 /// pairs as half-width-h boxes; allocated and kernel voxels 0. levelSet from settings.buildLevelSet.
 std::vector<SurfaceSize> tileSizesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& settings,
+                                                   const TileCounts& counts);
+/// The same over the runs of `particles`' positions (one pass; the counts are sums of whole
+/// numbers, the same in any order and for any runs).
+std::vector<SurfaceSize> tileSizesBeforeStatistics(const TileParticleSource& particles, const ResolvedSettings& settings,
                                                    const TileCounts& counts);
 
 /// What the choice found: k tiles per axis (1: the frame whole) and the estimate it judged,
@@ -71,6 +78,9 @@ struct TileChoice {
 /// Throws MemoryLimitError naming the largest tile's estimate at maxTilesPerAxis and the limit
 /// when none is.
 TileChoice chooseTilesBeforeStatistics(const ParticleFrame& frame, const ResolvedSettings& settings,
+                                       int maxTilesPerAxis, double residentBytes = std::numeric_limits<double>::quiet_NaN());
+/// The same for `particles`; k > 1 also counts its read buffers (particlesNear's) beside a tile's work.
+TileChoice chooseTilesBeforeStatistics(const TileParticleSource& particles, const ResolvedSettings& settings,
                                        int maxTilesPerAxis, double residentBytes = std::numeric_limits<double>::quiet_NaN());
 
 /// The mesh phase (stage B, then the write) of a tiling over the memory limit: `tilesPerAxis` is
@@ -97,12 +107,12 @@ inline constexpr double kMergedPerColourFieldVelocity = 3.0;  ///< `v`: Vec3f on
 /// stage A, the merged colour field `density` in it) plus the model above: for its largest tile,
 /// the mesh work of the colour field's leaves within its box plus halo.meshMarginVoxels, the
 /// merged grids and, with the level set, the .vdb write's buffers.
-double meshPhaseBytes(const ParticleFrame& frame, const openvdb::FloatGrid& density, const ResolvedSettings& settings,
+double meshPhaseBytes(const TileParticleSource& particles, const openvdb::FloatGrid& density, const ResolvedSettings& settings,
                       const TileCounts& counts, double residentBytes);
 
 /// Throws MeshPhaseOverMemory when meshPhaseBytes(counts) exceeds settings.memoryLimitBytes,
 /// naming the smallest k x k x k tiling (k up to maxTilesPerAxis) whose mesh phase fits.
-void requireMeshPhaseWithinMemory(const ParticleFrame& frame, const openvdb::FloatGrid& density,
+void requireMeshPhaseWithinMemory(const TileParticleSource& particles, const openvdb::FloatGrid& density,
                                   const ResolvedSettings& settings, const TileCounts& counts, double residentBytes,
                                   int maxTilesPerAxis);
 

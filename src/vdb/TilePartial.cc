@@ -99,10 +99,10 @@ TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& 
     if (!frame.empty()) {
         const Tile t = tiles::makeTiles(frame, s.voxelSize, counts)[std::size_t(id.index)];
         for (int a = 0; a < 3; ++a) report.box[2 * a] = t.lo[a], report.box[2 * a + 1] = t.hi[a];
-        const SplatLattice lattice = tiles::frameLattice(frame, s);
+        const SplatLattice lattice = tiles::frameLattice(FrameParticles(frame), s);
         // A. The colour field of the box and of the mesh margin around it, in one pass.
         openvdb::FloatGrid::Ptr field;
-        tiles::fieldOfTile(frame, s, tiles::grown(t, halo.meshMarginVoxels), t, lattice, halo, timer, field,
+        tiles::fieldOfTile(FrameParticles(frame), s, tiles::grown(t, halo.meshMarginVoxels), t, lattice, halo, timer, field,
                            nearSurface, report, std::numeric_limits<double>::quiet_NaN());
         if (field) {
             // B. The mesh piece and the level set of the box.
@@ -118,7 +118,7 @@ TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& 
                 world.mesh = merged.mesh;
                 indexMeshToWorld(world.mesh, field->transform(), origin);
                 world.mesh.velocities.assign(world.mesh.vertices.size(), Vec3f::Zero());
-                tiles::velocityOfTile(frame, s, t, id.index, halo, merged, surface.get(), timer, world, report);
+                tiles::velocityOfTile(FrameParticles(frame), s, t, id.index, halo, merged, surface.get(), timer, world, report);
                 merged.mesh.velocities = std::move(world.mesh.velocities);
                 velocity = world.grids->velocity;
             }

@@ -4,6 +4,7 @@
 
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
+#include "core/TileParticleSource.h"
 #include "io/MeshSpill.h"
 #include "surface/FieldSplats.h"
 #include "surface/Mesh.h"
@@ -77,9 +78,13 @@ std::int64_t voxelOf(double x, double voxel);
 /// The tiles of `frame` (x fastest): the leaves its particles' voxels span, cut into counts.n[a]
 /// runs of whole leaves along each axis, the outermost sides open.
 std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const TileCounts& counts);
+std::vector<Tile> makeTiles(const TileParticleSource& particles, double voxel, const TileCounts& counts);
 
-/// Bytes of the frame's arrays (they stay resident while the tiles run).
-double frameBytes(const ParticleFrame& frame);
+/// The two corners of the particles' bounding box (lowest, highest): every reduction of the
+/// tiles over the positions (makeTiles, frameLattice, particleMeshOrigin: minima and maxima, of
+/// the coordinates or of their voxels, monotonic in them) gives the same from these two.
+std::vector<Vec3d> boundingCorners(const TileParticleSource& particles);
+
 
 /// Copies the leaves of `src` whose origin lies in `box` (a box of whole leaves) into `dst`, and,
 /// with `tiles`, its tiles clipped to `box` (those holding the background inactive excepted).
@@ -137,8 +142,8 @@ struct MergedMesh {
 /// Stage A on the particles near box `t` (box + halo): the colour field's leaves and tiles of
 /// `t` into `density` (created when null); the counts of box `own` (within t) into
 /// `nearSurface` and `report`. The memory guard gets what `residentBytes` (the process as the
-/// tiles started; NaN: the model's base plus the frame's arrays) and `density` leave of the limit.
-void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
+/// tiles started; NaN: the model's base plus what `particles` holds) and `density` leave of the limit.
+void fieldOfTile(const TileParticleSource& particles, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
                  openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
                  double residentBytes);
@@ -152,7 +157,7 @@ void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, co
 
 /// Stage C of tile t: `v` on the band leaves of `surface` in its box into result.grids->velocity,
 /// and at the vertices of result.mesh (world units) that merged.vertexTile gives to `index`.
-void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, int index,
+void velocityOfTile(const TileParticleSource& particles, const ResolvedSettings& s, const Tile& t, int index,
                     const TileHalo& halo, const MergedMesh& merged, const openvdb::FloatGrid* surface,
                     StageTimer& timer, SurfaceResult& result, TileReport& report);
 
@@ -179,7 +184,7 @@ void pruneWeldIndex(MergedMesh& merged, const std::vector<Tile>& tiles, const Ti
 void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, const openvdb::Coord& origin);
 
 /// The frame's neighbour lattice, shared by every tile (surface/FieldSplats.h). Throws InputError.
-SplatLattice frameLattice(const ParticleFrame& frame, const ResolvedSettings& settings);
+SplatLattice frameLattice(const TileParticleSource& particles, const ResolvedSettings& settings);
 
 /// Adds the triangles of `tile` (index-space mesh, smoothed; `unsmoothed` its vertices as meshed)
 /// whose centroid's cell lies in `t` to `out`, welding vertices by their unsmoothed bits; a new

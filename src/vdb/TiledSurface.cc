@@ -25,6 +25,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <string>
 #include <unordered_map>
@@ -39,10 +40,10 @@ std::int64_t floorDiv(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : 
 
 /// The tiles: the leaves the particles' voxels span, cut into counts.n[a] runs of whole leaves
 /// along each axis (x fastest); the outermost sides open.
-std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const TileCounts& counts) {
+std::vector<Tile> tilesOfPositions(const std::vector<Vec3d>& positions, double voxel, const TileCounts& counts) {
     std::array<std::int64_t, 3> lo{}, hi{};
     for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<std::int64_t>::max(), hi[a] = std::numeric_limits<std::int64_t>::min();
-    for (const Vec3d& p : frame.position)
+    for (const Vec3d& p : positions)
         for (int a = 0; a < 3; ++a) {
             const std::int64_t v = voxelOf(p[a], voxel);
             lo[a] = std::min(lo[a], v), hi[a] = std::max(hi[a], v);
@@ -68,26 +69,22 @@ std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const Tile
     return tiles;
 }
 
-/// The particles of `frame` near tile `t` (within `halo` world units), in the frame's order.
-ParticleFrame tileFrame(const ParticleFrame& frame, const Tile& t, double voxel, double halo) {
-    ParticleFrame sub;
-    sub.particle_radius = frame.particle_radius;
-    sub.rest_density = frame.rest_density;
-    sub.time = frame.time;
-    sub.fps = frame.fps;
-    sub.frame = frame.frame;
-    sub.particle_radius_stored = frame.particle_radius_stored;
-    sub.position_is_double = frame.position_is_double;
-    const std::size_t n = frame.size();
-    const bool vel = frame.velocity.size() == n, mass = frame.mass.size() == n, rho = frame.density.size() == n;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (!t.near(frame.position[i], voxel, halo)) continue;
-        sub.position.push_back(frame.position[i]);
-        if (vel) sub.velocity.push_back(frame.velocity[i]);
-        if (mass) sub.mass.push_back(frame.mass[i]);
-        if (rho) sub.density.push_back(frame.density[i]);
-    }
-    return sub;
+std::vector<Tile> makeTiles(const ParticleFrame& frame, double voxel, const TileCounts& counts) {
+    return tilesOfPositions(frame.position, voxel, counts);
+}
+
+std::vector<Vec3d> boundingCorners(const TileParticleSource& particles) {
+    if (particles.empty()) return {};
+    return {particles.lowest(), particles.highest()};
+}
+
+std::vector<Tile> makeTiles(const TileParticleSource& particles, double voxel, const TileCounts& counts) {
+    return tilesOfPositions(boundingCorners(particles), voxel, counts);
+}
+
+/// The particles near tile `t` (within `halo` world units), in the frame's order.
+ParticleFrame tileFrame(const TileParticleSource& particles, const Tile& t, double voxel, double halo) {
+    return particles.particlesNear([&t, voxel, halo](const Vec3d& p) { return t.near(p, voxel, halo); });
 }
 
 /// The cell (index coordinates) holding index-space point `p` of a mesh relative to `origin`.
@@ -156,27 +153,23 @@ double stretchBound(const ResolvedSettings& s) {
     return std::max({t, s.kn, 1.0});
 }
 
-double frameBytes(const ParticleFrame& f) {
-    return double(f.position.size()) * sizeof(Vec3d) + double(f.velocity.size()) * sizeof(Vec3f) +
-           double(f.mass.size() + f.density.size()) * sizeof(float) + double(f.id.size()) * sizeof(std::int64_t);
-}
-
 // Stage A (TileStages.h). The memory guard of the tile gets what the process held as the tiles
 // started (residentBytes, NaN: the frame's arrays with the model's base) and the merged field
 // leave of the limit.
-void fieldOfTile(const ParticleFrame& frame, const ResolvedSettings& settings, const Tile& t, const Tile& own,
+void fieldOfTile(const TileParticleSource& particles, const ResolvedSettings& settings, const Tile& t, const Tile& own,
                  const SplatLattice& lattice, const TileHalo& halo, StageTimer& timer,
                  openvdb::FloatGrid::Ptr& density, std::size_t& nearSurface, TileReport& report,
                  double residentBytes) {
     ResolvedSettings s = settings;  // its guard adds the model's base back: what the process holds counts once
-    const double resident = std::isnan(residentBytes) ? modelResidentBytes(frame) : residentBytes;
+    const double resident = std::isnan(residentBytes) ? modelResidentBytes(particles) : residentBytes;
     s.memoryLimitBytes -= resident - kBaseBytes + (density ? double(density->memUsage()) : 0.0);
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");
-        sub = tileFrame(frame, t, s.voxelSize, halo.fieldWorld);
+        sub = tileFrame(particles, t, s.voxelSize, halo.fieldWorld);
     }
     report.fieldParticles = sub.size();
+    if (particles.readsFromFile()) report.readParticles += sub.size();
     for (const Vec3d& p : sub.position)
         report.ownParticles += own.contains({voxelOf(p[0], s.voxelSize), voxelOf(p[1], s.voxelSize), voxelOf(p[2], s.voxelSize)});
     SurfaceSize size;
@@ -230,15 +223,16 @@ void meshOfTile(const openvdb::FloatGrid& density, const ResolvedSettings& s, co
 }
 
 // Stage C (TileStages.h).
-void velocityOfTile(const ParticleFrame& frame, const ResolvedSettings& s, const Tile& t, int index,
+void velocityOfTile(const TileParticleSource& particles, const ResolvedSettings& s, const Tile& t, int index,
                     const TileHalo& halo, const MergedMesh& merged, const openvdb::FloatGrid* surface,
                     StageTimer& timer, SurfaceResult& result, TileReport& report) {
     ParticleFrame sub;
     {
         auto scope = timer.scope("tile particles");
-        sub = tileFrame(frame, t, s.voxelSize, halo.velocityWorld);
+        sub = tileFrame(particles, t, s.voxelSize, halo.velocityWorld);
     }
     report.velocityParticles = sub.size();
+    if (particles.readsFromFile()) report.readParticles += sub.size();
     std::vector<std::uint32_t> own;
     for (std::uint32_t v = 0; v < merged.vertexTile.size(); ++v)
         if (merged.vertexTile[v] == index) own.push_back(v);
@@ -304,9 +298,9 @@ void finishSpill(MeshSpill& spill, const openvdb::math::Transform& transform, co
     spill.finish(shift, [t, origin, shift](Eigen::Vector3f* v, std::size_t n) { indexVerticesToWorld(v, n, *t, origin, shift); });
 }
 
-SplatLattice frameLattice(const ParticleFrame& frame, const ResolvedSettings& s) {
+SplatLattice frameLattice(const TileParticleSource& particles, const ResolvedSettings& s) {
     try {
-        return fieldSplatLattice(frame.position, s);
+        return fieldSplatLattice(boundingCorners(particles), s);
     } catch (const std::invalid_argument& e) {
         throw InputError(e.what());
     }
@@ -342,21 +336,73 @@ TileHalo tileHalo(const ResolvedSettings& s) {
     return h;
 }
 
+namespace {
+
+/// All the particles of `particles`, for a frame done whole.
+ParticleFrame wholeFrame(const TileParticleSource& particles) {
+    return particles.particlesNear([](const Vec3d&) { return true; });
+}
+
+/// reconstructSurfaceWithinMemory with `whole` doing the frame whole.
+SurfaceResult withinMemory(const TileParticleSource& particles, const std::function<SurfaceResult()>& whole,
+                           const ResolvedSettings& s, StageTimer& timer, std::vector<TileReport>& reports,
+                           int maxTilesPerAxis, const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
+    reports.clear();
+    const double resident = std::isnan(residentBytes) ? residentBytesNow(particles) : residentBytes;
+    // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
+    const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
+                          maxTilesPerAxis >= 2;
+    // Before stage 1: a frame too big whole goes to tiles without running its statistics whole.
+    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(particles, s, maxTilesPerAxis, resident).perAxis
+                                                          : 1;
+    if (k == 1) {
+        try {
+            return whole();
+        } catch (const MemoryLimitError&) {  // a later guard (the rasteriser's counts, the voxel cap)
+            if (!tileable) throw;
+            k = 2;
+        }
+    }
+    for (;;) {
+        try {
+            TileCounts counts;
+            counts.n = {k, k, k};
+            return reconstructSurfaceTiled(particles, s, counts, timer, &reports, interrupt, spill, residentBytes);
+        } catch (const MeshPhaseOverMemory& e) {  // its k is computed from the colour field, the same for every tiling
+            if (e.tilesPerAxis <= k || e.tilesPerAxis > maxTilesPerAxis) throw MemoryLimitError(e.what());
+            k = e.tilesPerAxis;
+        } catch (const MemoryLimitError&) {
+            if (k >= maxTilesPerAxis) throw;
+            ++k;
+        }
+    }
+}
+
+}  // namespace
+
 SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                                       StageTimer& timer, std::vector<TileReport>* reports,
                                       const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
     requireTileable(s);
     if (frame.empty() || counts.total() == 1) return reconstructSurface(frame, s, timer, interrupt);
+    return reconstructSurfaceTiled(FrameParticles(frame), s, counts, timer, reports, interrupt, spill, residentBytes);
+}
+
+SurfaceResult reconstructSurfaceTiled(const TileParticleSource& particles, const ResolvedSettings& s, const TileCounts& counts,
+                                      StageTimer& timer, std::vector<TileReport>* reports,
+                                      const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
+    requireTileable(s);
+    if (particles.empty() || counts.total() == 1) return reconstructSurface(wholeFrame(particles), s, timer, interrupt);
     const bool measured = std::isnan(residentBytes);
-    const double startBytes = measured ? residentBytesNow(frame) : residentBytes;
+    const double startBytes = measured ? residentBytesNow(particles) : residentBytes;
     openvdb::initialize();
-    const std::vector<Tile> tiles = makeTiles(frame, s.voxelSize, counts);
+    const std::vector<Tile> tiles = makeTiles(particles, s.voxelSize, counts);
     const TileHalo halo = tileHalo(s);
-    const SplatLattice lattice = frameLattice(frame, s);
+    const SplatLattice lattice = frameLattice(particles, s);
     std::vector<TileReport> rep(tiles.size());
     using Clock = std::chrono::steady_clock;
     SurfaceResult result;
-    result.particles = frame.size();
+    result.particles = particles.size();
     result.grids = std::make_shared<SurfaceGrids>();
 
     // A. The colour field, tile by tile.
@@ -366,7 +412,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         ResidentPeak peak;
         rep[i].index = int(i);
         for (int a = 0; a < 3; ++a) rep[i].box[2 * a] = tiles[i].lo[a], rep[i].box[2 * a + 1] = tiles[i].hi[a];
-        fieldOfTile(frame, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i],
+        fieldOfTile(particles, s, tiles[i], tiles[i], lattice, halo, timer, result.grids->density, result.nearSurfaceParticles, rep[i],
                     startBytes);
         rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
         rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
@@ -375,7 +421,7 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
             result.size.particles = rep[i].fieldParticles;
         }
     }
-    if (s.method == SurfaceMethod::Isotropic) result.nearSurfaceParticles = frame.size();
+    if (s.method == SurfaceMethod::Isotropic) result.nearSurfaceParticles = particles.size();
     result.size.levelSet = s.buildLevelSet;
     if (!result.grids->density) return reconstructSurface(ParticleFrame(), s, timer);
     const openvdb::FloatGrid& density = *result.grids->density;
@@ -385,11 +431,11 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
         if (measured) returnFreedMemory();
         const double mib = measured ? currentMemoryMiB() : 0.0;
         const double resident = mib > 0 ? mib * 1048576.0 : startBytes + double(density.memUsage());
-        requireMeshPhaseWithinMemory(frame, density, s, counts, resident, kMaxTilesPerAxis);
+        requireMeshPhaseWithinMemory(particles, density, s, counts, resident, kMaxTilesPerAxis);
     }
 
     // B. Mesh, smoothing and level set, tile by tile, relative to the untiled origin.
-    const Coord origin = particleMeshOrigin(frame.position, s.voxelSize);
+    const Coord origin = particleMeshOrigin(boundingCorners(particles), s.voxelSize);
     MergedMesh merged;
     for (std::size_t i = 0; i < tiles.size(); ++i) {
         throwIfInterrupted(interrupt, "tile");
@@ -421,13 +467,13 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
     }
 
     // C. Velocities, tile by tile.
-    if (s.buildVelocities && frame.velocity.size() == frame.size()) {
+    if (s.buildVelocities && particles.hasVelocity()) {
         result.mesh.velocities.assign(result.mesh.vertices.size(), Vec3f::Zero());
         for (std::size_t i = 0; i < tiles.size(); ++i) {
             throwIfInterrupted(interrupt, "tile");
             const auto start = Clock::now();
             ResidentPeak peak;
-            velocityOfTile(frame, s, tiles[i], int(i), halo, merged, result.grids->surface.get(), timer, result, rep[i]);
+            velocityOfTile(particles, s, tiles[i], int(i), halo, merged, result.grids->surface.get(), timer, result, rep[i]);
             rep[i].seconds += std::chrono::duration<double>(Clock::now() - start).count();
             rep[i].peakMiB = std::max(rep[i].peakMiB, peak.stopMiB());
         }
@@ -439,35 +485,16 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
                                              const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
-    reports.clear();
-    const double resident = std::isnan(residentBytes) ? residentBytesNow(frame) : residentBytes;
-    // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
-    const bool tileable = s.method != SurfaceMethod::ZhuBridson && s.voxelSize * s.voxelSize * s.voxelSize >= kMinVoxelVolume &&
-                          maxTilesPerAxis >= 2;
-    // Before stage 1: a frame too big whole goes to tiles without running its statistics whole.
-    int k = tileable && std::isfinite(s.memoryLimitBytes) ? chooseTilesBeforeStatistics(frame, s, maxTilesPerAxis, resident).perAxis
-                                                          : 1;
-    if (k == 1) {
-        try {
-            return reconstructSurface(frame, s, timer, interrupt);
-        } catch (const MemoryLimitError&) {  // a later guard (the rasteriser's counts, the voxel cap)
-            if (!tileable) throw;
-            k = 2;
-        }
-    }
-    for (;;) {
-        try {
-            TileCounts counts;
-            counts.n = {k, k, k};
-            return reconstructSurfaceTiled(frame, s, counts, timer, &reports, interrupt, spill, residentBytes);
-        } catch (const MeshPhaseOverMemory& e) {  // its k is computed from the colour field, the same for every tiling
-            if (e.tilesPerAxis <= k || e.tilesPerAxis > maxTilesPerAxis) throw MemoryLimitError(e.what());
-            k = e.tilesPerAxis;
-        } catch (const MemoryLimitError&) {
-            if (k >= maxTilesPerAxis) throw;
-            ++k;
-        }
-    }
+    return withinMemory(
+        FrameParticles(frame), [&] { return reconstructSurface(frame, s, timer, interrupt); }, s, timer, reports,
+        maxTilesPerAxis, interrupt, spill, residentBytes);
+}
+
+SurfaceResult reconstructSurfaceWithinMemory(const TileParticleSource& particles, const ResolvedSettings& s, StageTimer& timer,
+                                             std::vector<TileReport>& reports, int maxTilesPerAxis,
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
+    const auto whole = [&] { return reconstructSurface(wholeFrame(particles), s, timer, interrupt); };
+    return withinMemory(particles, whole, s, timer, reports, maxTilesPerAxis, interrupt, spill, residentBytes);
 }
 
 }  // namespace aniso

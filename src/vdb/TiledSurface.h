@@ -27,6 +27,7 @@
 
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
+#include "core/TileParticleSource.h"
 #include "surface/SurfaceSettings.h"
 #include "vdb/SurfacePipeline.h"
 
@@ -67,6 +68,7 @@ struct TileReport {
     std::size_t fieldParticles = 0;             ///< particles of stage A (box + halo)
     std::size_t ownParticles = 0;               ///< of those, the particles whose voxel lies in the box
     std::size_t velocityParticles = 0;          ///< particles of stage C
+    std::size_t readParticles = 0;              ///< particles read from the file for stages A and C (0: from memory)
     std::size_t fieldLeaves = 0;                ///< leaves rasterised (box + halo)
     std::size_t ownLeaves = 0;                  ///< of those, in the box
     double estimatedBytes = 0;                  ///< memory model of stage A (surface/SurfaceMemory.h)
@@ -95,6 +97,15 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
                                       const InterruptQuery* interrupt = nullptr, MeshSpill* spill = nullptr,
                                       double residentBytes = std::numeric_limits<double>::quiet_NaN());
 
+/// The same from `particles` (core/TileParticleSource.h): a source that reads a file (an H5Part
+/// cache, cache/H5PartTileReader.h) gives each tile its particles from the file, so the frame's
+/// arrays are never held whole (the frame done whole, counts 1 x 1 x 1, reads them all).
+SurfaceResult reconstructSurfaceTiled(const TileParticleSource& particles, const ResolvedSettings& settings,
+                                      const TileCounts& tiles, StageTimer& timer,
+                                      std::vector<TileReport>* reports = nullptr,
+                                      const InterruptQuery* interrupt = nullptr, MeshSpill* spill = nullptr,
+                                      double residentBytes = std::numeric_limits<double>::quiet_NaN());
+
 /// The frame whole (reconstructSurface) or tile by tile, k x k x k tiles for k = 2 ..
 /// maxTilesPerAxis: the first k that the estimate before stage 1 (vdb/TileChoice.h) finds within
 /// settings.memoryLimitBytes, so a frame too big whole never runs its statistics whole; then, when
@@ -110,5 +121,17 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
                                              int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
                                              MeshSpill* spill = nullptr,
                                              double residentBytes = std::numeric_limits<double>::quiet_NaN());
+
+/// The same from `particles`: a frame done whole reads all of them first.
+SurfaceResult reconstructSurfaceWithinMemory(const TileParticleSource& particles, const ResolvedSettings& settings,
+                                             StageTimer& timer, std::vector<TileReport>& reports,
+                                             int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
+                                             MeshSpill* spill = nullptr,
+                                             double residentBytes = std::numeric_limits<double>::quiet_NaN());
+
+/// Whether a frame of `particles` particles may exceed settings.memoryLimitBytes done whole: the
+/// model's bound with every splat at its most leaves (false: it fits whole, whatever its
+/// positions; chooseTilesBeforeStatistics then skips its pass). Reads no position.
+bool mayExceedMemoryWhole(std::size_t particles, const ResolvedSettings& settings);
 
 }  // namespace aniso

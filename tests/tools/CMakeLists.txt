@@ -17,7 +17,7 @@ if(TARGET vdb_aniso_mesh AND TARGET aniso_cache)
     set(cli_tests
       help help-golden version usage-errors missing-input unwritable-output mesh-lattice
       frame-pattern multistep-file skip-existing stats-json stats-on-failure empty-frame
-      missing-radius interrupt deterministic progress-format tiles tiles-peak memory-peak)
+      missing-radius interrupt deterministic progress-format tiles tiles-h5part tiles-peak memory-peak)
     foreach(name IN LISTS cli_tests)
       add_test(NAME cli_${name}
         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py

@@ -237,6 +237,52 @@ def test_tiles(c):
     check("zhu-bridson" in proc.stderr, "--tiles with zhu-bridson: no message naming it")
 
 
+def test_tiles_h5part(c):
+    """An H5Part frame that is tiled is read tile by tile (job/TileByTileRead.h), by --tiles and by
+    a --memory-limit that tiles it: the .vdb byte for byte the untiled one's, the OBJ the same
+    vertices and triangles; --stats gives each tile's particles read from the file (its field's,
+    fewer than the frame's). A NaN position fails tiled as untiled: the same message and exit
+    code, no output written."""
+    cache = c.cache("t.h5part", "--n", "24")  # 13,824 particles
+    c.run(cache, "-q", "--vdb", "u.vdb", "--obj", "u.obj", "--stats", "u.json", expect=0)
+    with open(c.path("u.json")) as f:
+        whole = json.load(f)["frames"][0]
+    check(not whole.get("tiles"), "the untiled run reports tiles")
+    for tiles in ("2x1x1", "2x2x2"):
+        c.run(cache, "-q", "--vdb", f"t{tiles}.vdb", "--obj", f"t{tiles}.obj", "--tiles", tiles, "--stats", f"t{tiles}.json",
+              expect=0)
+        with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
+            check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
+        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"t{tiles}.obj")),
+              f"--tiles {tiles}: the OBJ's vertices or triangles differ from the untiled one")
+        with open(c.path(f"t{tiles}.json")) as f:
+            record = json.load(f)["frames"][0]
+        check(len(record["tiles"]) == eval(tiles.replace("x", "*")), f"--tiles {tiles}: tiles missing in the stats")
+        for t in record["tiles"]:
+            check(t["read_particles"] == t["field_particles"] + t["velocity_particles"],
+                  f"--tiles {tiles}: tile {t['index']} read {t['read_particles']} particles, not its field's and velocities'")
+            check(0 < t["field_particles"] < whole["particles"],
+                  f"--tiles {tiles}: tile {t['index']} has {t['field_particles']} of the frame's {whole['particles']} particles")
+    # A memory limit that tiles the frame: its tiles are read from the file too.
+    c.run(cache, "-q", "--obj", "m.obj", "--memory-limit", f"{0.8 * whole['estimated_memory_mib'] / 1024:.4f}",
+          "--stats", "m.json", expect=0)
+    with open(c.path("m.json")) as f:
+        tiled = json.load(f)["frames"][0].get("tiles", [])
+    check(len(tiled) >= 8 and all(t["read_particles"] > 0 for t in tiled), "--memory-limit: not tiled, or not read tile by tile")
+    check(obj_sets(c.path("u.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the OBJ differs")
+    # A NaN position: the same failure whole and tiled.
+    bad = c.cache("nan.h5part", "--n", "24", "--nan", "1")
+    failed = []
+    for args in ((), ("--tiles", "2x2x2")):
+        proc = c.run(bad, "-q", "--vdb", "b.vdb", "--obj", "b.obj", *args)
+        check(proc.returncode != 0, f"NaN position {' '.join(args)}: exit 0")
+        check(not os.path.exists(c.path("b.vdb")) and not os.path.exists(c.path("b.obj")),
+              f"NaN position {' '.join(args)}: an output was written")
+        failed.append((proc.returncode, proc.stderr))
+    check(failed[0] == failed[1], f"NaN position: tiled {failed[1]} against untiled {failed[0]}")
+    check("non-finite positions, first at index 0" in failed[0][1], "NaN position: the message does not name it")
+
+
 def test_tiles_peak(c):
     """A frame over --memory-limit is tiled (chosen before its statistics): the tiled run's peak
     (--stats peak_memory_mib, the process's ru_maxrss) is below the untiled run's, every tile

@@ -27,7 +27,7 @@ if(Python3_Interpreter_FOUND AND TARGET aniso_convert AND TARGET vdb_aniso_mesh)
       --mesher $<TARGET_FILE:vdb_aniso_mesh> --work ${CMAKE_CURRENT_BINARY_DIR}/vdb_points_work)
   set_tests_properties(vdb_points_cli PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS cli)
 endif()
-aniso_add_test(test_tiled_surface SOURCES test_TiledSurface.cc test_TiledSpill.cc LIBS aniso_vdb aniso_formats)
+aniso_add_test(test_tiled_surface SOURCES test_TiledSurface.cc test_TiledSpill.cc test_TileByTileRead.cc LIBS aniso_vdb aniso_formats)
 target_include_directories(test_tiled_surface PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # The library's entry points (vdb/ReconstructSurface.h, job/MeshFrame.h): no OpenVDB tools here.
 aniso_add_test(test_reconstruct SOURCES test_ReconstructSurface.cc LIBS aniso_job)

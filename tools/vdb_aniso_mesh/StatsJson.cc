@@ -94,6 +94,7 @@ Json tilesJson(const std::vector<TileReport>& tiles) {
         o["box_voxels"] = t.box;
         o["field_particles"] = t.fieldParticles, o["own_particles"] = t.ownParticles;
         o["velocity_particles"] = t.velocityParticles, o["field_leaves"] = t.fieldLeaves;
+        o["read_particles"] = t.readParticles;
         o["own_leaves"] = t.ownLeaves, o["estimated_memory_mib"] = t.estimatedBytes / (1024.0 * 1024.0);
         o["rss_mib"] = t.rssMiB, o["peak_mib"] = t.peakMiB, o["seconds"] = t.seconds;
         out.push_back(std::move(o));
