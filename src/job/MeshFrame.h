@@ -83,7 +83,9 @@ struct MeshFrameResult {
     std::size_t meshVertices = 0, meshTriangles = 0;
 };
 
-/// Does the job. Throws InputError (missing, unreadable or invalid input; names the file and
+/// Does the job. An H5Part frame that will be tiled (ReconstructOptions::tiles, or a memory limit
+/// the frame whole may exceed) is read tile by tile, never whole (job/TileByTileRead.h): the same
+/// outputs, checks and errors. Throws InputError (missing, unreadable or invalid input; names the file and
 /// the frame), SettingError / UsageError, MemoryLimitError (names the frame), OutputError
 /// (names the output file), Interrupted (nothing written after it).
 MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& settings, const MeshFrameHooks& hooks = {});
