@@ -8,7 +8,6 @@
 
 #include <cstddef>
 #include <functional>
-#include <utility>
 
 namespace aniso {
 
@@ -16,7 +15,8 @@ class TileParticleSource {
 public:
     virtual ~TileParticleSource() = default;
 
-    /// The frame's attributes (radius, time, fps, frame number, position_is_double); no particles.
+    /// The frame's attributes (radius, time, fps, frame number, position_is_double); its arrays
+    /// are read through the calls below only (a frame read tile by tile has none here).
     virtual const ParticleFrame& attributes() const = 0;
     /// The frame's (valid) particles.
     virtual std::size_t size() const = 0;

@@ -13,11 +13,11 @@
 // The budget counts the whole process, not a tile alone. What stays resident while the tiles run
 // is measured, not modelled: the resident set as the tiles start (the program, its libraries and
 // the frame's particles, or none of them for a frame read tile by tile from an H5Part cache,
-// cache/H5PartTileReader.h, whose tiles then count their read buffers: residentBytesNow) for stage A, and again after stage A (plus the merged
-// colour field) for stage B, whose need is then known from the merged field's leaves
-// (meshPhaseChoice): each tile's mesh work on the leaves within its box plus the mesh margin, the
-// merged level set and `v` (bounded by the colour field's bytes: their band leaves lie among its
-// leaves), and the .vdb write's buffers.
+// cache/H5PartTileReader.h, whose tiles then count their read buffers: residentBytesNow) for
+// stage A, and again after stage A (plus the merged colour field) for stage B, whose need is then
+// known from the merged field's leaves (meshPhaseChoice): each tile's mesh work on the leaves
+// within its box plus the mesh margin, the merged level set and `v` (bounded by the colour field's
+// bytes: their band leaves lie among its leaves), and the .vdb write's buffers.
 #pragma once
 
 #include "core/ParticleFrame.h"

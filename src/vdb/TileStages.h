@@ -85,7 +85,6 @@ std::vector<Tile> makeTiles(const TileParticleSource& particles, double voxel, c
 /// the coordinates or of their voxels, monotonic in them) gives the same from these two.
 std::vector<Vec3d> boundingCorners(const TileParticleSource& particles);
 
-
 /// Copies the leaves of `src` whose origin lies in `box` (a box of whole leaves) into `dst`, and,
 /// with `tiles`, its tiles clipped to `box` (those holding the background inactive excepted).
 template <typename GridT>
