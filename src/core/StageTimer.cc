@@ -17,7 +17,13 @@ StageTimer::Scope::~Scope() {
     if (mTimer.mListener) mTimer.mListener(mName, seconds);
 }
 
-void StageTimer::add(const std::string& name, double seconds, double peakMiB) {
+void StageTimer::add(const std::string& name, double seconds, double peakMiB) { addStage(name, seconds, peakMiB, false); }
+
+void StageTimer::addOverlapped(const std::string& name, double seconds, double peakMiB) {
+    addStage(name, seconds, peakMiB, true);
+}
+
+void StageTimer::addStage(const std::string& name, double seconds, double peakMiB, bool overlapped) {
     for (std::size_t k = 0; k < mStages.size(); ++k) {
         if (mStages[k].first == name) {
             mStages[k].second += seconds;
@@ -27,11 +33,17 @@ void StageTimer::add(const std::string& name, double seconds, double peakMiB) {
     }
     mStages.emplace_back(name, seconds);
     mPeakMiB.push_back(peakMiB);
+    mOverlapped.push_back(overlapped);
+}
+
+bool StageTimer::overlapped(const std::string& name) const {
+    for (std::size_t k = 0; k < mStages.size(); ++k) if (mStages[k].first == name) return mOverlapped[k];
+    return false;
 }
 
 void StageTimer::merge(const StageTimer& other) {
     for (std::size_t k = 0; k < other.mStages.size(); ++k)
-        add(other.mStages[k].first, other.mStages[k].second, other.mPeakMiB[k]);
+        addStage(other.mStages[k].first, other.mStages[k].second, other.mPeakMiB[k], other.mOverlapped[k]);
 }
 
 double StageTimer::peakMiB(const std::string& name) const {
@@ -46,7 +58,7 @@ double StageTimer::seconds(const std::string& name) const {
 
 double StageTimer::total() const {
     double t = 0;
-    for (const auto& s : mStages) t += s.second;
+    for (std::size_t k = 0; k < mStages.size(); ++k) if (!mOverlapped[k]) t += mStages[k].second;
     return t;
 }
 
@@ -56,8 +68,12 @@ std::string StageTimer::table() const {
     const double sum = total();
     for (std::size_t k = 0; k < mStages.size(); ++k) {
         const auto& s = mStages[k];
-        std::snprintf(line, sizeof line, "  %-24s %9.3f s  %5.1f %%  %7.0f MiB peak\n", s.first.c_str(), s.second,
-                      sum > 0 ? 100.0 * s.second / sum : 0.0, mPeakMiB[k]);
+        if (mOverlapped[k])
+            std::snprintf(line, sizeof line, "  %-24s %9.3f s   beside  %7.0f MiB peak\n", s.first.c_str(), s.second,
+                          mPeakMiB[k]);
+        else
+            std::snprintf(line, sizeof line, "  %-24s %9.3f s  %5.1f %%  %7.0f MiB peak\n", s.first.c_str(), s.second,
+                          sum > 0 ? 100.0 * s.second / sum : 0.0, mPeakMiB[k]);
         out += line;
     }
     std::snprintf(line, sizeof line, "  %-24s %9.3f s\n", "total", sum);

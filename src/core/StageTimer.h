@@ -30,6 +30,10 @@ public:
     /// Adds seconds to a stage (stages with the same name add up, in first-seen order) and
     /// records peakMiB (the process's high-water mark at the stage's end; the largest is kept).
     void add(const std::string& name, double seconds, double peakMiB = 0.0);
+    /// The same for a stage that ran on another thread beside the others (the .obj written
+    /// during the level set): listed (stages(), table(): "beside" for its share), not in total().
+    void addOverlapped(const std::string& name, double seconds, double peakMiB = 0.0);
+    bool overlapped(const std::string& name) const;
     /// Called as each scope ends, with its stage and seconds (progress and timing callbacks).
     using Listener = std::function<void(const std::string& stage, double seconds)>;
     /// Sets the listener (empty: none); returns the one before.
@@ -38,18 +42,21 @@ public:
         return listener;
     }
     /// Adds every stage of another timer.
-    void merge(const StageTimer& other);
+    void merge(const StageTimer& other);  ///< (overlapped ones stay overlapped)
     double seconds(const std::string& name) const;  ///< 0 for an unknown stage
     /// The process's peak resident memory at the end of the stage, MiB (0 when unknown).
     double peakMiB(const std::string& name) const;
-    double total() const;
+    double total() const;  ///< of the stages not overlapped: the wall-clock time they took
     const std::vector<std::pair<std::string, double>>& stages() const { return mStages; }
     /// A fixed-width table: stage, seconds, share of the total, peak MiB at the stage's end.
     std::string table() const;
 
 private:
+    void addStage(const std::string& name, double seconds, double peakMiB, bool overlapped);
+
     std::vector<std::pair<std::string, double>> mStages;
     std::vector<double> mPeakMiB;  ///< parallel to mStages
+    std::vector<char> mOverlapped;  ///< parallel to mStages: added by addOverlapped
     Listener mListener;
 };
 

@@ -4,18 +4,22 @@
 #include "core/FileProblem.h"
 #include "core/FreedMemory.h"
 #include "core/ParticleValidation.h"
+#include "core/ResourceUsage.h"
 #include "formats/ParticleFileReader.h"
 #include "io/AtomicFile.h"
+#include "io/MeshSource.h"
 #include "io/MeshSpill.h"
 #include "io/MeshWriter.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include <tbb/task_group.h>
 
@@ -69,15 +73,18 @@ struct Output {
     std::string path;
     std::string kind;  ///< "vdb", "obj", "ply": the stage "write <kind>"
     std::function<void(AtomicFile&)> fill;
+    /// Already filled and flushed (the .obj written while the level set was built): only renamed.
+    std::unique_ptr<AtomicFile> written;
 };
 
 /// Writes the outputs. Several regular files are written at once (the .vdb's serial encoding
 /// and flush beside the OBJ's formatting), each flushed to disk (fsync) as soon as it is whole,
-/// then all renamed into place in order: the frame's files appear together, and one that fails
-/// leaves none of them written. One stage, "write vdb+obj" (the kinds joined by "+"), times
-/// that. Outputs written in place (a device, a FIFO, stdout) are written one after the other,
-/// in order, as they may share a descriptor, each its own stage.
-void writeOutputs(const std::vector<Output>& outputs, const std::function<void(const std::string&)>& before,
+/// then all renamed into place in order (with those already `written`): the frame's files
+/// appear together, and one that fails leaves none of them written. One stage, "write vdb+obj"
+/// (the kinds filled here joined by "+"), times that. Outputs written in place (a device, a
+/// FIFO, stdout) are written one after the other, in order, as they may share a descriptor,
+/// each its own stage (the `written` ones renamed after them).
+void writeOutputs(std::vector<Output>& outputs, const std::function<void(const std::string&)>& before,
                   StageTimer& timer) {
     const bool together = outputs.size() > 1 && std::none_of(outputs.begin(), outputs.end(), [](const Output& o) {
                               return isWrittenInPlace(o.path);
@@ -89,27 +96,34 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
     };
     if (!together) {
         for (const Output& output : outputs) {
+            if (output.written) continue;
             auto scope = timer.scope("write " + output.kind);
             const std::unique_ptr<AtomicFile> file = open(output);
             output.fill(*file);
             file->commit();
         }
+        for (Output& output : outputs) if (output.written) output.written->commit();
         return;
     }
+    std::vector<std::size_t> filled;  // the outputs written here
+    for (std::size_t k = 0; k < outputs.size(); ++k) if (!outputs[k].written) filled.push_back(k);
     std::string stage = "write ";
-    for (const Output& output : outputs) stage += (&output == &outputs.front() ? "" : "+") + output.kind;
-    auto scope = timer.scope(stage);
+    for (std::size_t k : filled) stage += (k == filled.front() ? "" : "+") + outputs[k].kind;
+    std::optional<StageTimer::Scope> scope;
+    if (!filled.empty()) scope.emplace(timer, stage);
     std::vector<std::unique_ptr<AtomicFile>> files;
-    for (const Output& output : outputs) files.push_back(open(output));
-    tbb::task_group group;  // outputs 1.. as tasks, output 0 on this thread
-    for (std::size_t k = 1; k < outputs.size(); ++k)
-        group.run([&outputs, &files, k] {
+    for (Output& output : outputs) files.push_back(output.written ? std::move(output.written) : open(output));
+    tbb::task_group group;  // the filled outputs but the first as tasks, the first on this thread
+    for (std::size_t i = 1; i < filled.size(); ++i)
+        group.run([&outputs, &files, k = filled[i]] {
             outputs[k].fill(*files[k]);
             files[k]->sync();
         });
     try {
-        outputs[0].fill(*files[0]);
-        files[0]->sync();
+        if (!filled.empty()) {
+            outputs[filled[0]].fill(*files[filled[0]]);
+            files[filled[0]]->sync();
+        }
     } catch (...) {
         try {
             group.wait();
@@ -127,6 +141,23 @@ void writeOutputs(const std::vector<Output>& outputs, const std::function<void(c
     }
     for (const std::string& folder : folders) syncFolder(folder);
 }
+
+/// The .obj written on the reconstruction's thread beside the level set (ReconstructOptions::meshReady).
+struct OverlappedObj {
+    std::unique_ptr<AtomicFile> file;  ///< filled and flushed, to rename with the other outputs
+    double seconds = 0;                ///< wall-clock, from its start to its flush
+    double peakMiB = 0;                ///< the process's high-water mark then
+    void write(const std::string& path, const MeshSource& mesh) {
+        const auto start = std::chrono::steady_clock::now();
+        ensureParentDirectory(path);
+        auto out = std::make_unique<AtomicFile>(path);
+        writeObj(mesh, *out);
+        out->sync();
+        file = std::move(out);
+        seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        peakMiB = peakMemoryMiB();
+    }
+};
 
 /// The scratch files for the merged mesh of a tiled frame (io/MeshSpill.h) beside the .obj, when
 /// the frame may be tiled and only the .obj holds the mesh (the PLY's and USD's need it whole,
@@ -146,9 +177,10 @@ std::unique_ptr<MeshSpill> meshSpill(const MeshFrameJob& job, const MeshFrameHoo
 }
 
 /// Writes the frame's outputs; `streamedMesh` (optional): the mesh was not held but spilled
-/// tile by tile (finished), and the .obj is written from it.
+/// tile by tile (finished), and the .obj is written from it; `writtenObj` (optional): the .obj
+/// written already (during the level set), renamed with the others.
 void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrameResult& r, const MeshSpill* streamedMesh,
-           double framesPerSecond, StageTimer& timer) {
+           std::unique_ptr<AtomicFile> writtenObj, double framesPerSecond, StageTimer& timer) {
     const auto before = [&](const std::string& path) {
         if (hooks.beforeWrite) hooks.beforeWrite(path);
     };
@@ -158,16 +190,18 @@ void write(const MeshFrameJob& job, const MeshFrameHooks& hooks, const MeshFrame
         for (auto& entry : job.vdbMetadata(r.settings)) o.metadata.push_back(std::move(entry));
     std::vector<Output> outputs;
     if (!job.vdbPath.empty())
-        outputs.push_back({job.vdbPath, "vdb", [&](AtomicFile& file) { writeVdb(r.surface, file, o); }});
-    if (!job.objPath.empty())
+        outputs.push_back({job.vdbPath, "vdb", [&](AtomicFile& file) { writeVdb(r.surface, file, o); }, nullptr});
+    if (!job.objPath.empty() && writtenObj)
+        outputs.push_back({job.objPath, "obj", {}, std::move(writtenObj)});
+    else if (!job.objPath.empty())
         outputs.push_back({job.objPath, "obj", [&](AtomicFile& file) {
                                if (streamedMesh) writeObj(*streamedMesh, file);
                                else writeObj(r.surface.mesh, file);
-                           }});
+                           }, nullptr});
     if (!job.plyPath.empty())
         outputs.push_back({job.plyPath, "ply", [&](AtomicFile& file) {
                                writePly(r.surface.mesh, file, job.maxPlyVertexErrorInRadii * r.settings.particleRadius);
-                           }});
+                           }, nullptr});
     writeOutputs(outputs, before, timer);
     if (!job.usdPath.empty()) {
         auto scope = timer.scope("write usd");
@@ -218,6 +252,15 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     options.tileReports = &r.tiles;
     const std::unique_ptr<MeshSpill> spill = meshSpill(job, hooks, options, r.settings);
     options.meshSpill = spill.get();
+    // The .obj (it has no velocities) is written and flushed while the level set and the
+    // velocities are built, when other outputs follow (renamed with them, or not at all).
+    OverlappedObj overlapped;
+    if (!job.objPath.empty() && !isWrittenInPlace(job.objPath) && !hooks.surface &&
+        (!job.vdbPath.empty() || !job.plyPath.empty() || !job.usdPath.empty()))
+        options.meshReady = [&](const MeshSource& mesh) {
+            if (hooks.beforeWrite) hooks.beforeWrite(job.objPath);
+            overlapped.write(job.objPath, mesh);
+        };
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before reconstruct");
     try {
         if (hooks.surface) {
@@ -241,7 +284,8 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     const MeshSpill* streamed = spill && spill->finished() ? spill.get() : nullptr;  // the frame was tiled
     r.meshVertices = streamed ? streamed->vertexCount() : r.surface.mesh.vertices.size();
     r.meshTriangles = streamed ? streamed->triangleCount() : r.surface.mesh.triangles.size();
-    write(job, hooks, r, streamed, framesPerSecond, timer);
+    if (r.surface.meshConsumed) timer.addOverlapped("write obj (overlapped)", overlapped.seconds, overlapped.peakMiB);
+    write(job, hooks, r, streamed, r.surface.meshConsumed ? std::move(overlapped.file) : nullptr, framesPerSecond, timer);
     return r;
 }
 

@@ -52,8 +52,11 @@ struct MeshFrameResult;
 
 /// Callbacks of the job (all optional): the reconstruction's (interrupter, progress, timing,
 /// tiles; its timer also gets "read", "validate", "write vdb", "write obj", "write ply",
-/// "write usd"), and one called
-/// with each output's path before it is written (a program creates its folder there).
+/// "write usd", and "write obj (overlapped)", StageTimer::addOverlapped, when the .obj was written
+/// beside the level set), and one called
+/// with each output's path before it is written (a program creates its folder there). A regular
+/// .obj written with other outputs is written while the level set and the velocities are built:
+/// beforeWrite is then called for it first, from that writer's thread (never two calls at once).
 struct MeshFrameHooks {
     ReconstructOptions reconstruct;
     std::function<void(const std::string& path)> beforeWrite;

@@ -13,6 +13,7 @@ aniso_add_library(aniso_vdb vdb
   ShellBlocks.cc
   ZhuBridson.cc
   SurfacePipeline.cc
+  MeshConsumerThread.cc
   TiledSurface.cc
   TileChoice.cc
   ReconstructSurface.cc

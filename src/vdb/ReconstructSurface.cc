@@ -113,11 +113,14 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s,
         const InterruptQuery* interrupt = interrupter ? &query : nullptr;
         std::vector<TileReport> reports;
         MeshSpill* const spill = s.decimation.maxError > 0 ? nullptr : options.meshSpill;  // decimation: mesh held
+        const MeshConsumer meshReady = s.decimation.maxError > 0 ? MeshConsumer() : options.meshReady;  // likewise
         SurfaceResult result =
             options.tiles != std::array<int, 3>{1, 1, 1}
                 ? reconstructSurfaceTiled(frame, s, TileCounts{options.tiles}, timer, &reports, interrupt, spill)
-            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, spill)
-                                         : reconstructSurface(frame, s, timer, interrupt);
+            : options.tileWhenOverMemory
+                ? reconstructSurfaceWithinMemory(frame, s, timer, reports, 8, interrupt, spill,
+                                                 std::numeric_limits<double>::quiet_NaN(), meshReady)
+                : reconstructSurface(frame, s, timer, interrupt, meshReady);
         // After the level set and the velocities: the .vdb is unchanged, the survivors keep theirs.
         decimateMesh(result.mesh, s.decimation, timer);
         if (options.tileReports) *options.tileReports = std::move(reports);

@@ -107,6 +107,11 @@ struct ReconstructOptions {
     /// result (vdb/TiledSurface.h, io/MeshSpill.h: finished() then). Optional; not used when the
     /// settings decimate the mesh (which needs it whole).
     MeshSpill* meshSpill = nullptr;
+    /// Called on a thread of its own with the finished mesh (world units, smoothed, without
+    /// velocities) as soon as it exists, while the level set and the velocities are built (a
+    /// program writes its .obj there); waited for before the reconstruction returns or throws.
+    /// Only for a frame done whole and not decimated: result.meshConsumed says it was called. Optional.
+    MeshConsumer meshReady;
 };
 
 /// The stages' names in the order they run for `settings` (what `progress` counts).

@@ -6,6 +6,7 @@
 #include "surface/EdgeSharpening.h"
 #include "surface/FieldSplats.h"
 #include "surface/MeshSmoothing.h"
+#include "vdb/MeshConsumerThread.h"
 #include "vdb/MeshField.h"
 #include "vdb/MeshLevelSet.h"
 #include "vdb/RasteriseField.h"
@@ -14,7 +15,9 @@
 #include "vdb/ZhuBridson.h"
 
 #include <mutex>
+#include <optional>
 #include <utility>
+#include <vector>
 
 namespace aniso {
 
@@ -24,14 +27,80 @@ void initialiseOpenVdb() {
     std::call_once(once, [] { openvdb::initialize(); });
 }
 
-/// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
+/// The consumer reads the mesh in ranges of this many elements: the OBJ writer's line buffer (one
+/// block of 32,768 lines, 2.6 MB) is then not on top of the level set's memory (its whole-mesh
+/// batches, up to 42 MB, raised the peak of violent_splash by 19 MiB).
+constexpr std::size_t kConsumerRange = std::size_t(1) << 15;
+
+/// A mesh in a grid's index space (relative to `origin`) read as the world-space mesh
+/// indexMeshToWorld makes of it, a range at a time: the same float vertices, without a world
+/// copy of the whole array while the level set reads the index-space one. The arrays are not
+/// owned: read through pointers, they stay in place (the vertices too when the mesh gets its
+/// world ones: MeshBeside::indexVertices).
+class IndexMeshAsWorld : public MeshSource {
+public:
+    IndexMeshAsWorld(const TriangleMesh& indexMesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin)
+        : mTransform(transform), mOrigin(origin), mCount(indexMesh.vertices.size()),
+          mNormals(indexMesh.normals.data()), mTriangles(indexMesh.triangles.data()),
+          mTriangleCount(indexMesh.triangles.size()), mHasNormals(!indexMesh.normals.empty()),
+          mIndexVertices(indexMesh.vertices.data()) {
+        Eigen::Vector3f lo = Eigen::Vector3f::Zero(), hi = Eigen::Vector3f::Zero();  // as indexMeshToWorld
+        if (mCount) lo = hi = mIndexVertices[0];
+        for (std::size_t i = 0; i < mCount; ++i) lo = lo.cwiseMin(mIndexVertices[i]), hi = hi.cwiseMax(mIndexVertices[i]);
+        mShift = meshWorldShift(lo, hi, transform, origin);
+    }
+    std::size_t maxRange() const override { return kConsumerRange; }
+    std::size_t vertexCount() const override { return mCount; }
+    std::size_t triangleCount() const override { return mTriangleCount; }
+    bool hasNormals() const override { return mHasNormals; }
+    Eigen::Vector3d origin() const override { return mShift; }
+    const Eigen::Vector3f* vertices(std::size_t begin, std::size_t end) const override {
+        mWorld.assign(mIndexVertices + begin, mIndexVertices + end);
+        indexVerticesToWorld(mWorld.data(), mWorld.size(), mTransform, mOrigin, mShift);
+        return mWorld.data();
+    }
+    const Eigen::Vector3f* normals(std::size_t begin, std::size_t) const override { return mNormals + begin; }
+    const std::array<std::uint32_t, 3>* triangles(std::size_t begin, std::size_t) const override {
+        return mTriangles + begin;
+    }
+
+private:
+    const openvdb::math::Transform mTransform;  ///< a copy: the field may go before the consumer ends
+    openvdb::Coord mOrigin;
+    std::size_t mCount;
+    const Eigen::Vector3f* mNormals;
+    const std::array<std::uint32_t, 3>* mTriangles;
+    std::size_t mTriangleCount;
+    bool mHasNormals;
+    const Eigen::Vector3f* mIndexVertices;
+    Eigen::Vector3d mShift;
+    mutable std::vector<Eigen::Vector3f> mWorld;  ///< the last range in world units
+};
+
+/// The finished mesh's consumer (MeshConsumerThread.h), while the level set and the velocities
+/// are built: the index-space vertices it may still read once the mesh has its world ones, and
+/// the thread, declared last so that it is waited for before the arrays it reads go. Declared
+/// after the result.
+struct MeshBeside {
+    std::vector<Eigen::Vector3f> indexVertices;  ///< kept for the consumer when it outlasts the level set
+    std::optional<MeshConsumerThread> thread;
+    /// Waits for the consumer (rethrowing its error), then frees what only it needed.
+    void finish() {
+        if (thread) thread->finish();
+        indexVertices = std::vector<Eigen::Vector3f>();
+    }
+};
+
 /// Meshes `field` in its index space, smooths the mesh, builds the level set of the smoothed mesh
 /// (with s.buildLevelSet; signs far from it from `field`), and moves the mesh to world units.
 /// `field` is released after the meshing unless the level set needs it (the caller holds another
-/// reference when it keeps the field).
+/// reference when it keeps the field). With `meshReady`, the mesh goes to it in world units on a
+/// thread of `beside` as soon as it is smoothed, before the level set (read a range at a time
+/// from the index-space vertices the level set reads too: a world copy, 12 B a vertex, is made
+/// after the level set only if the consumer is still reading them then).
 void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& origin, double isoValue,
                            const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer,
-                           const InterruptQuery* interrupt) {
+                           const InterruptQuery* interrupt, const MeshConsumer& meshReady, MeshBeside& beside) {
     const openvdb::math::Transform::Ptr transform = field->transformPtr();
     {
         auto t = timer.scope("mesh");
@@ -43,6 +112,18 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& 
     smoothMesh(result.mesh, s.meshSmoothing, timer, interrupt);  // and the normals
     sharpenEdges(result.mesh, s.edgeSharpening, timer);
     throwIfInterrupted(interrupt, "smooth mesh");
+    if (meshReady && !s.buildLevelSet) {  // nothing reads the index-space mesh: to world units first
+        {
+            auto t = timer.scope("mesh");
+            indexMeshToWorld(result.mesh, *transform, origin);
+        }
+        const TriangleMesh& m = result.mesh;
+        beside.thread.emplace(meshReady, std::make_unique<MeshArraysSource>(
+                                             m.origin, m.vertices.data(), m.normals.empty() ? nullptr : m.normals.data(),
+                                             m.vertices.size(), m.triangles.data(), m.triangles.size(), kConsumerRange));
+        return;
+    }
+    if (meshReady) beside.thread.emplace(meshReady, std::make_unique<IndexMeshAsWorld>(result.mesh, *transform, origin));
     if (s.buildLevelSet) {
         auto t = timer.scope("level set");
         result.grids->surface =
@@ -50,9 +131,20 @@ void meshSmoothAndLevelSet(openvdb::FloatGrid::Ptr field, const openvdb::Coord& 
     }
     throwIfInterrupted(interrupt, "level set");
     auto t = timer.scope("mesh");
+    if (beside.thread && !beside.thread->finished()) {
+        // The consumer still reads the index-space vertices: the world ones in a new array.
+        TriangleMesh world;
+        world.vertices = result.mesh.vertices;
+        indexMeshToWorld(world, *transform, origin);
+        beside.indexVertices.swap(result.mesh.vertices);  // the same buffer, kept in place
+        result.mesh.vertices = std::move(world.vertices);
+        result.mesh.origin = world.origin;
+        return;
+    }
     indexMeshToWorld(result.mesh, *transform, origin);
 }
 
+/// Motion blur: `v` on the level set's band and on the mesh vertices, when the frame has velocities.
 void addVelocities(const ParticleFrame& frame, const ResolvedSettings& s, SurfaceResult& result, StageTimer& timer) {
     if (!s.buildVelocities || frame.velocity.size() != frame.size() || frame.empty()) return;
     auto t = timer.scope("velocity");
@@ -78,7 +170,7 @@ ResolvedSettings scaledSettings(ResolvedSettings s, double k) {
 }  // namespace
 
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
-                                 const InterruptQuery* interrupt) {
+                                 const InterruptQuery* interrupt, const MeshConsumer& meshReady) {
     if (s.voxelSize * s.voxelSize * s.voxelSize < kMinVoxelVolume) {
         // Below OpenVDB's smallest voxel: mesh in units of the particle radius and scale back.
         if (s.buildLevelSet)
@@ -100,6 +192,7 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
     }
     initialiseOpenVdb();
     SurfaceResult result;
+    MeshBeside beside;  // after the result: its thread is waited for before the mesh goes
     result.particles = frame.size();
     result.grids = std::make_shared<SurfaceGrids>();
     // The memory guard, before stage 1 (the particles alone), then in the rasteriser.
@@ -125,9 +218,12 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         result.activeVoxels = result.grids->surface->activeVoxelCount();
         result.leafNodes = result.grids->surface->tree().leafCount();
         const openvdb::FloatGrid::Ptr unsmoothed = result.grids->surface;
-        meshSmoothAndLevelSet(unsmoothed, indexMeshOrigin(*unsmoothed), 0.0, s, result, timer, interrupt);
+        meshSmoothAndLevelSet(unsmoothed, indexMeshOrigin(*unsmoothed), 0.0, s, result, timer, interrupt, meshReady,
+                              beside);
         addVelocities(frame, s, result, timer);
         throwIfInterrupted(interrupt, "velocity");
+        beside.finish();
+        result.meshConsumed = beside.thread.has_value();
         return result;
     }
 
@@ -152,9 +248,11 @@ SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSetti
         s.keepColourField || s.buildLevelSet ? result.grids->density : std::move(result.grids->density);
     // The particles' origin (not the field's): a tile knows it (vdb/TiledSurface.h, TilePartial.h).
     meshSmoothAndLevelSet(std::move(field), particleMeshOrigin(frame.position, s.voxelSize), s.isoValue, s, result,
-                          timer, interrupt);
+                          timer, interrupt, meshReady, beside);
     addVelocities(frame, s, result, timer);
     throwIfInterrupted(interrupt, "velocity");
+    beside.finish();
+    result.meshConsumed = beside.thread.has_value();
     return result;
 }
 

@@ -23,6 +23,7 @@
 #include "surface/Mesh.h"
 #include "surface/SurfaceMemory.h"
 #include "surface/SurfaceSettings.h"
+#include "vdb/MeshConsumer.h"
 #include "vdb/VdbWriter.h"
 
 #include <cstddef>
@@ -44,6 +45,8 @@ struct SurfaceResult {
     /// estimate of the frame's peak from them, bytes (surface/SurfaceMemory.h).
     SurfaceSize size;
     double estimatedBytes = 0;
+    /// The mesh was given to the reconstruction's `meshReady` (which returned) before the level set.
+    bool meshConsumed = false;
 };
 
 /// Runs every stage on `frame` with `settings` (the level set only with settings.buildLevelSet).
@@ -53,8 +56,13 @@ struct SurfaceResult {
 /// exceeds the 32-bit index range of VDB at this voxel size; Interrupted when `interrupt`
 /// (optional: asked between the stages and inside the rasteriser, level set and smoothing) says
 /// stop. Arrays of any float type, callbacks, OpenVDB interrupters: vdb/ReconstructSurface.h.
+/// `meshReady` (optional): called on a thread of its own with the final mesh in world units
+/// (without velocities) as soon as it is smoothed, while the level set and the velocities are
+/// built; waited for before returning (its error thrown then) or throwing (its error dropped);
+/// result.meshConsumed says it was called. Not for a frame below OpenVDB's smallest voxel
+/// (meshed in radius units and scaled back).
 SurfaceResult reconstructSurface(const ParticleFrame& frame, const ResolvedSettings& settings, StageTimer& timer,
-                                 const InterruptQuery* interrupt = nullptr);
+                                 const InterruptQuery* interrupt = nullptr, const MeshConsumer& meshReady = {});
 
 
 }  // namespace aniso

@@ -438,7 +438,8 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes,
+                                             const MeshConsumer& meshReady) {
     reports.clear();
     const double resident = std::isnan(residentBytes) ? residentBytesNow(frame) : residentBytes;
     // What cannot be tiled (reconstructSurfaceTiled's UsageErrors) keeps the frame's error.
@@ -449,7 +450,7 @@ SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const R
                                                           : 1;
     if (k == 1) {
         try {
-            return reconstructSurface(frame, s, timer, interrupt);
+            return reconstructSurface(frame, s, timer, interrupt, meshReady);
         } catch (const MemoryLimitError&) {  // a later guard (the rasteriser's counts, the voxel cap)
             if (!tileable) throw;
             k = 2;

@@ -104,11 +104,12 @@ SurfaceResult reconstructSurfaceTiled(const ParticleFrame& frame, const Resolved
 /// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
 /// tiled) the whole frame's. `spill` and `residentBytes` as reconstructSurfaceTiled's (the tile
 /// choice before stage 1 counts `residentBytes` too), `spill` used (finished) only when the
-/// frame is tiled.
+/// frame is tiled; `meshReady` (reconstructSurface's) only when it is done whole.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
                                              int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
                                              MeshSpill* spill = nullptr,
-                                             double residentBytes = std::numeric_limits<double>::quiet_NaN());
+                                             double residentBytes = std::numeric_limits<double>::quiet_NaN(),
+                                             const MeshConsumer& meshReady = {});
 
 }  // namespace aniso

@@ -50,3 +50,25 @@ TEST(StageTimer, RepeatedStagesAddSecondsAndKeepTheLargestPeak) {
     EXPECT_DOUBLE_EQ(t.total(), 5.5);
     EXPECT_NE(t.table().find("MiB peak"), std::string::npos);
 }
+
+// A stage run beside the others (on another thread) is listed with its seconds and peak but not
+// counted in the total, which stays the wall-clock time of the stages run one after the other.
+TEST(StageTimer, OverlappedStagesAreListedButNotInTheTotal) {
+    StageTimer t;
+    t.add("level set", 2.0, 10.0);
+    t.addOverlapped("write obj (overlapped)", 1.5, 12.0);
+    t.add("write vdb", 0.5, 20.0);
+    EXPECT_DOUBLE_EQ(t.total(), 2.5);
+    EXPECT_DOUBLE_EQ(t.seconds("write obj (overlapped)"), 1.5);
+    EXPECT_DOUBLE_EQ(t.peakMiB("write obj (overlapped)"), 12.0);
+    EXPECT_TRUE(t.overlapped("write obj (overlapped)"));
+    EXPECT_FALSE(t.overlapped("write vdb"));
+    ASSERT_EQ(t.stages().size(), 3u);
+    StageTimer u;
+    u.merge(t);
+    EXPECT_DOUBLE_EQ(u.total(), 2.5);
+    EXPECT_TRUE(u.overlapped("write obj (overlapped)"));
+    const std::string table = t.table();
+    EXPECT_NE(table.find("beside"), std::string::npos) << table;
+    EXPECT_NE(table.find("2.500 s"), std::string::npos) << table;  // the total line
+}

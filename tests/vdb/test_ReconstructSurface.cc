@@ -252,7 +252,8 @@ TEST(MeshFrame, WritesTheFramesFilesAndNothingWhenInterrupted) {
     hooks.beforeWrite = [&](const std::string& path) { written.push_back(path); };
     const MeshFrameResult done = meshFrame(job, s, hooks);
     EXPECT_EQ(done.particles, f.size());
-    EXPECT_EQ(written, (std::vector<std::string>{job.vdbPath, job.objPath}));
+    // The .obj first: it is written while the level set is built.
+    EXPECT_EQ(written, (std::vector<std::string>{job.objPath, job.vdbPath}));
     EXPECT_TRUE(fs::file_size(job.objPath) > 0 && fs::file_size(job.vdbPath) > 0);
     // The same surface as reconstructSurface on the arrays (the file stored the same doubles).
     const std::vector<double> x = doublesOf(f.position);
@@ -292,7 +293,11 @@ TEST(MeshFrame, WritesItsOutputsTogetherOrNotAtAll) {
     MeshFrameHooks hooks;
     hooks.reconstruct.timer = &timer;
     meshFrame(all, s, hooks);
-    EXPECT_GT(timer.seconds("write vdb+obj+ply"), 0.0);  // one stage for the three
+    // One stage for the .vdb and the .ply; the .obj was written during the level set, beside.
+    EXPECT_GT(timer.seconds("write vdb+ply"), 0.0);
+    EXPECT_GT(timer.seconds("write obj (overlapped)"), 0.0);
+    EXPECT_TRUE(timer.overlapped("write obj (overlapped)"));
+    EXPECT_FALSE(timer.overlapped("write vdb+ply"));
     for (const std::string kind : {"vdb", "obj", "ply"}) {
         MeshFrameJob one;
         one.input = input;
@@ -309,6 +314,80 @@ TEST(MeshFrame, WritesItsOutputsTogetherOrNotAtAll) {
     EXPECT_THROW(meshFrame(failing, s, MeshFrameHooks{}), OutputError);
     EXPECT_EQ(bytesOf(all.vdbPath), "an older frame\n");
     EXPECT_EQ(bytesOf(all.objPath), "an older frame\n");
+    for (const auto& entry : fs::directory_iterator(dir.path()))
+        EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+}
+
+// The .obj is written beside the level set, but renamed only with the .vdb: a frame interrupted
+// after its .obj is whole on disk (under its temporary name) leaves neither file, nor temporary;
+// written whole, its .obj has the bytes of the .obj written alone (no level set to overlap).
+TEST(MeshFrame, AnObjWrittenBesideTheLevelSetAppearsOnlyWithTheVdb) {
+    const double r = 0.025;
+    const ParticleFrame f = ballFrame(r);
+    ScratchDir dir("mesh_frame_beside");
+    const std::string input = dir.path() + "/ball.vtk";
+    writeVtkPoints(f, input);
+    const SurfaceSettings s = settingsFor(r);
+    MeshFrameJob alone;
+    alone.input = input;
+    alone.objPath = dir.path() + "/alone.obj";
+    StageTimer aloneTimer;
+    MeshFrameHooks aloneHooks;
+    aloneHooks.reconstruct.timer = &aloneTimer;
+    meshFrame(alone, s, aloneHooks);
+    EXPECT_GT(aloneTimer.seconds("write obj"), 0.0);
+    EXPECT_EQ(aloneTimer.seconds("write obj (overlapped)"), 0.0);
+    const std::uintmax_t objBytes = fs::file_size(alone.objPath);
+
+    MeshFrameJob both;
+    both.input = input;
+    both.objPath = dir.path() + "/both.obj";
+    both.vdbPath = dir.path() + "/both.vdb";
+    StageTimer timer;
+    MeshFrameHooks hooks;
+    hooks.reconstruct.timer = &timer;
+    meshFrame(both, s, hooks);
+    EXPECT_EQ(bytesOf(both.objPath), bytesOf(alone.objPath));
+    EXPECT_GT(timer.seconds("write obj (overlapped)"), 0.0);
+    EXPECT_LE(timer.total(), timer.seconds("read") + timer.seconds("validate") + timer.seconds("neighbours") +
+                                 timer.seconds("statistics") + timer.seconds("classification") +
+                                 timer.seconds("kernels") + timer.seconds("rasterise") + timer.seconds("mesh") +
+                                 timer.seconds("smooth mesh") + timer.seconds("level set") + timer.seconds("velocity") +
+                                 timer.seconds("write vdb") + 1e-9)
+        << "the overlapped stage is not in the total";
+
+    // Stopped once the .obj is being written (beforeWrite) and its temporary holds all its bytes.
+    struct StopWhenObjIsWhole : openvdb::util::NullInterrupter {
+        std::string folder;
+        std::uintmax_t bytes = 0;
+        std::atomic<bool> objStarted{false}, sawWholeObj{false};
+        bool wasInterrupted(int = -1) override {
+            if (!objStarted) return false;
+            for (int wait = 0; wait < 2000 && !sawWholeObj; ++wait) {  // up to 20 s
+                for (const auto& entry : fs::directory_iterator(folder)) {
+                    const std::string name = entry.path().filename().string();
+                    std::error_code error;
+                    if (name.rfind(".stopped.obj.tmp.", 0) == 0 && fs::file_size(entry.path(), error) == bytes)
+                        sawWholeObj = true;
+                }
+                if (!sawWholeObj) ::usleep(10000);
+            }
+            return true;
+        }
+    } stop;
+    stop.folder = dir.path();
+    stop.bytes = objBytes;
+    MeshFrameJob stopped = both;
+    stopped.objPath = dir.path() + "/stopped.obj";
+    stopped.vdbPath = dir.path() + "/stopped.vdb";
+    MeshFrameHooks stopHooks;
+    stopHooks.reconstruct.interrupter = &stop;
+    stopHooks.beforeWrite = [&](const std::string& path) {
+        if (path == stopped.objPath) stop.objStarted = true;
+    };
+    EXPECT_THROW(meshFrame(stopped, s, stopHooks), Interrupted);
+    EXPECT_TRUE(stop.sawWholeObj) << "the .obj was written whole before the level set ended";
+    EXPECT_FALSE(fs::exists(stopped.objPath) || fs::exists(stopped.vdbPath));
     for (const auto& entry : fs::directory_iterator(dir.path()))
         EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
 }
