@@ -119,11 +119,14 @@ SurfaceResult reconstructWith(const Particles& particles, bool hasVelocities, Wh
         const InterruptQuery* interrupt = interrupter ? &query : nullptr;
         std::vector<TileReport> reports;
         MeshSpill* const spill = s.decimation.maxError > 0 ? nullptr : options.meshSpill;  // decimation: mesh held
+        const MeshConsumer meshReady = s.decimation.maxError > 0 ? MeshConsumer() : options.meshReady;  // likewise
         SurfaceResult result =
             options.tiles != std::array<int, 3>{1, 1, 1}
                 ? reconstructSurfaceTiled(particles, s, TileCounts{options.tiles}, timer, &reports, interrupt, spill)
-            : options.tileWhenOverMemory ? reconstructSurfaceWithinMemory(particles, s, timer, reports, 8, interrupt, spill)
-                                         : whole(s, timer, interrupt);
+            : options.tileWhenOverMemory
+                ? reconstructSurfaceWithinMemory(particles, s, timer, reports, 8, interrupt, spill,
+                                                 std::numeric_limits<double>::quiet_NaN(), meshReady)
+                : whole(s, timer, interrupt, meshReady);
         // After the level set and the velocities: the .vdb is unchanged, the survivors keep theirs.
         decimateMesh(result.mesh, s.decimation, timer);
         if (options.tileReports) *options.tileReports = std::move(reports);
@@ -140,15 +143,18 @@ SurfaceResult reconstructWith(const Particles& particles, bool hasVelocities, Wh
 }  // namespace
 
 SurfaceResult reconstructSurface(const ParticleFrame& frame, ResolvedSettings s, const ReconstructOptions& options) {
-    const auto whole = [&frame](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt) {
-        return reconstructSurface(frame, settings, timer, interrupt);
+    const auto whole = [&frame](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt,
+                                const MeshConsumer& meshReady) {
+        return reconstructSurface(frame, settings, timer, interrupt, meshReady);
     };
     return reconstructWith(frame, !frame.velocity.empty(), whole, std::move(s), options);
 }
 
 SurfaceResult reconstructSurface(const TileParticleSource& particles, ResolvedSettings s, const ReconstructOptions& options) {
-    const auto whole = [&particles](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt) {
-        return reconstructSurface(particles.particlesNear([](const Vec3d&) { return true; }), settings, timer, interrupt);
+    const auto whole = [&particles](const ResolvedSettings& settings, StageTimer& timer, const InterruptQuery* interrupt,
+                                    const MeshConsumer& meshReady) {
+        return reconstructSurface(particles.particlesNear([](const Vec3d&) { return true; }), settings, timer, interrupt,
+                                  meshReady);
     };
     return reconstructWith(particles, particles.hasVelocity(), whole, std::move(s), options);
 }

@@ -484,16 +484,18 @@ SurfaceResult reconstructSurfaceTiled(const TileParticleSource& particles, const
 
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes,
+                                             const MeshConsumer& meshReady) {
     return withinMemory(
-        FrameParticles(frame), [&] { return reconstructSurface(frame, s, timer, interrupt); }, s, timer, reports,
+        FrameParticles(frame), [&] { return reconstructSurface(frame, s, timer, interrupt, meshReady); }, s, timer, reports,
         maxTilesPerAxis, interrupt, spill, residentBytes);
 }
 
 SurfaceResult reconstructSurfaceWithinMemory(const TileParticleSource& particles, const ResolvedSettings& s, StageTimer& timer,
                                              std::vector<TileReport>& reports, int maxTilesPerAxis,
-                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes) {
-    const auto whole = [&] { return reconstructSurface(wholeFrame(particles), s, timer, interrupt); };
+                                             const InterruptQuery* interrupt, MeshSpill* spill, double residentBytes,
+                                             const MeshConsumer& meshReady) {
+    const auto whole = [&] { return reconstructSurface(wholeFrame(particles), s, timer, interrupt, meshReady); };
     return withinMemory(particles, whole, s, timer, reports, maxTilesPerAxis, interrupt, spill, residentBytes);
 }
 

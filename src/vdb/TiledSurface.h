@@ -115,19 +115,21 @@ SurfaceResult reconstructSurfaceTiled(const TileParticleSource& particles, const
 /// for a frame done whole. Throws MemoryLimitError when no tiling fits, and for zhu-bridson (not
 /// tiled) the whole frame's. `spill` and `residentBytes` as reconstructSurfaceTiled's (the tile
 /// choice before stage 1 counts `residentBytes` too), `spill` used (finished) only when the
-/// frame is tiled.
+/// frame is tiled; `meshReady` (reconstructSurface's) only when it is done whole.
 SurfaceResult reconstructSurfaceWithinMemory(const ParticleFrame& frame, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
                                              int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
                                              MeshSpill* spill = nullptr,
-                                             double residentBytes = std::numeric_limits<double>::quiet_NaN());
+                                             double residentBytes = std::numeric_limits<double>::quiet_NaN(),
+                                             const MeshConsumer& meshReady = {});
 
 /// The same from `particles`: a frame done whole reads all of them first.
 SurfaceResult reconstructSurfaceWithinMemory(const TileParticleSource& particles, const ResolvedSettings& settings,
                                              StageTimer& timer, std::vector<TileReport>& reports,
                                              int maxTilesPerAxis = kMaxTilesPerAxis, const InterruptQuery* interrupt = nullptr,
                                              MeshSpill* spill = nullptr,
-                                             double residentBytes = std::numeric_limits<double>::quiet_NaN());
+                                             double residentBytes = std::numeric_limits<double>::quiet_NaN(),
+                                             const MeshConsumer& meshReady = {});
 
 /// Whether a frame of `particles` particles may exceed settings.memoryLimitBytes done whole: the
 /// model's bound with every splat at its most leaves (false: it fits whole, whatever its
