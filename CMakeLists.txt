@@ -34,6 +34,10 @@ find_package(meshoptimizer CONFIG REQUIRED)         # mesh decimation (surface/M
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Programs bind every symbol at start-up (-z now), like the libraries (cmake/AnisoLibrary.cmake).
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  set(CMAKE_EXE_LINKER_FLAGS "${CMAKE_EXE_LINKER_FLAGS} -Wl,-z,now")
+endif()
 
 # Library modules, one folder a pipeline concern (the layers: README "Using the library"). Only
 # src/vdb includes OpenVDB headers. ANISO_MODULES lets a developer configure a subset while

@@ -14,6 +14,14 @@ function(aniso_add_library name export_name)
   # No interposition of the library's own functions: calls within a layer stay direct (and
   # inlinable), as in the static build.
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-semantic-interposition>)
+  # Every symbol bound at start-up (-z now) rather than at its first call: the symbol tables
+  # the loader reads (ours, libopenvdb's) are read before main, which releases their pages
+  # (tools/common/LoaderPages.h), instead of being paged back in by lazy binding during the run
+  # (2 MiB of the resident set at fluid_cube f8's peak: bench/memory.md).
+  get_target_property(type ${name} TYPE)
+  if(type STREQUAL "SHARED_LIBRARY" AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+    target_link_options(${name} PRIVATE "LINKER:-z,now")
+  endif()
   get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   install(TARGETS ${name} EXPORT VdbAnisoMeshTargets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

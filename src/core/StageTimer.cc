@@ -8,20 +8,21 @@
 namespace aniso {
 
 StageTimer::Scope::Scope(StageTimer& timer, std::string name)
-    : mTimer(timer), mName(std::move(name)), mStart(std::chrono::steady_clock::now()) {}
+    : mTimer(timer), mName(std::move(name)), mStart(std::chrono::steady_clock::now()), mPeakBefore(peakMemoryMiB()) {}
 
 StageTimer::Scope::~Scope() {
     const auto end = std::chrono::steady_clock::now();
     const double seconds = std::chrono::duration<double>(end - mStart).count();
-    mTimer.add(mName, seconds, peakMemoryMiB());
+    const double peak = peakMemoryMiB();
+    mTimer.add(mName, seconds, peak, peak > mPeakBefore);
     if (mTimer.mListener) mTimer.mListener(mName, seconds);
 }
 
-void StageTimer::add(const std::string& name, double seconds, double peakMiB) {
+void StageTimer::add(const std::string& name, double seconds, double peakMiB, bool raisedPeak) {
     for (std::size_t k = 0; k < mStages.size(); ++k) {
         if (mStages[k].first == name) {
             mStages[k].second += seconds;
-            mPeakMiB[k] = std::max(mPeakMiB[k], peakMiB);
+            if (raisedPeak) mPeakMiB[k] = std::max(mPeakMiB[k], peakMiB);
             return;
         }
     }

@@ -1,6 +1,8 @@
 // Wall-clock timing of named pipeline stages, printed as a table at the end of a run, with the
-// process's peak resident memory (its high-water mark, MiB) at the end of each stage: the stage
-// whose figure first reaches the run's peak is the one that set it.
+// process's peak resident memory (its high-water mark, MiB) at the end of each stage's first run
+// and of every later run of it that raised the peak: the stage whose figure first reaches the
+// run's peak is the one that set it (a stage run again after the peak, such as the mesher's
+// move to world units after the smoothing, does not take the smoothing's figure).
 #pragma once
 
 #include <chrono>
@@ -24,12 +26,14 @@ public:
         StageTimer& mTimer;
         std::string mName;
         std::chrono::steady_clock::time_point mStart;
+        double mPeakBefore;  ///< the process's peak at the start, MiB
     };
 
     Scope scope(std::string name) { return Scope(*this, std::move(name)); }
     /// Adds seconds to a stage (stages with the same name add up, in first-seen order) and
-    /// records peakMiB (the process's high-water mark at the stage's end; the largest is kept).
-    void add(const std::string& name, double seconds, double peakMiB = 0.0);
+    /// records peakMiB (the process's high-water mark at the stage's end) for its first run and
+    /// when `raisedPeak` (the high-water mark rose during this run); the largest is kept.
+    void add(const std::string& name, double seconds, double peakMiB = 0.0, bool raisedPeak = true);
     /// Called as each scope ends, with its stage and seconds (progress and timing callbacks).
     using Listener = std::function<void(const std::string& stage, double seconds)>;
     /// Sets the listener (empty: none); returns the one before.
@@ -40,11 +44,12 @@ public:
     /// Adds every stage of another timer.
     void merge(const StageTimer& other);
     double seconds(const std::string& name) const;  ///< 0 for an unknown stage
-    /// The process's peak resident memory at the end of the stage, MiB (0 when unknown).
+    /// The process's peak resident memory at the end of the stage's first run or of a later run
+    /// that raised it, MiB (0 when unknown).
     double peakMiB(const std::string& name) const;
     double total() const;
     const std::vector<std::pair<std::string, double>>& stages() const { return mStages; }
-    /// A fixed-width table: stage, seconds, share of the total, peak MiB at the stage's end.
+    /// A fixed-width table: stage, seconds, share of the total, peak MiB (peakMiB).
     std::string table() const;
 
 private:

@@ -22,18 +22,18 @@ IndexBox splatBox(const Splat& s, double invVoxel) {
             throw UsageError("particle at " + std::to_string(s.centre[a]) + " (axis " + std::to_string(a) +
                              ") is beyond the 32-bit VDB index range at voxel size " +
                              std::to_string(1.0 / invVoxel) + ": |position| / voxel must stay below 2^31");
-        b.lo[a] = std::int64_t(std::ceil(c - e));
-        b.hi[a] = std::int64_t(std::floor(c + e));
+        b.lo[a] = std::int32_t(std::ceil(c - e));
+        b.hi[a] = std::int32_t(std::floor(c + e));
     }
     return b;
 }
 
 LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t leafLo[3],
-                         const std::int64_t leafHi[3], std::size_t pairCount) {
+                         const std::int64_t leafHi[3], std::size_t pairCount, const SplatSubset& subset) {
     const std::int64_t dim[3] = {leafHi[0] - leafLo[0] + 1, leafHi[1] - leafLo[1] + 1, leafHi[2] - leafLo[2] + 1};
     const double cells = double(dim[0]) * double(dim[1]) * double(dim[2]);
     LeafBins bins;
-    bins.splat.resize(pairCount);
+    if (!subset.originsOnly) bins.splat.resize(pairCount);
     auto originOf = [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
         return openvdb::Coord(int(lx * kLeafDim), int(ly * kLeafDim), int(lz * kLeafDim));
     };
@@ -52,9 +52,10 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
         tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
             const std::size_t end = std::min(boxes.size(), (k + 1) * perChunk);
             for (std::size_t i = k * perChunk; i < end; ++i)
-                forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
-                    ++slot[k][cellOf(lx, ly, lz)];
-                });
+                if (subset.contains(i))
+                    forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                        ++slot[k][cellOf(lx, ly, lz)];
+                    });
         });
         std::size_t total = 0;  // counts -> first write position of each chunk in each cell
         for (std::int64_t lx = leafLo[0]; lx <= leafHi[0]; ++lx)
@@ -71,12 +72,14 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
                     bins.start.push_back(before);
                 }
         bins.start.push_back(total);
+        if (subset.originsOnly) return bins;
         tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
             const std::size_t end = std::min(boxes.size(), (k + 1) * perChunk);
             for (std::size_t i = k * perChunk; i < end; ++i)
-                forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
-                    bins.splat[slot[k][cellOf(lx, ly, lz)]++] = std::uint32_t(i);
-                });
+                if (subset.contains(i))
+                    forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
+                        bins.splat[slot[k][cellOf(lx, ly, lz)]++] = std::uint32_t(i);
+                    });
         });
         return bins;
     }
@@ -86,10 +89,12 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
                std::uint64_t(lz - leafLo[2]);
     };
     std::vector<std::uint64_t> offsets(boxes.size() + 1, 0);
-    for (std::size_t i = 0; i < boxes.size(); ++i) offsets[i + 1] = offsets[i] + std::uint64_t(leavesOf(boxes[i]));
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+        offsets[i + 1] = offsets[i] + (subset.contains(i) ? std::uint64_t(leavesOf(boxes[i])) : 0);
     std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(pairCount);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, boxes.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            if (!subset.contains(i)) continue;
             std::uint64_t w = offsets[i];
             forEachLeafOf(boxes[i], [&](std::int64_t lx, std::int64_t ly, std::int64_t lz) {
                 pairs[w++] = {keyOf(lx, ly, lz), std::uint32_t(i)};
@@ -106,10 +111,39 @@ LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t 
                                            std::int64_t(key & mask) + leafLo[2]));
             bins.start.push_back(p);
         }
-        bins.splat[p] = pairs[p].second;
+        if (!subset.originsOnly) bins.splat[p] = pairs[p].second;
     }
     bins.start.push_back(pairs.size());
     return bins;
+}
+
+std::vector<std::uint8_t> addLeaves(LeafBins& bins, const std::vector<openvdb::Coord>& more) {
+    const std::size_t own = bins.origin.size();
+    std::vector<openvdb::Coord> origin;
+    std::vector<std::size_t> start;
+    std::vector<std::uint8_t> inMore;
+    origin.reserve(own + more.size());
+    start.reserve(own + more.size() + 1);
+    inMore.reserve(own + more.size());
+    std::size_t a = 0, b = 0;
+    while (a < own || b < more.size()) {
+        const bool takeOwn = a < own && (b == more.size() || !(more[b] < bins.origin[a]));
+        const bool inBoth = takeOwn && b < more.size() && more[b] == bins.origin[a];
+        if (takeOwn) {
+            origin.push_back(bins.origin[a]);
+            start.push_back(bins.start[a]);
+            ++a;
+        } else {
+            origin.push_back(more[b]);
+            start.push_back(bins.start[a]);  // an empty range: no splats of its own
+        }
+        inMore.push_back(std::uint8_t(!takeOwn || inBoth));
+        if (!takeOwn || inBoth) ++b;
+    }
+    start.push_back(bins.start[own]);
+    bins.origin = std::move(origin);
+    bins.start = std::move(start);
+    return inMore;
 }
 
 }  // namespace aniso::raster

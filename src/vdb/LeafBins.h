@@ -20,9 +20,10 @@ constexpr std::int64_t kKeyMax = (std::int64_t(1) << kKeyBits) - 1;
 // VDB index coordinates are 32-bit; keep a margin for the narrow band and the mesher.
 constexpr double kIndexLimit = double(std::numeric_limits<std::int32_t>::max()) - 4096.0;
 
-/// Voxel-index bounding box of a splat (inclusive).
+/// Voxel-index bounding box of a splat (inclusive): 32-bit, VDB's index range (splatBox keeps
+/// within kIndexLimit), 24 bytes a splat.
 struct IndexBox {
-    std::int64_t lo[3], hi[3];
+    std::int32_t lo[3], hi[3];
 };
 
 /// The voxel-index box of a splat: the voxels whose centres lie within its half extents
@@ -55,12 +56,27 @@ struct LeafBins {
     std::vector<std::uint32_t> splat;
 };
 
-/// Bins the (leaf, splat) pairs of `boxes`, whose leaves lie in [leafLo, leafHi] (leaf coordinates)
-/// and number `pairCount` in all (the sum of leavesOf). Where the leaves' bounding box has at most
-/// 8 cells per pair, a counting sort over that box (4 bytes a cell and chunk: memory bounded by
-/// the work); otherwise (a sparse scene: two droplets far apart) a sort of (key, splat) pairs.
-/// Both give the same bins, whatever the thread count.
+/// Which splats binSplatsByLeaf bins: all (kind null), or those i with kind[i] == wanted; with
+/// originsOnly, the leaves they touch (LeafBins::origin) without the splat lists.
+struct SplatSubset {
+    const std::uint8_t* kind = nullptr;
+    std::uint8_t wanted = 0;
+    bool originsOnly = false;
+    bool contains(std::size_t i) const { return kind == nullptr || kind[i] == wanted; }
+};
+
+/// Bins the (leaf, splat) pairs of the splats of `subset` in `boxes`, whose leaves lie in
+/// [leafLo, leafHi] (leaf coordinates) and number `pairCount` in all (the sum of leavesOf over the
+/// subset). Where the leaves' bounding box has at most 8 cells per pair, a counting sort over that
+/// box (4 bytes a cell and chunk: memory bounded by the work); otherwise (a sparse scene: two
+/// droplets far apart) a sort of (key, splat) pairs. Both give the same bins, whatever the thread
+/// count.
 LeafBins binSplatsByLeaf(const std::vector<IndexBox>& boxes, const std::int64_t leafLo[3],
-                         const std::int64_t leafHi[3], std::size_t pairCount);
+                         const std::int64_t leafHi[3], std::size_t pairCount, const SplatSubset& subset = {});
+
+/// Adds to `bins` the leaves of `more` (origins ascending, like bins.origin) it lacks, with no
+/// splats, keeping bins.origin ascending; returns, for every leaf of the result, 1 where it is a
+/// leaf of `more`.
+std::vector<std::uint8_t> addLeaves(LeafBins& bins, const std::vector<openvdb::Coord>& more);
 
 }  // namespace aniso::raster

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -78,14 +79,20 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i) boxes[i] = splatBox(fs.splats[i], invVoxel);
     });
+    // The splats' kinds: 1 a kernel splat (pass 3), 0 a constant one (the fill, pass 1).
+    std::vector<std::uint8_t> kind(n);
+    for (std::size_t i = 0; i < n; ++i) kind[i] = std::uint8_t(!fs.splats[i].constant);
     std::int64_t leafLo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, leafHi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-    double visits = 0;  // (leaf, splat) pairs
-    for (const IndexBox& b : boxes) {
+    double visits = 0, kernelVisits = 0;  // (leaf, splat) pairs: all, of the kernel splats
+    for (std::size_t i = 0; i < n; ++i) {
+        const IndexBox& b = boxes[i];
         for (int a = 0; a < 3; ++a) {
             leafLo[a] = std::min(leafLo[a], leafOf(b.lo[a]));
             leafHi[a] = std::max(leafHi[a], leafOf(b.hi[a]));
         }
-        visits += leavesOf(b);
+        const double v = leavesOf(b);
+        visits += v;
+        if (kind[i]) kernelVisits += v;
     }
     // About 64 splats touch a leaf where kernels overlap most: the pairs follow --max-voxels, at
     // most 4e8 (8 GB) whatever it says; the memory guard sees them first.
@@ -104,23 +111,20 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
             throw UsageError("the fluid spans more than " + std::to_string(kKeyMax * kLeafDim) +
                              " voxels along an axis at voxel size " + std::to_string(o.voxelSize) +
                              "; use a larger --voxel-size");
-    // 2.-3. The splats of every leaf, in splat order; the memory guard with the allocated voxels.
-    const LeafBins bins = binSplatsByLeaf(boxes, leafLo, leafHi, std::size_t(visits));
+    // 2.-3. Every leaf (the leaves of either kind of splat), the constant splats of each in splat
+    //    order; the memory guard with the allocated voxels. The kernel splats' lists are binned
+    //    after pass 2, once the constant splats' are freed: the two are never resident together
+    //    with the leaves (on fluid_cube f8 the constant splats' are 78 % of the pairs).
+    const std::size_t kernelPairs = std::size_t(kernelVisits), constantPairs = std::size_t(visits) - kernelPairs;
+    SplatSubset kernelSplats{kind.data(), 1, true};
+    LeafBins bins = binSplatsByLeaf(boxes, leafLo, leafHi, constantPairs, SplatSubset{kind.data(), 0, false});
+    const std::vector<std::uint8_t> hasKernels =  // 1: the leaf waits for pass 3
+        addLeaves(bins, binSplatsByLeaf(boxes, leafLo, leafHi, kernelPairs, kernelSplats).origin);
     const std::size_t leafCount = bins.origin.size();
-    auto splatsOf = [&](std::size_t L) {
+    auto splatsOf = [&](std::size_t L) {  // the constant splats of leaf L (pass 1)
         return std::make_pair(bins.splat.data() + bins.start[L], bins.splat.data() + bins.start[L + 1]);
     };
-    auto hasKernel = [&](std::size_t L) {
-        const auto [first, last] = splatsOf(L);
-        return std::any_of(first, last, [&](std::uint32_t i) { return !fs.splats[i].constant; });
-    };
-    const std::size_t kernelLeaves = tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, leafCount, 256), std::size_t(0),
-        [&](const tbb::blocked_range<std::size_t>& r, std::size_t count) {
-            for (std::size_t L = r.begin(); L < r.end(); ++L) count += hasKernel(L);
-            return count;
-        },
-        std::plus<std::size_t>());
+    const std::size_t kernelLeaves = std::size_t(std::count(hasKernels.begin(), hasKernels.end(), std::uint8_t(1)));
     need.allocatedVoxels = double(leafCount) * 512.0;
     need.kernelVoxels = double(kernelLeaves) * 512.0;
     if (size) *size = need;
@@ -133,8 +137,7 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
     //    or is summed whole; otherwise its constant splats (the L/N fill) are summed first, in
     //    index order, and its 512 values kept for the kernels of pass 3.
     std::vector<LeafT*> leaves(leafCount, nullptr);
-    std::vector<float> tiles(leafCount, 0.0f);           // > 0: the leaf is a deep-interior tile
-    std::vector<std::uint8_t> hasKernels(leafCount, 0);  // 1: the leaf waits for pass 3
+    std::vector<float> tiles(leafCount, 0.0f);  // > 0: the leaf is a deep-interior tile
     const AddSplatFn addSplat = selectAddSplat(o.simdRows);
     // Interruption: a range of leaves asks the host and, told to stop, skips its work (and so do
     // the ranges after it); the leaves made so far are freed before Interrupted is thrown.
@@ -154,18 +157,17 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
         for (std::size_t L = r.begin(); L < r.end(); ++L) {
             const openvdb::Coord& origin = bins.origin[L];
             const auto [first, last] = splatsOf(L);
-            const bool kernels = hasKernel(L);
+            const bool kernels = hasKernels[L] != 0;
             if (!kernels && std::isfinite(o.interiorTileAbove)) {
                 const float tile = deepInteriorValue(fs, first, last, origin, o.voxelSize, o.interiorTileAbove);
                 if (tile > 0.0f) { tiles[L] = tile; continue; }
             }
             std::fill(buf, buf + LeafT::SIZE, 0.0f);
             for (const std::uint32_t* i = first; i != last; ++i)
-                if (fs.splats[*i].constant) addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, 0, buf);
+                addSplat(fs.splats[*i], boxes[*i], origin, o.voxelSize, 0, buf);
             if (kernels) {
                 leaves[L] = new LeafT(origin, 0.0f, false);
                 std::copy(buf, buf + LeafT::SIZE, leaves[L]->buffer().data());
-                hasKernels[L] = 1;
                 continue;
             }
             if (std::none_of(buf, buf + LeafT::SIZE, [](float v) { return v > 0.0f; })) continue;
@@ -184,6 +186,18 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
                 if (hasKernels[L]) skip[L] = settledRows(bins, L, leaves, tiles, float(o.skipSettledAbove));
         });
     }
+    // The constant splats' lists are done with; the kernel splats' now (their leaves are the
+    // leaves L with hasKernels[L], in the same ascending order: the k-th is kernelLeaf[k]).
+    std::vector<std::uint32_t>().swap(bins.splat);
+    std::vector<std::size_t>().swap(bins.start);
+    kernelSplats.originsOnly = false;
+    const LeafBins kernelBins = binSplatsByLeaf(boxes, leafLo, leafHi, kernelPairs, kernelSplats);
+    std::vector<std::uint32_t> kernelBin(leafCount, 0);  // leaf L (hasKernels[L]) -> its kernel bin
+    for (std::size_t L = 0, k = 0; L < leafCount; ++L)
+        if (hasKernels[L]) {
+            assert(k < kernelBins.origin.size() && kernelBins.origin[k] == bins.origin[L]);
+            kernelBin[L] = std::uint32_t(k++);
+        }
     // 6. Pass 3: the kernel splats, in index order, on the rows not settled; a leaf settled
     //    whole becomes a tile of its centre value (above iso, like the deep-interior tiles).
     //    Each kernel splat's setup is made once (vdb/KernelSetup.h), not once per leaf.
@@ -201,10 +215,11 @@ openvdb::FloatGrid::Ptr rasteriseField(const FieldSplats& fs, const RasteriseOpt
                 leaves[L] = nullptr;
                 continue;
             }
-            const auto [first, last] = splatsOf(L);
+            const std::size_t k = kernelBin[L];
+            const std::uint32_t* first = kernelBins.splat.data() + kernelBins.start[k];
+            const std::uint32_t* last = kernelBins.splat.data() + kernelBins.start[k + 1];
             for (const std::uint32_t* i = first; i != last; ++i)
-                if (!fs.splats[*i].constant)
-                    addKernel(setups.setup[setups.index[*i]], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
+                addKernel(setups.setup[setups.index[*i]], boxes[*i], bins.origin[L], o.voxelSize, skip[L], buf);
             if (!activatePositive(*leaf)) {
                 delete leaf;
                 leaves[L] = nullptr;

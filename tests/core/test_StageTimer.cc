@@ -1,5 +1,6 @@
 // StageTimer: seconds add up per stage, and every stage records the process's peak resident
-// memory at its end (the high-water mark: never lower for a later stage, the largest kept).
+// memory at its end (the high-water mark: never lower for a later stage, the largest kept), for
+// its first run and for a later run only if that run raised the peak.
 #include "core/ResourceUsage.h"
 #include "core/StageTimer.h"
 
@@ -31,6 +32,42 @@ TEST(StageTimer, EachStageRecordsThePeakAtItsEndAndItNeverFalls) {
     EXPECT_GE(after, big);  // a high-water mark: the block is freed, the peak stays
     EXPECT_LE(after, peakMemoryMiB());
     EXPECT_EQ(t.peakMiB("unknown"), 0.0);
+}
+
+namespace {
+/// Touches enough bytes to lift the process's high-water mark `above` MiB over what it was.
+void liftPeak(double above) {
+    const double lift = peakMemoryMiB() - currentMemoryMiB() + above;
+    const std::size_t bytes = std::size_t(lift * 1024 * 1024);
+    std::unique_ptr<char[]> block(new char[bytes]);
+    std::memset(block.get(), 1, bytes);
+    EXPECT_EQ(block[bytes - 1], 1);
+}
+}  // namespace
+
+TEST(StageTimer, AStageRunAgainAfterAnotherRaisedThePeakKeepsItsOwnFigure) {
+    // The pipeline's order: "mesh", then "smooth mesh" (the peak), then "mesh" again (moving the
+    // mesh to world units): "mesh" must not show the smoothing's peak, and the first stage in
+    // the table that reaches the run's peak is the one that set it.
+    StageTimer t;
+    { auto s = t.scope("mesh"); }
+    { auto s = t.scope("smooth mesh"); liftPeak(64.0); }
+    { auto s = t.scope("mesh"); }
+    { auto s = t.scope("mesh"); liftPeak(32.0); }  // a later run that raises the peak counts
+    const double smooth = t.peakMiB("smooth mesh");
+    ASSERT_EQ(t.stages().size(), 2u);
+    EXPECT_GE(t.peakMiB("mesh"), smooth + 30.0);
+    StageTimer u;
+    { auto s = u.scope("mesh"); }
+    const double meshBefore = u.peakMiB("mesh");
+    { auto s = u.scope("smooth mesh"); liftPeak(64.0); }
+    { auto s = u.scope("mesh"); }
+    EXPECT_EQ(u.peakMiB("mesh"), meshBefore);
+    EXPECT_GE(u.peakMiB("smooth mesh") - meshBefore, 60.0);
+    std::string first;  // the first stage of the table at the run's peak
+    for (const auto& stage : u.stages())
+        if (first.empty() && u.peakMiB(stage.first) >= u.peakMiB("smooth mesh")) first = stage.first;
+    EXPECT_EQ(first, "smooth mesh");
 }
 
 TEST(StageTimer, RepeatedStagesAddSecondsAndKeepTheLargestPeak) {

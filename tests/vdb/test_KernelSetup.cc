@@ -62,8 +62,8 @@ TEST(KernelSetup, SliceRowRangesHoldTheEllipsoidAndNoMore) {
             const std::int64_t origin[3] = {lx * 8, ly * 8, lz * 8};
             int lo[3], hi[3];  // the box inside the leaf, leaf-relative
             for (int a = 0; a < 3; ++a) {
-                lo[a] = int(std::max(box.lo[a], origin[a]) - origin[a]);
-                hi[a] = int(std::min(box.hi[a], origin[a] + 7) - origin[a]);
+                lo[a] = int(std::max<std::int64_t>(box.lo[a], origin[a]) - origin[a]);
+                hi[a] = int(std::min<std::int64_t>(box.hi[a], origin[a] + 7) - origin[a]);
             }
             // r at the leaf's first voxel of the box, as the rasteriser forms it
             const Eigen::Vector3d d0(double(origin[0] + lo[0]) * voxel - centre[0],

@@ -109,6 +109,52 @@ TEST(LeafBins, SparseSortMatchesBruteForceAndThreadCount) {
     expectBinsEqual(bins[1], reference);
 }
 
+TEST(LeafBins, ASubsetIsBinnedAsItsSplatsAloneAndAddLeavesGivesTheUnion) {
+    // The rasteriser bins its constant splats and its kernel splats apart (vdb/RasteriseField.cc):
+    // each subset's bins must be those of its splats alone (indices into the whole frame), in the
+    // dense (counting sort) and the sparse (sort) cases, and the union of the two leaf sets the
+    // leaves of all splats, with no splat added to a leaf of the other kind only.
+    for (const bool sparse : {false, true}) {
+        std::mt19937 rng(sparse ? 6 : 5);
+        std::vector<IndexBox> boxes = randomBoxes(rng, 2000, 100, 16, -11);
+        if (sparse) {
+            const std::vector<IndexBox> far = randomBoxes(rng, 300, 40, 12, std::int64_t(1) << 20);
+            boxes.insert(boxes.end(), far.begin(), far.end());
+        }
+        std::vector<std::uint8_t> kind(boxes.size());
+        for (auto& k : kind) k = std::uint8_t(rng() % 3 == 0);  // a third "kernels"
+        std::map<LeafKey, std::vector<std::uint32_t>> all;
+        binsOf(boxes, all);
+        std::int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+        double pairs[2] = {0, 0};
+        for (std::size_t i = 0; i < boxes.size(); ++i) {
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], leafOf(boxes[i].lo[a]));
+                hi[a] = std::max(hi[a], leafOf(boxes[i].hi[a]));
+            }
+            pairs[kind[i]] += leavesOf(boxes[i]);
+        }
+        std::map<LeafKey, std::vector<std::uint32_t>> of[2];  // the bins of each kind, from all's
+        for (const auto& [key, splats] : all)
+            for (const std::uint32_t i : splats) of[kind[i]][key].push_back(i);
+        LeafBins bins[2];
+        for (std::uint8_t k : {0, 1}) {
+            bins[k] = binSplatsByLeaf(boxes, lo, hi, std::size_t(pairs[k]), SplatSubset{kind.data(), k, false});
+            expectBinsEqual(bins[k], of[k]);
+            const LeafBins origins = binSplatsByLeaf(boxes, lo, hi, std::size_t(pairs[k]), SplatSubset{kind.data(), k, true});
+            EXPECT_EQ(origins.origin, bins[k].origin) << "kind " << int(k) << ": originsOnly gives other leaves";
+            EXPECT_TRUE(origins.splat.empty());
+        }
+        const std::vector<std::uint8_t> inKernels = addLeaves(bins[0], bins[1].origin);
+        std::map<LeafKey, std::vector<std::uint32_t>> constantsOfAll;  // every leaf, its constant splats
+        for (const auto& [key, splats] : all) constantsOfAll[key] = of[0].count(key) ? of[0][key] : std::vector<std::uint32_t>{};
+        expectBinsEqual(bins[0], constantsOfAll);
+        ASSERT_EQ(inKernels.size(), all.size());
+        std::size_t L = 0;
+        for (const auto& entry : all) EXPECT_EQ(inKernels[L++], std::uint8_t(of[1].count(entry.first))) << "leaf " << L;
+    }
+}
+
 TEST(LeafBins, SplatBoxHoldsTheVoxelCentresWithinTheExtent) {
     Splat s;
     s.centre = Vec3d(0.0137, -0.5021, 12.25);
