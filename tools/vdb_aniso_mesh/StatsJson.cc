@@ -24,7 +24,8 @@ Json stagesJson(const StageTimer& timer) {
     return out;
 }
 
-/// The process's peak resident memory at the end of each stage, MiB (StageTimer::peakMiB).
+/// The process's peak resident memory at the end of each stage's first run or of a later run that
+/// raised it, MiB (StageTimer::peakMiB): the first stage at the run's peak is the one that set it.
 Json stagePeaksJson(const StageTimer& timer) {
     Json out = Json::object();
     for (const auto& stage : timer.stages()) out[stage.first] = timer.peakMiB(stage.first);
