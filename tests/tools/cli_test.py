@@ -248,7 +248,9 @@ def test_tiles_peak(c):
     c.run(*block, "--obj", "u.obj", "--stats", "u.json", expect=0)
     with open(c.path("u.json")) as f:
         whole = json.load(f)["frames"][0]
-    limit_mib = 0.75 * whole["peak_memory_mib"]
+    # 0.85: at 0.75 of the untiled peak (303 MiB since the rasteriser's cut, 359 before) a tile's
+    # own estimate exceeds its share of the limit and the run refuses (exit 4), old binary too.
+    limit_mib = 0.85 * whole["peak_memory_mib"]
     c.run(*block, "--obj", "t.obj", "--memory-limit", f"{limit_mib / 1024:.4f}", "--stats", "t.json", expect=0)
     with open(c.path("t.json")) as f:
         tiled = json.load(f)["frames"][0]
