@@ -8,26 +8,29 @@
 namespace aniso {
 
 StageTimer::Scope::Scope(StageTimer& timer, std::string name)
-    : mTimer(timer), mName(std::move(name)), mStart(std::chrono::steady_clock::now()) {}
+    : mTimer(timer), mName(std::move(name)), mStart(std::chrono::steady_clock::now()), mPeakBefore(peakMemoryMiB()) {}
 
 StageTimer::Scope::~Scope() {
     const auto end = std::chrono::steady_clock::now();
     const double seconds = std::chrono::duration<double>(end - mStart).count();
-    mTimer.add(mName, seconds, peakMemoryMiB());
+    const double peak = peakMemoryMiB();
+    mTimer.add(mName, seconds, peak, peak > mPeakBefore);
     if (mTimer.mListener) mTimer.mListener(mName, seconds);
 }
 
-void StageTimer::add(const std::string& name, double seconds, double peakMiB) { addStage(name, seconds, peakMiB, false); }
-
-void StageTimer::addOverlapped(const std::string& name, double seconds, double peakMiB) {
-    addStage(name, seconds, peakMiB, true);
+void StageTimer::add(const std::string& name, double seconds, double peakMiB, bool raisedPeak) {
+    addStage(name, seconds, peakMiB, false, raisedPeak);
 }
 
-void StageTimer::addStage(const std::string& name, double seconds, double peakMiB, bool overlapped) {
+void StageTimer::addOverlapped(const std::string& name, double seconds, double peakMiB) {
+    addStage(name, seconds, peakMiB, true, true);
+}
+
+void StageTimer::addStage(const std::string& name, double seconds, double peakMiB, bool overlapped, bool raisedPeak) {
     for (std::size_t k = 0; k < mStages.size(); ++k) {
         if (mStages[k].first == name) {
             mStages[k].second += seconds;
-            mPeakMiB[k] = std::max(mPeakMiB[k], peakMiB);
+            if (raisedPeak) mPeakMiB[k] = std::max(mPeakMiB[k], peakMiB);
             return;
         }
     }
@@ -43,7 +46,7 @@ bool StageTimer::overlapped(const std::string& name) const {
 
 void StageTimer::merge(const StageTimer& other) {
     for (std::size_t k = 0; k < other.mStages.size(); ++k)
-        addStage(other.mStages[k].first, other.mStages[k].second, other.mPeakMiB[k], other.mOverlapped[k]);
+        addStage(other.mStages[k].first, other.mStages[k].second, other.mPeakMiB[k], other.mOverlapped[k], true);
 }
 
 double StageTimer::peakMiB(const std::string& name) const {
