@@ -31,7 +31,8 @@ def parse_command(text):
     return env, words
 
 
-def run_once(command, frame, radius, extra, out):
+def run_process(command, frame, radius, extra, out):
+    """One whole process on the frame: (wall s, its wait4 rusage, its --stats frame record)."""
     env_add, argv = parse_command(command)
     stats = out + ".json"
     cmd = argv + [frame, "--radius", str(radius), "--stats", stats, "-q"] + shlex.split(extra.format(out=out))
@@ -46,6 +47,11 @@ def run_once(command, frame, radius, extra, out):
         raise SystemExit(f"failed: {' '.join(cmd)}\n{err}")
     with open(stats) as f:
         record = json.load(f)["frames"][0]
+    return wall, usage, record
+
+
+def run_once(command, frame, radius, extra, out):
+    wall, usage, record = run_process(command, frame, radius, extra, out)
     return wall, usage.ru_maxrss / 1024.0, record.get("stage_peak_memory_mib", {}), record
 
 

@@ -9,32 +9,17 @@ peak_ab.py (NAME=VALUE ... BINARY; FILE:RADIUS); the stage seconds come from --s
       [--args '--obj {out}.obj'] [--stages "mesh,smooth mesh,write obj"] [--work DIR]
 """
 import argparse
-import json
 import os
-import shlex
 import statistics
-import subprocess
 import tempfile
-import time
 
-from peak_ab import parse_command
+from peak_ab import run_process
 
 
 def run_once(command, frame, radius, extra, out):
     """(wall s, CPU s of the process, its --stats frame record)."""
-    env_add, argv = parse_command(command)
-    stats = out + ".json"
-    cmd = argv + [frame, "--radius", str(radius), "--stats", stats, "-q"] + shlex.split(extra.format(out=out))
-    t = time.perf_counter()
-    p = subprocess.Popen(cmd, env=dict(os.environ, **env_add), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(p.pid, 0)
-    wall = time.perf_counter() - t
-    err = p.stderr.read().decode(errors="replace")
-    p.stderr.close()
-    if os.waitstatus_to_exitcode(status) != 0:
-        raise SystemExit(f"failed: {' '.join(cmd)}\n{err}")
-    with open(stats) as f:
-        return wall, usage.ru_utime + usage.ru_stime, json.load(f)["frames"][0]
+    wall, usage, record = run_process(command, frame, radius, extra, out)
+    return wall, usage.ru_utime + usage.ru_stime, record
 
 
 def main():
