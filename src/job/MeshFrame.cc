@@ -274,7 +274,8 @@ MeshFrameResult meshFrame(const MeshFrameJob& job, const SurfaceSettings& given,
     if (options.interrupter && options.interrupter->wasInterrupted()) throw Interrupted("interrupted before reconstruct");
     try {
         if (hooks.surface) {
-            std::optional<SurfaceResult> surface = hooks.surface(frame, r.settings, timer);
+            std::optional<SurfaceResult> surface =
+                tiled ? hooks.surface(*tiled, r.settings, timer) : hooks.surface(FrameParticles(frame), r.settings, timer);
             if (!surface) return r;
             r.surface = std::move(*surface);
         } else {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/ParticleFrame.h"
+#include "core/TileParticleSource.h"
 #include "surface/SurfaceSettings.h"
 #include "job/UsdOutput.h"
 #include "vdb/ReconstructSurface.h"
@@ -66,10 +67,12 @@ struct MeshFrameHooks {
     /// the surface is built, before the outputs are written (surface, tiles).
     enum class Step { Read, Resolved, Checked, Surfaced };
     std::function<void(Step step, const MeshFrameResult& sofar)> progressed;
-    /// Replaces the reconstruction (optional): called with the checked frame, the resolved
-    /// settings and the job's timer, returns the surface to write, or nothing when the job ends
-    /// there without writing its outputs (a farm tile that wrote its own partial: vdb/TilePartial.h).
-    std::function<std::optional<SurfaceResult>(const ParticleFrame& frame, const ResolvedSettings& settings,
+    /// Replaces the reconstruction (optional): called with the checked frame's particles, the
+    /// resolved settings and the job's timer, returns the surface to write, or nothing when the job
+    /// ends there without writing its outputs (a farm tile that wrote its own partial:
+    /// vdb/TilePartial.h). With reconstruct.tiles set, an H5Part frame's particles are read tile by
+    /// tile (job/TileByTileRead.h): a farm tile task then reads only its tile and halo.
+    std::function<std::optional<SurfaceResult>(const TileParticleSource& particles, const ResolvedSettings& settings,
                                                StageTimer& timer)>
         surface;
 };

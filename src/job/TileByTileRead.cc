@@ -23,7 +23,7 @@ std::unique_ptr<H5PartTileReader> openTileByTile(const MeshFrameJob& job, const 
                                                  const MeshFrameHooks& hooks) {
     const ReconstructOptions& options = hooks.reconstruct;
     const bool tiles = options.tiles != std::array<int, 3>{1, 1, 1};
-    if (hooks.surface || (!tiles && !options.tileWhenOverMemory)) return nullptr;
+    if (!tiles && !options.tileWhenOverMemory) return nullptr;
     if (!missingFileProblem(job.input).empty()) return nullptr;
     try {
         if (job.isolateHdf5Reads)

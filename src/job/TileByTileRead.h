@@ -1,7 +1,8 @@
 // Whether a frame's job reads its particles tile by tile (issue 14, point 2): an H5Part cache
 // that will be tiled, by the job's tiles or by a memory limit the frame whole may exceed, is
 // read through cache/H5PartTileReader.h instead of whole, so its arrays are never held whole.
-// Other formats, frames done whole and farm tile tasks keep the whole read (job/MeshFrame.h).
+// Farm tile tasks (--tiles with --tile I/N, and the merge) read the same way: a tile task reads
+// only its tile and halo. Other formats and frames done whole keep the whole read (job/MeshFrame.h).
 #pragma once
 
 #include "cache/H5PartTileReader.h"

@@ -81,6 +81,11 @@ std::uint64_t tileSettingsHash(const std::string& text) {
 
 TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& s, const TileCounts& counts,
                             const TilePartialId& id, const TilePartialPaths& paths, StageTimer& timer) {
+    return writeTilePartial(FrameParticles(frame), s, counts, id, paths, timer);
+}
+
+TileReport writeTilePartial(const TileParticleSource& particles, const ResolvedSettings& s, const TileCounts& counts,
+                            const TilePartialId& id, const TilePartialPaths& paths, StageTimer& timer) {
     if (id.count != counts.total() || id.index < 0 || id.index >= id.count)
         throw UsageError("tile " + std::to_string(id.index) + "/" + std::to_string(id.count) + ": must be I/N with N = " +
                          std::to_string(counts.total()) + " (the tiles' count) and I in 0.." +
@@ -95,14 +100,15 @@ TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& 
     openvdb::FloatGrid::Ptr density, surface;
     openvdb::Vec3SGrid::Ptr velocity;
     std::size_t nearSurface = 0;
-    const openvdb::Coord origin = particleMeshOrigin(frame.position, s.voxelSize);
-    if (!frame.empty()) {
-        const Tile t = tiles::makeTiles(frame, s.voxelSize, counts)[std::size_t(id.index)];
+    const openvdb::Coord origin =
+        particles.empty() ? openvdb::Coord() : particleMeshOrigin(tiles::boundingCorners(particles), s.voxelSize);
+    if (!particles.empty()) {
+        const Tile t = tiles::makeTiles(particles, s.voxelSize, counts)[std::size_t(id.index)];
         for (int a = 0; a < 3; ++a) report.box[2 * a] = t.lo[a], report.box[2 * a + 1] = t.hi[a];
-        const SplatLattice lattice = tiles::frameLattice(FrameParticles(frame), s);
+        const SplatLattice lattice = tiles::frameLattice(particles, s);
         // A. The colour field of the box and of the mesh margin around it, in one pass.
         openvdb::FloatGrid::Ptr field;
-        tiles::fieldOfTile(FrameParticles(frame), s, tiles::grown(t, halo.meshMarginVoxels), t, lattice, halo, timer, field,
+        tiles::fieldOfTile(particles, s, tiles::grown(t, halo.meshMarginVoxels), t, lattice, halo, timer, field,
                            nearSurface, report, std::numeric_limits<double>::quiet_NaN());
         if (field) {
             // B. The mesh piece and the level set of the box.
@@ -112,13 +118,13 @@ TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& 
             for (const auto& [key, v] : merged.index) std::memcpy(unsmoothed[v].data(), key.b, sizeof key.b);
             // C. Velocities at the piece's vertices (world units as the piece alone would have
             // them) and on the band of the box.
-            if (s.buildVelocities && frame.velocity.size() == frame.size()) {
+            if (s.buildVelocities && particles.hasVelocity()) {
                 SurfaceResult world;
                 world.grids = std::make_shared<SurfaceGrids>();
                 world.mesh = merged.mesh;
                 indexMeshToWorld(world.mesh, field->transform(), origin);
                 world.mesh.velocities.assign(world.mesh.vertices.size(), Vec3f::Zero());
-                tiles::velocityOfTile(FrameParticles(frame), s, t, id.index, halo, merged, surface.get(), timer, world, report);
+                tiles::velocityOfTile(particles, s, t, id.index, halo, merged, surface.get(), timer, world, report);
                 merged.mesh.velocities = std::move(world.mesh.velocities);
                 velocity = world.grids->velocity;
             }

@@ -16,13 +16,16 @@
 //              (aniso_particles, aniso_near_surface, aniso_active_voxels, aniso_leaf_nodes).
 // Both carry the run's settings hash, so the merge refuses a partial of other settings.
 //
-// A tile task reads the whole frame (the tiles and the neighbour lattice are the frame's) but
-// computes stages A-C (vdb/TiledSurface.h) for its box only: stage A once, on the box grown by
-// the mesh margin (plus the field halo), so its cost is one tile with a wider halo.
+// A tile task needs the whole frame's bounds (the tiles and the neighbour lattice are the frame's):
+// from a frame in memory, or from one pass over an H5Part cache's positions, which then reads only
+// the tile's particles and halo (core/TileParticleSource.h). It computes stages A-C
+// (vdb/TiledSurface.h) for its box only: stage A once, on the box grown by the mesh margin (plus
+// the field halo), so its cost is one tile with a wider halo.
 #pragma once
 
 #include "core/ParticleFrame.h"
 #include "core/StageTimer.h"
+#include "core/TileParticleSource.h"
 #include "surface/Mesh.h"
 #include "surface/SurfaceSettings.h"
 #include "vdb/TiledSurface.h"
@@ -58,6 +61,11 @@ std::uint64_t tileSettingsHash(const std::string& text);
 /// file comment). Returns what the tile did. Throws UsageError for a bad id and for what
 /// reconstructSurfaceTiled refuses, OutputError when a file cannot be written.
 TileReport writeTilePartial(const ParticleFrame& frame, const ResolvedSettings& settings, const TileCounts& counts,
+                            const TilePartialId& id, const TilePartialPaths& paths, StageTimer& timer);
+
+/// The same from `particles`: a source that reads the frame tile by tile (cache/H5PartTileReader.h)
+/// reads only this tile's particles and its halo, never the frame whole.
+TileReport writeTilePartial(const TileParticleSource& particles, const ResolvedSettings& settings, const TileCounts& counts,
                             const TilePartialId& id, const TilePartialPaths& paths, StageTimer& timer);
 
 /// A mesh piece as read back (index space, see the file comment).

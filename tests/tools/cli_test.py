@@ -242,7 +242,8 @@ def test_tiles_h5part(c):
     a --memory-limit that tiles it: the .vdb byte for byte the untiled one's, the OBJ the same
     vertices and triangles; --stats gives each tile's particles read from the file (its field's,
     fewer than the frame's). A NaN position fails tiled as untiled: the same message and exit
-    code, no output written."""
+    code, no output written. Farm tile tasks read only their tile too, and their merge is the
+    untiled frame."""
     cache = c.cache("t.h5part", "--n", "24")  # 13,824 particles
     c.run(cache, "-q", "--vdb", "u.vdb", "--obj", "u.obj", "--stats", "u.json", expect=0)
     with open(c.path("u.json")) as f:
@@ -270,6 +271,27 @@ def test_tiles_h5part(c):
         tiled = json.load(f)["frames"][0].get("tiles", [])
     check(len(tiled) >= 8 and all(t["read_particles"] > 0 for t in tiled), "--memory-limit: not tiled, or not read tile by tile")
     check(obj_sets(c.path("u.obj")) == obj_sets(c.path("m.obj")), "--memory-limit: the OBJ differs")
+    # Farm tasks (--tile I/N, then --merge) read their tile from the file too (read_particles: what
+    # its field and velocities need; this frame is narrower than a tile's mesh margin, so that is
+    # all of it), and the merged .vdb is the untiled one.
+    for i in range(8):
+        c.run(cache, "-q", "--vdb", "f.vdb", "--obj", "f.obj", "--tiles", "2x2x2", "--tile", f"{i}/8",
+              "--stats", f"f{i}.json", expect=0)
+        with open(c.path(f"f{i}.json")) as f:
+            task = json.load(f)["frames"][0]["tiles"]
+        check(len(task) == 1 and task[0].get("read_particles") == task[0]["field_particles"] + task[0]["velocity_particles"],
+              f"--tile {i}/8: not read from the file tile by tile: {task}")
+    # A wider frame (48^3 particles, 96 r across): the corner task of 27 reads about half of it.
+    wide = c.cache("wide.h5part", "--n", "48")
+    c.run(wide, "-q", "--obj", "w.obj", "--tiles", "3x3x3", "--tile", "0/27", "--stats", "w.json", expect=0)
+    with open(c.path("w.json")) as f:
+        record = json.load(f)["frames"][0]
+    check(0 < record["tiles"][0]["read_particles"] < 0.75 * record["particles"],
+          f"--tile 0/27: read {record['tiles'][0]['read_particles']} of the frame's {record['particles']} particles")
+    c.run(cache, "-q", "--vdb", "f.vdb", "--obj", "f.obj", "--tiles", "2x2x2", "--merge", expect=0)
+    with open(c.path("u.vdb"), "rb") as a, open(c.path("f.vdb"), "rb") as b:
+        check(a.read() == b.read(), "--tile I/8 then --merge: the .vdb differs from the untiled one")
+    check(obj_sets(c.path("u.obj")) == obj_sets(c.path("f.obj")), "--tile I/8 then --merge: the OBJ differs")
     # A NaN position: the same failure whole and tiled.
     bad = c.cache("nan.h5part", "--n", "24", "--nan", "1")
     failed = []

@@ -195,17 +195,17 @@ void FrameRunner::doFrame(FrameRecord& record, const FramePaths& paths) {
     hooks.reconstruct.tiles = mOptions.tiles;  // {1, 1, 1}: whole, or tiled when over --memory-limit
     if (mOptions.tileIndex >= 0 || mOptions.mergeTiles) {
         // Farm tiles (TileRun.h): one tile's partial (no outputs), or the frame from every tile's partial.
-        hooks.surface = [&](const ParticleFrame& frame, const ResolvedSettings& settings,
+        hooks.surface = [&](const TileParticleSource& particles, const ResolvedSettings& settings,
                             StageTimer& timer) -> std::optional<SurfaceResult> {
             TileCounts counts;
             counts.n = mOptions.tiles;
             const std::string beside = partialOutput(paths.vdb, paths.obj, paths.ply);
-            const std::uint64_t tileHash = tileRunHash(mOptions, settings, paths.input, frame.frame);
+            const std::uint64_t tileHash = tileRunHash(mOptions, settings, paths.input, particles.attributes().frame);
             if (mOptions.mergeTiles)
                 return mergeTilePartials(tilePartials(beside, counts.total()), tileHash, frameLabel(record), timer);
             const TilePartialPaths partial = tilePartialPaths(beside, mOptions.tileIndex, counts.total());
             prepareFolderOf(partial.vdb);
-            record.tiles = {writeTilePartial(frame, settings, counts, {mOptions.tileIndex, counts.total(), tileHash},
+            record.tiles = {writeTilePartial(particles, settings, counts, {mOptions.tileIndex, counts.total(), tileHash},
                                              partial, timer)};
             return std::nullopt;
         };
