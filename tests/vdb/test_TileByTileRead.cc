@@ -11,6 +11,7 @@
 #include "vdb/SurfaceGrids.h"
 #include "vdb/TileChoice.h"
 #include "vdb/TiledSurface.h"
+#include "support/GridBytes.h"
 
 #include <gtest/gtest.h>
 
@@ -31,17 +32,6 @@ using namespace aniso;
 namespace {
 
 constexpr std::size_t kRun = 1000;  // particles a read: dam_break f9 is 6,859, so 7 runs
-
-template <typename GridPtr>
-std::string treeBytes(const GridPtr& grid) {
-    if (!grid) return "none";
-    std::ostringstream os(std::ios_base::binary);
-    openvdb::io::setDataCompression(os, openvdb::io::COMPRESS_NONE);
-    openvdb::io::setGridClass(os, grid->getGridClass());
-    grid->tree().writeTopology(os);
-    grid->tree().writeBuffers(os);
-    return os.str();
-}
 
 /// dam_break f9 with a velocity (a spin), density, mass, id and an extra array, as H5Part.
 std::string writeFrame(const std::string& name, const std::function<void(ParticleFrame&)>& edit = {}) {
@@ -82,9 +72,9 @@ void expectSameTiled(ParticleFrame whole, const H5PartTileReader& reader, const 
         std::vector<TileReport> r0, r1;
         const SurfaceResult a = reconstructSurfaceTiled(whole, s, counts, t0, &r0);
         const SurfaceResult b = reconstructSurfaceTiled(reader, s, counts, t1, &r1);
-        EXPECT_TRUE(treeBytes(a.grids->density) == treeBytes(b.grids->density)) << what << ": density";
-        EXPECT_TRUE(treeBytes(a.grids->surface) == treeBytes(b.grids->surface)) << what << ": surface";
-        EXPECT_TRUE(treeBytes(a.grids->velocity) == treeBytes(b.grids->velocity)) << what << ": v";
+        EXPECT_TRUE(treeBytesOrNone(a.grids->density) == treeBytesOrNone(b.grids->density)) << what << ": density";
+        EXPECT_TRUE(treeBytesOrNone(a.grids->surface) == treeBytesOrNone(b.grids->surface)) << what << ": surface";
+        EXPECT_TRUE(treeBytesOrNone(a.grids->velocity) == treeBytesOrNone(b.grids->velocity)) << what << ": v";
         EXPECT_TRUE(a.grids->velocity != nullptr) << what << ": no v to compare";
         EXPECT_EQ(a.particles, b.particles) << what;
         EXPECT_EQ(a.nearSurfaceParticles, b.nearSurfaceParticles) << what;

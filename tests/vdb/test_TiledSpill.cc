@@ -6,6 +6,7 @@
 #include "io/MeshWriter.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/TiledSurface.h"
+#include "support/GridBytes.h"
 
 #include <gtest/gtest.h>
 
@@ -26,17 +27,6 @@ namespace fs = std::filesystem;
 std::string fileBytes(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-template <typename GridPtr>
-std::string gridBytes(const GridPtr& grid) {
-    if (!grid) return "none";
-    std::ostringstream os(std::ios_base::binary);
-    openvdb::io::setDataCompression(os, openvdb::io::COMPRESS_NONE);
-    openvdb::io::setGridClass(os, grid->getGridClass());
-    grid->tree().writeTopology(os);
-    grid->tree().writeBuffers(os);
-    return os.str();
 }
 
 }  // namespace
@@ -64,9 +54,9 @@ TEST(TiledSpill, ObjFromTheSpillIsTheTiledObj) {
         EXPECT_EQ(spill.vertexCount(), held.mesh.vertices.size()) << what;
         EXPECT_EQ(spill.triangleCount(), held.mesh.triangles.size()) << what;
         EXPECT_EQ(streamed.mesh.origin, held.mesh.origin) << what;
-        EXPECT_TRUE(gridBytes(streamed.grids->density) == gridBytes(held.grids->density)) << what << " density";
-        EXPECT_TRUE(gridBytes(streamed.grids->surface) == gridBytes(held.grids->surface)) << what << " surface";
-        EXPECT_TRUE(gridBytes(streamed.grids->velocity) == gridBytes(held.grids->velocity)) << what << " v";
+        EXPECT_TRUE(treeBytesOrNone(streamed.grids->density) == treeBytesOrNone(held.grids->density)) << what << " density";
+        EXPECT_TRUE(treeBytesOrNone(streamed.grids->surface) == treeBytesOrNone(held.grids->surface)) << what << " surface";
+        EXPECT_TRUE(treeBytesOrNone(streamed.grids->velocity) == treeBytesOrNone(held.grids->velocity)) << what << " v";
         writeObj(held.mesh, (dir / "held.obj").string());
         writeObj(spill, (dir / "spilled.obj").string());
         EXPECT_GT(held.mesh.triangles.size(), 1000u) << what;

@@ -9,6 +9,7 @@
 #include "support/MeshMetrics.h"
 #include "vdb/SurfaceGrids.h"
 #include "vdb/TiledSurface.h"
+#include "support/GridBytes.h"
 
 #include <gtest/gtest.h>
 
@@ -24,17 +25,6 @@
 using namespace aniso;
 
 namespace {
-
-/// The tree's topology and buffers as OpenVDB writes them into a .vdb.
-template <typename GridT>
-std::string treeBytes(const GridT& grid) {
-    std::ostringstream os(std::ios_base::binary);
-    openvdb::io::setDataCompression(os, openvdb::io::COMPRESS_NONE);
-    openvdb::io::setGridClass(os, grid.getGridClass());
-    grid.tree().writeTopology(os);
-    grid.tree().writeBuffers(os);
-    return os.str();
-}
 
 template <typename GridPtr>
 void expectSameGrid(const GridPtr& untiled, const GridPtr& tiled, const std::string& what) {
