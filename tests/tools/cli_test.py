@@ -192,6 +192,14 @@ def obj_sets(path):
     return sorted(map(tuple, vertices)), sorted(tris)
 
 
+def check_as_untiled(c, untiled, tiled, what):
+    """UNTILED.vdb and TILED.vdb byte for byte the same, and their OBJs the same vertices and triangles."""
+    with open(c.path(f"{untiled}.vdb"), "rb") as a, open(c.path(f"{tiled}.vdb"), "rb") as b:
+        check(a.read() == b.read(), f"{what}: the .vdb differs from the untiled one")
+    check(obj_sets(c.path(f"{untiled}.obj")) == obj_sets(c.path(f"{tiled}.obj")),
+          f"{what}: the OBJ's vertices or triangles differ from the untiled one")
+
+
 def test_tiles(c):
     """--tiles NxMxK and tiling under --memory-limit: the .vdb byte for byte the untiled one, the
     OBJ the same vertices and triangles, every tile in the stats."""
@@ -209,10 +217,7 @@ def test_tiles(c):
     for tiles in ("2x1x1", "2x2x2"):
         c.run(*small, "--vdb", f"t{tiles}.vdb", "--density", "--obj", f"t{tiles}.obj", "--tiles", tiles,
               "--stats", f"t{tiles}.json", expect=0)
-        with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
-            check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
-        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"t{tiles}.obj")),
-              f"--tiles {tiles}: the OBJ's vertices or triangles differ from the untiled one")
+        check_as_untiled(c, "u", f"t{tiles}", f"--tiles {tiles}")
         with open(c.path(f"t{tiles}.json")) as f:
             record = json.load(f)["frames"][0]
         n = eval(tiles.replace("x", "*"))
@@ -252,10 +257,7 @@ def test_tiles_h5part(c):
     for tiles in ("2x1x1", "2x2x2"):
         c.run(cache, "-q", "--vdb", f"t{tiles}.vdb", "--obj", f"t{tiles}.obj", "--tiles", tiles, "--stats", f"t{tiles}.json",
               expect=0)
-        with open(c.path("u.vdb"), "rb") as a, open(c.path(f"t{tiles}.vdb"), "rb") as b:
-            check(a.read() == b.read(), f"--tiles {tiles}: the .vdb differs from the untiled one")
-        check(obj_sets(c.path("u.obj")) == obj_sets(c.path(f"t{tiles}.obj")),
-              f"--tiles {tiles}: the OBJ's vertices or triangles differ from the untiled one")
+        check_as_untiled(c, "u", f"t{tiles}", f"--tiles {tiles}")
         with open(c.path(f"t{tiles}.json")) as f:
             record = json.load(f)["frames"][0]
         check(len(record["tiles"]) == eval(tiles.replace("x", "*")), f"--tiles {tiles}: tiles missing in the stats")
@@ -289,9 +291,7 @@ def test_tiles_h5part(c):
     check(0 < record["tiles"][0]["read_particles"] < 0.75 * record["particles"],
           f"--tile 0/27: read {record['tiles'][0]['read_particles']} of the frame's {record['particles']} particles")
     c.run(cache, "-q", "--vdb", "f.vdb", "--obj", "f.obj", "--tiles", "2x2x2", "--merge", expect=0)
-    with open(c.path("u.vdb"), "rb") as a, open(c.path("f.vdb"), "rb") as b:
-        check(a.read() == b.read(), "--tile I/8 then --merge: the .vdb differs from the untiled one")
-    check(obj_sets(c.path("u.obj")) == obj_sets(c.path("f.obj")), "--tile I/8 then --merge: the OBJ differs")
+    check_as_untiled(c, "u", "f", "--tile I/8 then --merge")
     # A NaN position: the same failure whole and tiled.
     bad = c.cache("nan.h5part", "--n", "24", "--nan", "1")
     failed = []
