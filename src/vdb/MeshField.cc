@@ -140,11 +140,16 @@ void indexVerticesToWorld(Eigen::Vector3f* vertices, std::size_t n, const openvd
     });
 }
 
-void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin) {
+Eigen::Vector3d meshWorldShift(const Eigen::Vector3f* vertices, std::size_t n, const openvdb::math::Transform& transform,
+                               const openvdb::Coord& origin) {
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(0), hi = Eigen::Vector3f::Constant(0);
-    if (!mesh.vertices.empty()) lo = hi = mesh.vertices[0];
-    for (const Eigen::Vector3f& v : mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
-    mesh.origin = meshWorldShift(lo, hi, transform, origin);
+    if (n) lo = hi = vertices[0];
+    for (std::size_t i = 0; i < n; ++i) lo = lo.cwiseMin(vertices[i]), hi = hi.cwiseMax(vertices[i]);
+    return meshWorldShift(lo, hi, transform, origin);
+}
+
+void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transform, const openvdb::Coord& origin) {
+    mesh.origin = meshWorldShift(mesh.vertices.data(), mesh.vertices.size(), transform, origin);
     indexVerticesToWorld(mesh.vertices.data(), mesh.vertices.size(), transform, origin, mesh.origin);
 }
 

@@ -49,6 +49,9 @@ void indexMeshToWorld(TriangleMesh& mesh, const openvdb::math::Transform& transf
 /// for no vertices), world units ...
 Eigen::Vector3d meshWorldShift(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, const openvdb::math::Transform& transform,
                                const openvdb::Coord& origin);
+/// meshWorldShift of the n index-space vertices at `vertices` (their bounds taken here).
+Eigen::Vector3d meshWorldShift(const Eigen::Vector3f* vertices, std::size_t n, const openvdb::math::Transform& transform,
+                               const openvdb::Coord& origin);
 /// ... and n vertices moved in place: float32(transform.indexToWorld(origin + vertex) - shift).
 void indexVerticesToWorld(Eigen::Vector3f* vertices, std::size_t n, const openvdb::math::Transform& transform,
                           const openvdb::Coord& origin, const Eigen::Vector3d& shift);

@@ -43,12 +43,8 @@ public:
         : mTransform(transform), mOrigin(origin), mCount(indexMesh.vertices.size()),
           mNormals(indexMesh.normals.data()), mTriangles(indexMesh.triangles.data()),
           mTriangleCount(indexMesh.triangles.size()), mHasNormals(!indexMesh.normals.empty()),
-          mIndexVertices(indexMesh.vertices.data()) {
-        Eigen::Vector3f lo = Eigen::Vector3f::Zero(), hi = Eigen::Vector3f::Zero();  // as indexMeshToWorld
-        if (mCount) lo = hi = mIndexVertices[0];
-        for (std::size_t i = 0; i < mCount; ++i) lo = lo.cwiseMin(mIndexVertices[i]), hi = hi.cwiseMax(mIndexVertices[i]);
-        mShift = meshWorldShift(lo, hi, transform, origin);
-    }
+          mIndexVertices(indexMesh.vertices.data()),
+          mShift(meshWorldShift(mIndexVertices, mCount, transform, origin)) {}  // as indexMeshToWorld
     std::size_t maxRange() const override { return kConsumerRange; }
     std::size_t vertexCount() const override { return mCount; }
     std::size_t triangleCount() const override { return mTriangleCount; }
