@@ -7,6 +7,7 @@ aniso_add_library(aniso_vdb vdb
   KernelSetup.cc
   InteriorLeaves.cc
   MeshField.cc
+  LeafMesher.cc
   LeafBuckets.cc
   MeshLevelSet.cc
   SeedBox.cc

@@ -1,12 +1,14 @@
 #include "vdb/MeshField.h"
 
 #include "surface/MeshSmoothing.h"
+#include "vdb/LeafMesher.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -110,6 +112,10 @@ openvdb::Coord particleMeshOrigin(const std::vector<Eigen::Vector3d>& positions,
 
 TriangleMesh meshIsoSurfaceInIndexSpace(const openvdb::FloatGrid& grid, double isoValue, double adaptivity,
                                         const openvdb::Coord& origin) {
+    // Adaptivity 0 (VolumeToMesh's uniform case, adaptivity <= 1e-7): the leaf mesher, the same
+    // mesh for a fraction of the work, wherever it models the grid; VolumeToMesh otherwise.
+    if (!(adaptivity > 1e-7))
+        if (std::optional<TriangleMesh> mesh = meshLeavesUniform(grid, isoValue, origin)) return std::move(*mesh);
     auto local = openvdb::math::Transform::createLinearTransform(1.0);
     local->postTranslate(-origin.asVec3d());
     return volumeTriangles(*grid.copyReplacingMetadataAndTransform(grid, local), isoValue, adaptivity);

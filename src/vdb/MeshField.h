@@ -11,7 +11,8 @@
 
 namespace aniso {
 
-/// Meshes `grid` at `isoValue` with openvdb::tools::volumeToMesh. Inside follows the grid
+/// Meshes `grid` at `isoValue` as openvdb::tools::volumeToMesh does (at adaptivity 0 with the leaf
+/// mesher, vdb/LeafMesher.h: the same mesh). Inside follows the grid
 /// class: below iso for GRID_LEVEL_SET, above iso for a fog volume. Quads are split into
 /// triangles, wound counter-clockwise seen from outside; with `withNormals`, per-vertex normals
 /// are area-weighted face normals (computeVertexNormals); without (the mesh smoothing will
