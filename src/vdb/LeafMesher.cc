@@ -172,6 +172,14 @@ void gatherValues(const Accessor& acc, const openvdb::Coord& o, CornerValues& k)
 /// Whether an edge between two voxels of the block crosses iso with both ends inactive:
 /// VolumeToMesh skips such edges, this mesher would not.
 bool crossesBetweenInactive(const CornerBits& k) {
+    // None without inactive voxels on both sides of iso (the rasteriser's fields: all below)
+    std::uint16_t inactiveIn = 0, inactiveOut = 0;
+    for (int x = 0; x < 9; ++x)
+        for (int y = 0; y < 9; ++y) {
+            inactiveIn |= std::uint16_t(~k.active[x][y] & k.inside[x][y]);
+            inactiveOut |= std::uint16_t(~k.active[x][y] & ~k.inside[x][y]);
+        }
+    if (!(inactiveIn & 0x1FF) || !(inactiveOut & 0x1FF)) return false;
     std::uint16_t bad = 0;
     for (int x = 0; x < 9; ++x)
         for (int y = 0; y < 9; ++y) {
@@ -202,9 +210,20 @@ std::uint8_t cellSigns(const CornerBits& k, int x, int y, int z) {
 /// What pass 1 leaves of a block with surface cells: each cell's sign bits after VolumeToMesh's
 /// ambiguity correction (0: no surface) and the number of the block's points before it.
 struct BlockCells {
-    std::uint8_t signs[512];
-    std::uint16_t firstPoint[512];
+    std::uint8_t mixed[64];        ///< row x * 8 + y: bit z, cell (x, y, z) has surface
+    std::uint8_t signs[512];       ///< 0 for a cell without surface
+    std::uint16_t firstPoint[512]; ///< for cells with surface only
 };
+
+/// Calls f(x, y, z, c) for each cell with surface of a block, in leaf order (c = x * 64 + y * 8 + z).
+template <class F>
+inline void forEachSurfaceCell(const std::uint8_t (&mixed)[64], const F& f) {
+    for (int row = 0; row < 64; ++row)
+        for (unsigned m = mixed[row]; m; m &= m - 1) {
+            const int z = __builtin_ctz(m);
+            f(row >> 3, row & 7, z, (row << 3) | z);
+        }
+}
 
 /// The point of edge group `e` of a cell with sign bits s, relative to the cell's first point.
 inline std::uint32_t groupOffset(std::uint8_t s, int e) {
@@ -269,31 +288,25 @@ std::optional<TriangleMesh> meshLeavesUniform(const openvdb::FloatGrid& grid, do
                 unsupported = true;
                 return;
             }
-            std::uint8_t mixed[8][8];
-            bool any = false;
+            std::uint8_t mixed[64];
+            unsigned any = 0;
             for (int x = 0; x < 8; ++x)
-                for (int y = 0; y < 8; ++y) any |= (mixed[x][y] = mixedCells(k, x, y)) != 0;
+                for (int y = 0; y < 8; ++y) any |= mixed[x * 8 + y] = mixedCells(k, x, y);
             if (!any) continue;
             auto data = std::make_unique<BlockCells>();
+            std::memcpy(data->mixed, mixed, sizeof mixed);
+            std::memset(data->signs, 0, sizeof data->signs);
             std::uint32_t points = 0, quads = 0;
-            for (int x = 0; x < 8; ++x)
-                for (int y = 0; y < 8; ++y)
-                    for (int z = 0; z < 8; ++z) {
-                        const int c = (x << 6) | (y << 3) | z;
-                        data->firstPoint[c] = std::uint16_t(points);
-                        if (!((mixed[x][y] >> z) & 1)) {
-                            data->signs[c] = 0;
-                            continue;
-                        }
-                        const std::uint8_t original = cellSigns(k, x, y, z);
-                        std::uint8_t s = original;
-                        if (const std::uint8_t face = vtm::sAmbiguousFace[s])
-                            vtm::correctCellSigns(s, face, acc, o.offsetBy(x, y, z), isoF);
-                        data->signs[c] = s;
-                        points += vtm::sEdgeGroupTable[s][0];
-                        const unsigned in = original & 1u;
-                        quads += (in != ((original >> 1) & 1u)) + (in != ((original >> 4) & 1u)) + (in != ((original >> 3) & 1u));
-                    }
+            forEachSurfaceCell(mixed, [&](int x, int y, int z, int c) {
+                data->firstPoint[c] = std::uint16_t(points);
+                const std::uint8_t original = cellSigns(k, x, y, z);
+                std::uint8_t s = original;
+                if (const std::uint8_t face = vtm::sAmbiguousFace[s]) vtm::correctCellSigns(s, face, acc, o.offsetBy(x, y, z), isoF);
+                data->signs[c] = s;
+                points += vtm::sEdgeGroupTable[s][0];
+                const unsigned in = original & 1u;
+                quads += (in != ((original >> 1) & 1u)) + (in != ((original >> 4) & 1u)) + (in != ((original >> 3) & 1u));
+            });
             pointCount[b] = points;
             quadCount[b] = quads;
             cells[b] = std::move(data);
@@ -333,16 +346,18 @@ std::optional<TriangleMesh> meshLeavesUniform(const openvdb::FloatGrid& grid, do
             const openvdb::Coord o = blockOrigin(keys[b]);
             gatherValues(acc, o, k);
             // The cells of the block and of its 7 neighbours below, with their first points.
-            const BlockCells* near[8];
-            std::size_t nearFirst[8];
-            for (int d = 0; d < 8; ++d) {
-                const std::ptrdiff_t n = d ? blockIndex(o.offsetBy(-8 * (d >> 2), -8 * ((d >> 1) & 1), -8 * (d & 1))) : std::ptrdiff_t(b);
-                near[d] = n >= 0 ? cells[std::size_t(n)].get() : nullptr;
-                nearFirst[d] = n >= 0 ? firstPoint[std::size_t(n)] : 0;
-            }
+            const BlockCells* near[8] = {own};
+            std::size_t nearFirst[8] = {firstPoint[b]};
+            bool resolved[8] = {true, false, false, false, false, false, false, false};
             // Cell (x, y, z) of the block, each coordinate in -1..7: its sign bits and first point.
             const auto cellAt = [&](int x, int y, int z, std::uint8_t& s) -> std::uint32_t {
                 const int d = (x < 0) << 2 | (y < 0) << 1 | (z < 0);
+                if (!resolved[d]) {
+                    const std::ptrdiff_t i = blockIndex(o.offsetBy(-8 * (d >> 2), -8 * ((d >> 1) & 1), -8 * (d & 1)));
+                    near[d] = i >= 0 ? cells[std::size_t(i)].get() : nullptr;
+                    nearFirst[d] = i >= 0 ? firstPoint[std::size_t(i)] : 0;
+                    resolved[d] = true;
+                }
                 const BlockCells* n = near[d];
                 const int c = ((x & 7) << 6) | ((y & 7) << 3) | (z & 7);
                 s = n ? n->signs[c] : 0;
@@ -356,47 +371,43 @@ std::optional<TriangleMesh> meshLeavesUniform(const openvdb::FloatGrid& grid, do
                 *tri++ = {q[0], q[2], q[1]};
                 *tri++ = {q[0], q[3], q[2]};
             };
-            for (int x = 0; x < 8; ++x)
-                for (int y = 0; y < 8; ++y)
-                    for (int z = 0; z < 8; ++z) {
-                        const int c = (x << 6) | (y << 3) | z;
-                        const std::uint8_t s = own->signs[c];
-                        if (!s) continue;
-                        values = {double(k.v[x][y][z]),         double(k.v[x + 1][y][z]),     double(k.v[x + 1][y][z + 1]),
-                                  double(k.v[x][y][z + 1]),     double(k.v[x][y + 1][z]),     double(k.v[x + 1][y + 1][z]),
-                                  double(k.v[x + 1][y + 1][z + 1]), double(k.v[x][y + 1][z + 1])};
-                        const std::size_t count = vtm::computeCellPoints(points, values, s, isoValue);
-                        const openvdb::Vec3d xyz = o.offsetBy(x, y, z).asVec3d();
-                        for (std::size_t i = 0; i < count; ++i) {
-                            openvdb::Vec3d p = points[i];
-                            if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) unsupported = true;
-                            p += xyz;
-                            // VolumeToMesh's transform: scale 1, then the translation -origin
-                            p = openvdb::Vec3d(p[0] * 1.0 + shift[0], p[1] * 1.0 + shift[1], p[2] * 1.0 + shift[2]);
-                            *vertex++ = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
-                        }
-                        // The quads of the cell's edges from its corner 0 along +x, +y, +z.
-                        const std::uint8_t original = vtm::computeSignFlags(
-                            std::array<float, 8>{float(values[0]), float(values[1]), float(values[2]), float(values[3]),
-                                                 float(values[4]), float(values[5]), float(values[6]), float(values[7])},
-                            isoF);
-                        const bool in0 = original & 1u;
-                        const bool inside = invert ? !in0 : in0;
-                        const std::uint32_t v0 = std::uint32_t(firstPoint[b] + own->firstPoint[c]);
-                        std::uint8_t n1, n2, n3;
-                        if (in0 != bool(original & 2u)) {
-                            const std::uint32_t a = cellAt(x, y - 1, z, n1), bb = cellAt(x, y - 1, z - 1, n2), cc = cellAt(x, y, z - 1, n3);
-                            addQuad({v0 + groupOffset(s, 1), a + groupOffset(n1, 5), bb + groupOffset(n2, 7), cc + groupOffset(n3, 3)}, inside);
-                        }
-                        if (in0 != bool(original & 16u)) {
-                            const std::uint32_t a = cellAt(x, y, z - 1, n1), bb = cellAt(x - 1, y, z - 1, n2), cc = cellAt(x - 1, y, z, n3);
-                            addQuad({v0 + groupOffset(s, 9), a + groupOffset(n1, 12), bb + groupOffset(n2, 11), cc + groupOffset(n3, 10)}, inside);
-                        }
-                        if (in0 != bool(original & 8u)) {
-                            const std::uint32_t a = cellAt(x, y - 1, z, n1), bb = cellAt(x - 1, y - 1, z, n2), cc = cellAt(x - 1, y, z, n3);
-                            addQuad({v0 + groupOffset(s, 4), a + groupOffset(n1, 8), bb + groupOffset(n2, 6), cc + groupOffset(n3, 2)}, !inside);
-                        }
-                    }
+            forEachSurfaceCell(own->mixed, [&](int x, int y, int z, int c) {
+                const std::uint8_t s = own->signs[c];
+                values = {double(k.v[x][y][z]),         double(k.v[x + 1][y][z]),     double(k.v[x + 1][y][z + 1]),
+                          double(k.v[x][y][z + 1]),     double(k.v[x][y + 1][z]),     double(k.v[x + 1][y + 1][z]),
+                          double(k.v[x + 1][y + 1][z + 1]), double(k.v[x][y + 1][z + 1])};
+                const std::size_t count = vtm::computeCellPoints(points, values, s, isoValue);
+                const openvdb::Vec3d xyz = o.offsetBy(x, y, z).asVec3d();
+                for (std::size_t i = 0; i < count; ++i) {
+                    openvdb::Vec3d p = points[i];
+                    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) unsupported = true;
+                    p += xyz;
+                    // VolumeToMesh's transform: scale 1, then the translation -origin
+                    p = openvdb::Vec3d(p[0] * 1.0 + shift[0], p[1] * 1.0 + shift[1], p[2] * 1.0 + shift[2]);
+                    *vertex++ = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
+                }
+                // The quads of the cell's edges from its corner 0 along +x, +y, +z.
+                const std::uint8_t original = vtm::computeSignFlags(
+                    std::array<float, 8>{float(values[0]), float(values[1]), float(values[2]), float(values[3]),
+                                         float(values[4]), float(values[5]), float(values[6]), float(values[7])},
+                    isoF);
+                const bool in0 = original & 1u;
+                const bool inside = invert ? !in0 : in0;
+                const std::uint32_t v0 = std::uint32_t(firstPoint[b] + own->firstPoint[c]);
+                std::uint8_t n1, n2, n3;
+                if (in0 != bool(original & 2u)) {
+                    const std::uint32_t a = cellAt(x, y - 1, z, n1), bb = cellAt(x, y - 1, z - 1, n2), cc = cellAt(x, y, z - 1, n3);
+                    addQuad({v0 + groupOffset(s, 1), a + groupOffset(n1, 5), bb + groupOffset(n2, 7), cc + groupOffset(n3, 3)}, inside);
+                }
+                if (in0 != bool(original & 16u)) {
+                    const std::uint32_t a = cellAt(x, y, z - 1, n1), bb = cellAt(x - 1, y, z - 1, n2), cc = cellAt(x - 1, y, z, n3);
+                    addQuad({v0 + groupOffset(s, 9), a + groupOffset(n1, 12), bb + groupOffset(n2, 11), cc + groupOffset(n3, 10)}, inside);
+                }
+                if (in0 != bool(original & 8u)) {
+                    const std::uint32_t a = cellAt(x, y - 1, z, n1), bb = cellAt(x - 1, y - 1, z, n2), cc = cellAt(x - 1, y, z, n3);
+                    addQuad({v0 + groupOffset(s, 4), a + groupOffset(n1, 8), bb + groupOffset(n2, 6), cc + groupOffset(n3, 2)}, !inside);
+                }
+            });
         }
     });
     if (unsupported) return std::nullopt;
