@@ -225,3 +225,22 @@ TEST(LeafMesher, DeclinesWhatItDoesNotModelAndTheMeshStaysVolumeToMesh) {
     EXPECT_FALSE(meshLeavesUniform(*big, 0.1, openvdb::Coord(0)).has_value());
     expectSameMesh(*big, 0.1, 0.0);
 }
+
+TEST(LeafMesher, LoneActiveTilesAndAnEmptyGridAreVolumeToMesh) {
+    openvdb::initialize();
+    // active 8^3 tiles only, no leaf: VolumeToMesh meshes their faces against the background
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    for (const openvdb::Coord& o : {openvdb::Coord(0, 0, 0), openvdb::Coord(8, 0, 0), openvdb::Coord(-24, 16, 8)})
+        grid->tree().addTile(1, o, 0.9f, true);
+    const TriangleMesh ref = referenceMesh(*grid, 0.5, 0.0, openvdb::Coord(0));
+    const std::optional<TriangleMesh> got = meshLeavesUniform(*grid, 0.5, openvdb::Coord(0));
+    ASSERT_TRUE(got.has_value());
+    ASSERT_GT(ref.triangles.size(), 100u);
+    EXPECT_EQ(got->vertices, ref.vertices);
+    EXPECT_EQ(got->triangles, ref.triangles);
+    const auto empty = openvdb::FloatGrid::create(0.0f);
+    const std::optional<TriangleMesh> none = meshLeavesUniform(*empty, 0.5, openvdb::Coord(0));
+    ASSERT_TRUE(none.has_value());
+    EXPECT_TRUE(none->vertices.empty() && none->triangles.empty());
+}
