@@ -5,12 +5,18 @@
 #if defined(EIGEN_VECTORIZE_SSE)
 #include <xmmintrin.h>
 #endif
+#if defined(EIGEN_VECTORIZE_SSE2)
+#include <emmintrin.h>
+#endif
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -28,8 +34,8 @@ using Vec4f = Eigen::Vector4f;  // x, y, z, 0: one SIMD register per position
 using Field = std::vector<Vec4f>;  // (Eigen's default constructor leaves the values uninitialised)
 
 constexpr std::size_t kGrain = 2048;             // vertices per task and per tile (Fans)
-constexpr std::size_t kCornerParts = 4;          // the counting sort of the corners: up to that many parallel parts
-constexpr std::size_t kPartTriangles = 1 << 16;  // of at least that many triangles each
+constexpr std::size_t kVertexParts = 8;          // the fans' count and fill: up to that many parallel parts
+constexpr std::size_t kPartVertices = 1 << 15;   // of at least that many vertices each
 constexpr double kPi = 3.14159265358979323846;
 
 /// std::allocator, except that value-initialisation (vector::resize, the size constructor) leaves
@@ -106,36 +112,57 @@ struct Fans {
     std::vector<std::uint32_t> tileRuns;  ///< tiles + 1: the runs of tile t are tileRuns[t] .. tileRuns[t + 1] - 1
 };
 
-/// The corners of every vertex per part of mesh.triangles (consecutive triangles, counted in
-/// parallel): count[part][vertex]. Throws std::out_of_range for the first index (in triangle
-/// order) >= mesh.vertices.size(), and for more triangles or vertices than 32-bit offsets and
-/// indices hold.
-std::vector<std::vector<std::uint32_t>> countCorners(const TriangleMesh& mesh) {
+/// The vertices (mesh numbering) in parts that count and fill the fans in parallel: part p of
+/// `parts` owns the vertices [nv p / parts, nv (p + 1) / parts) and reads every triangle,
+/// keeping the corners at its own vertices, so that each fan is in the order of mesh.triangles
+/// whatever the number of parts (no per-part counts, no prefix over them). As many parts as
+/// worker threads (at most kVertexParts, each of at least kPartVertices vertices).
+std::size_t vertexParts(std::size_t nv) {
+    const std::size_t threads =
+        std::min(std::size_t(std::max(1, tbb::this_task_arena::max_concurrency())),
+                 tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+    return std::clamp<std::size_t>(std::min(threads, nv / kPartVertices), 1, kVertexParts);
+}
+
+/// body(lo, hi) for the parts of the vertices (vertexParts), in parallel.
+template <typename Body>
+void forVertexParts(std::size_t nv, const Body& body) {
+    const std::size_t parts = vertexParts(nv);
+    tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
+        body(std::uint32_t(nv * part / parts), std::uint32_t(nv * (part + 1) / parts));
+    });
+}
+
+/// The corners (triangles) at every mesh vertex. Throws std::out_of_range for the first index
+/// (in triangle order) >= mesh.vertices.size(), and for more triangles or vertices than 32-bit
+/// offsets and indices hold.
+Buffer<std::uint32_t> countValences(const TriangleMesh& mesh) {
     const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
     if (nt > std::size_t(UINT32_MAX / 3)) throw std::out_of_range("mesh smoothing: more than 1431655765 triangles");
     if (nv > std::size_t(UINT32_MAX)) throw std::out_of_range("mesh smoothing: more than 4294967295 vertices");
-    const std::size_t parts = std::clamp<std::size_t>(nt / kPartTriangles, 1, kCornerParts);
-    std::vector<std::vector<std::uint32_t>> count(parts);
-    std::vector<std::size_t> firstBad(parts, SIZE_MAX);  // 3 triangle + corner
-    tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
-        std::vector<std::uint32_t>& c = count[part];
-        c.assign(nv, 0);
-        for (std::size_t t = nt * part / parts, end = nt * (part + 1) / parts; t < end; ++t)
+    Buffer<std::uint32_t> valence(nv);
+    std::atomic<std::size_t> firstBad{SIZE_MAX};  // 3 triangle + corner: every part stops at the same one
+    const std::array<std::uint32_t, 3>* triangles = mesh.triangles.data();
+    std::uint32_t* count = valence.data();
+    forVertexParts(nv, [&](std::uint32_t lo, std::uint32_t hi) {
+        std::fill(count + lo, count + hi, 0u);
+        for (std::size_t t = 0; t < nt; ++t)
             for (std::size_t corner = 0; corner < 3; ++corner) {
-                const std::uint32_t v = mesh.triangles[t][corner];
-                if (v >= nv) {
-                    firstBad[part] = 3 * t + corner;
+                const std::uint32_t v = triangles[t][corner];
+                if (v - lo < hi - lo) {
+                    ++count[v];
+                } else if (v >= nv) {
+                    firstBad = 3 * t + corner;
                     return;
                 }
-                ++c[v];
             }
     });
-    for (const std::size_t bad : firstBad)
-        if (bad != SIZE_MAX)
-            throw std::out_of_range("mesh smoothing: triangle vertex index " +
-                                    std::to_string(mesh.triangles[bad / 3][bad % 3]) + " >= " + std::to_string(nv) +
-                                    " vertices");
-    return count;
+    const std::size_t bad = firstBad;
+    if (bad != SIZE_MAX)
+        throw std::out_of_range("mesh smoothing: triangle vertex index " +
+                                std::to_string(mesh.triangles[bad / 3][bad % 3]) + " >= " + std::to_string(nv) +
+                                " vertices");
+    return valence;
 }
 
 /// f.toMesh, f.runs and f.tileRuns (see Fans) from the valences of the mesh vertices: grouped
@@ -172,38 +199,56 @@ void numberVertices(const Buffer<std::uint32_t>& valence, bool byValence, Fans& 
     }
 }
 
+/// at[v] = f.offsets[index of mesh vertex v in the fans]: where its fan starts.
+/// fromMesh: mesh vertex -> index in the fans (empty: the same).
+Buffer<std::uint32_t> fanStarts(const Fans& f, const Buffer<std::uint32_t>& fromMesh) {
+    const std::size_t nv = f.offsets.size() - 1;
+    Buffer<std::uint32_t> at(nv);
+    forEach(nv, [&](std::size_t v) { at[v] = f.offsets[fromMesh.empty() ? v : fromMesh[v]]; });
+    return at;
+}
+
 /// f.next (withNext) and f.previous, each fan in the order of mesh.triangles: every part of the
-/// triangles (countCorners) fills from where the parts before it end at each vertex, in parallel;
-/// `count` becomes those starts. fromMesh: mesh vertex -> index in the fans (empty: the same).
-void fillFans(const TriangleMesh& mesh, std::vector<std::vector<std::uint32_t>>& count,
-              const Buffer<std::uint32_t>& fromMesh, Fans& f, bool withNext = true) {
-    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size(), parts = count.size();
-    const auto here = [&](std::uint32_t v) { return fromMesh.empty() ? v : fromMesh[v]; };
-    forEach(nv, [&](std::size_t v) {
-        std::uint32_t at = f.offsets[here(std::uint32_t(v))];
-        for (auto& c : count) at += std::exchange(c[v], at);
-    });
+/// vertices (vertexParts) fills the fans of its own, in parallel. at: fanStarts (consumed).
+/// fromMesh: mesh vertex -> index in the fans (empty: the same).
+void fillFans(const TriangleMesh& mesh, Buffer<std::uint32_t>& at, const Buffer<std::uint32_t>& fromMesh, Fans& f,
+              bool withNext = true) {
+    const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
     if (withNext) f.next.resize(f.offsets[nv]);
     f.previous.resize(f.offsets[nv]);
-    tbb::parallel_for(std::size_t(0), parts, [&](std::size_t part) {
-        std::uint32_t* at = count[part].data();
-        for (std::size_t t = nt * part / parts, end = nt * (part + 1) / parts; t < end; ++t) {
-            const auto& tri = mesh.triangles[t];
-            for (std::size_t corner = 0; corner < 3; ++corner) {
-                const std::uint32_t k = at[tri[corner]]++;
-                if (withNext) f.next[k] = here(tri[(corner + 1) % 3]);
-                f.previous[k] = here(tri[(corner + 2) % 3]);
-            }
+    const std::array<std::uint32_t, 3>* triangles = mesh.triangles.data();
+    const std::uint32_t* map = fromMesh.data();
+    std::uint32_t* start = at.data();
+    std::uint32_t* next = f.next.data();
+    std::uint32_t* previous = f.previous.data();
+    const auto fill = [&](auto renumbered, auto nextToo, std::uint32_t lo, std::uint32_t hi) {
+        const auto here = [&](std::uint32_t v) { return renumbered() ? map[v] : v; };
+        const auto corner = [&](std::uint32_t v, std::uint32_t a, std::uint32_t b) {
+            if (v - lo >= hi - lo) return;
+            const std::uint32_t k = start[v]++;
+            if (nextToo()) next[k] = here(a);
+            previous[k] = here(b);
+        };
+        for (std::size_t t = 0; t < nt; ++t) {
+            const std::uint32_t a = triangles[t][0], b = triangles[t][1], c = triangles[t][2];
+            corner(a, b, c);
+            corner(b, c, a);
+            corner(c, a, b);
         }
+    };
+    forVertexParts(nv, [&](std::uint32_t lo, std::uint32_t hi) {
+        const bool renumbered = !fromMesh.empty();
+        if (renumbered && withNext) fill(std::true_type{}, std::true_type{}, lo, hi);
+        else if (renumbered) fill(std::true_type{}, std::false_type{}, lo, hi);
+        else if (withNext) fill(std::false_type{}, std::true_type{}, lo, hi);
+        else fill(std::false_type{}, std::false_type{}, lo, hi);
     });
 }
 
 /// Interior vertex of an oriented manifold: every edge v-u in exactly two triangles, once as
 /// v -> u (u a next corner) and once as u -> v (u a previous corner), no degenerate triangle
-/// (as many next as previous corners: each previous is matched). N: the valence if unrolled.
-template <std::uint32_t N>
-bool interior(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* previous, std::uint32_t valence) {
-    const std::uint32_t n = N ? N : valence;
+/// (as many next as previous corners: each previous is matched). n: the valence.
+bool interior(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* previous, std::uint32_t n) {
     if (n == 0) return false;
     for (std::uint32_t k = 0; k < n; ++k)
         if (next[k] == v || previous[k] == v || next[k] == previous[k]) return false;
@@ -219,15 +264,61 @@ bool interior(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* p
     return true;
 }
 
-/// f.fixed (see VertexRings), run by run with the valence unrolled.
+#if defined(EIGEN_VECTORIZE_SSE2)
+/// interior(v, next, previous, n) for 1 <= n <= 8 in the lanes of SSE2 registers: each corner
+/// k in lane k of two registers (next[0..7], previous[0..7]; lanes >= n unread), the counts of
+/// next[k] among the next and among the previous corners summed lane by lane over the n
+/// broadcast corners (no per-corner horizontal step), one mask for the n lanes at the end.
+/// N: n if unrolled (else 0). next and previous must be readable for 8 entries.
+template <std::uint32_t N>
+inline bool interiorLanes(std::uint32_t v, const std::uint32_t* next, const std::uint32_t* previous, std::uint32_t n) {
+    const std::uint32_t count = N ? N : n;
+    const auto load = [](const std::uint32_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+    const __m128i a0 = load(next), a1 = load(next + 4), b0 = load(previous), b1 = load(previous + 4);
+    const __m128i self = _mm_set1_epi32(int(v));
+    const __m128i bad0 = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(a0, self), _mm_cmpeq_epi32(b0, self)), _mm_cmpeq_epi32(a0, b0));
+    const __m128i bad1 = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(a1, self), _mm_cmpeq_epi32(b1, self)), _mm_cmpeq_epi32(a1, b1));
+    __m128i asNext0 = _mm_setzero_si128(), asNext1 = asNext0, asPrevious0 = asNext0, asPrevious1 = asNext0;  // -count
+    for (std::uint32_t m = 0; m < count; ++m) {
+        const __m128i x = _mm_set1_epi32(int(next[m])), y = _mm_set1_epi32(int(previous[m]));
+        asNext0 = _mm_add_epi32(asNext0, _mm_cmpeq_epi32(a0, x));
+        asPrevious0 = _mm_add_epi32(asPrevious0, _mm_cmpeq_epi32(a0, y));
+        if (count > 4) {
+            asNext1 = _mm_add_epi32(asNext1, _mm_cmpeq_epi32(a1, x));
+            asPrevious1 = _mm_add_epi32(asPrevious1, _mm_cmpeq_epi32(a1, y));
+        }
+    }
+    const __m128i once = _mm_set1_epi32(-1);
+    const __m128i ok0 = _mm_andnot_si128(bad0, _mm_and_si128(_mm_cmpeq_epi32(asNext0, once), _mm_cmpeq_epi32(asPrevious0, once)));
+    const __m128i ok1 = _mm_andnot_si128(bad1, _mm_and_si128(_mm_cmpeq_epi32(asNext1, once), _mm_cmpeq_epi32(asPrevious1, once)));
+    const int lanes = _mm_movemask_ps(_mm_castsi128_ps(ok0)) | _mm_movemask_ps(_mm_castsi128_ps(ok1)) << 4;
+    const int all = (1 << count) - 1;
+    return (lanes & all) == all;
+}
+#endif
+
+/// f.fixed (see VertexRings), run by run: valences 1 to 8 in SIMD lanes where SSE2 is there
+/// (unrolled for the run's valence; not the last fans, with fewer than 8 entries after them),
+/// else corner by corner.
 void markFixed(Fans& f) {
-    f.fixed.resize(f.offsets.size() - 1);
+    const std::size_t nv = f.offsets.size() - 1;
+    f.fixed.resize(nv);
+    const std::uint32_t entries = f.offsets[nv];
     tbb::parallel_for(std::size_t(0), f.runs.size(), [&](std::size_t r) {
         const Run run = f.runs[r];
-        withValence(run.valence, [&](auto n) {
+        withValence(run.valence, [&](auto valence) {
             for (std::uint32_t v = run.begin; v < run.end; ++v) {
-                const std::uint32_t k = f.offsets[v];
-                f.fixed[v] = interior<n()>(v, &f.next[k], &f.previous[k], f.offsets[v + 1] - k) ? 0 : 1;
+                const std::uint32_t k = f.offsets[v], n = f.offsets[v + 1] - k;
+                const std::uint32_t* next = f.next.data() + k;
+                const std::uint32_t* previous = f.previous.data() + k;
+                bool inside;
+#if defined(EIGEN_VECTORIZE_SSE2)
+                if (n >= 1 && n <= 8 && k + 8 <= entries)
+                    inside = interiorLanes<valence()>(v, next, previous, n);
+                else
+#endif
+                    inside = interior(v, next, previous, n);
+                f.fixed[v] = inside ? 0 : 1;
             }
         });
     });
@@ -238,13 +329,7 @@ void markFixed(Fans& f) {
 /// thread count.
 Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     const std::size_t nv = mesh.vertices.size();
-    std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
-    Buffer<std::uint32_t> valence(nv);
-    forEach(nv, [&](std::size_t v) {
-        std::uint32_t sum = 0;
-        for (const auto& c : count) sum += c[v];
-        valence[v] = sum;
-    });
+    const Buffer<std::uint32_t> valence = countValences(mesh);
     Fans f;
     numberVertices(valence, byValence, f);
     Buffer<std::uint32_t> fromMesh;
@@ -255,7 +340,8 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     f.offsets.resize(nv + 1);
     f.offsets[0] = 0;
     for (std::size_t i = 0; i < nv; ++i) f.offsets[i + 1] = f.offsets[i] + valence[byValence ? f.toMesh[i] : i];
-    fillFans(mesh, count, fromMesh, f);
+    Buffer<std::uint32_t> at = fanStarts(f, fromMesh);
+    fillFans(mesh, at, fromMesh, f);
     if (withFixed) markFixed(f);
     return f;
 }
@@ -264,13 +350,13 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
 /// the previous ones (4 bytes per corner, 24 per vertex) are freed during them and refilled for
 /// the normals.
 void refillPrevious(const TriangleMesh& mesh, Fans& f) {
-    std::vector<std::vector<std::uint32_t>> count = countCorners(mesh);
     Buffer<std::uint32_t> fromMesh;
     if (!f.toMesh.empty()) {
         fromMesh.resize(f.toMesh.size());
         forEach(f.toMesh.size(), [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
     }
-    fillFans(mesh, count, fromMesh, f, /*withNext=*/false);
+    Buffer<std::uint32_t> at = fanStarts(f, fromMesh);
+    fillFans(mesh, at, fromMesh, f, /*withNext=*/false);
 }
 
 /// body(run) for every run of the fans, tile by tile in parallel.

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -15,6 +16,7 @@
 #include <map>
 #include <stdexcept>
 #include <tuple>
+#include <unordered_map>
 #include <utility>
 
 using namespace aniso;
@@ -167,19 +169,23 @@ TEST(MeshSmoothing, RingsOfClosedAndOpenMeshes) {
 }
 
 TEST(MeshSmoothing, LargeMeshesKeepTriangleOrderAndThreadCountInvariance) {
-    // 320,000 triangles: the counting sort of the corners runs in parallel parts of the
-    // triangles, fans split between parts at their boundaries; each fan still in the order of
-    // mesh.triangles, and the smoothing bit for bit the same on one thread and on two.
+    // 320,000 triangles: the fans are counted and filled in parallel parts of the vertices (one
+    // per thread, each reading every triangle); each fan still in the order of mesh.triangles
+    // for any number of parts, and the smoothing bit for bit the same on one thread and on two.
     TriangleMesh plane = noisyPlane(400, 0.2f);
     std::reverse(plane.triangles.begin() + 1000, plane.triangles.end());  // not only row by row
-    const VertexRings r = buildVertexRings(plane);
     std::vector<std::vector<std::uint32_t>> expected(plane.vertices.size());
     for (const auto& t : plane.triangles)
         for (std::size_t c = 0; c < 3; ++c) expected[t[c]].push_back(t[(c + 1) % 3]);
-    ASSERT_EQ(r.offsets.size(), plane.vertices.size() + 1);
-    for (std::size_t v = 0; v < plane.vertices.size(); ++v) {
-        const auto begin = r.neighbours.begin();
-        ASSERT_EQ(std::vector<std::uint32_t>(begin + r.offsets[v], begin + r.offsets[v + 1]), expected[v]) << v;
+    for (const int threads : {1, 2, 3, 5}) {  // 1, 2, 3 and 4 parts of the 160,801 vertices
+        VertexRings r;
+        tbb::task_arena(threads).execute([&] { r = buildVertexRings(plane); });
+        ASSERT_EQ(r.offsets.size(), plane.vertices.size() + 1);
+        for (std::size_t v = 0; v < plane.vertices.size(); ++v) {
+            const auto begin = r.neighbours.begin();
+            ASSERT_EQ(std::vector<std::uint32_t>(begin + r.offsets[v], begin + r.offsets[v + 1]), expected[v])
+                << v << ", " << threads << " threads";
+        }
     }
 
     TriangleMesh one = plane, two = plane;
@@ -194,6 +200,59 @@ TEST(MeshSmoothing, LargeMeshesKeepTriangleOrderAndThreadCountInvariance) {
     EXPECT_EQ(one.vertices, two.vertices);
     EXPECT_EQ(one.normals, two.normals);
     EXPECT_NE(one.vertices, plane.vertices);
+}
+
+TEST(MeshSmoothing, FixedVerticesMatchTheDirectedEdgeDefinitionForAnyPartCount) {
+    // A large plane (several parts of the vertices) with 3,000 random defects: flipped
+    // triangles, duplicated ones, corners moved to random vertices (fans of valence 1 to 12 and
+    // more, far apart in memory), degenerate triangles, lone triangles. A vertex is interior when
+    // every directed edge v -> a of its corners occurs once and a -> v once, with no degenerate
+    // corner; buildVertexRings' flags (SIMD lanes up to valence 8, a loop beyond) are exactly
+    // that, for 1 to 4 parts.
+    TriangleMesh m = noisyPlane(400, 0.1f);
+    const std::uint64_t nv = m.vertices.size();
+    for (std::uint64_t i = 0; i < 3000; ++i) {
+        const std::size_t t = std::size_t((noise(3 * i) + 1) / 2 * double(m.triangles.size() - 1));
+        const std::uint32_t r = std::uint32_t((noise(3 * i + 1) + 1) / 2 * double(nv - 1));
+        auto tri = m.triangles[t];
+        switch (i % 5) {
+            case 0: std::swap(m.triangles[t][1], m.triangles[t][2]); break;
+            case 1: m.triangles.push_back(tri); break;
+            case 2: m.triangles[t][std::size_t(i / 5 % 3)] = r; break;
+            case 3: m.triangles.push_back({tri[0], tri[1], tri[1]}); break;
+            default: {
+                const std::uint32_t v = std::uint32_t(m.vertices.size());
+                for (int k = 0; k < 3; ++k) m.vertices.emplace_back(float(k), float(i), 0.0f);
+                m.triangles.push_back({v, v + 1, v + 2});
+            }
+        }
+    }
+    std::unordered_map<std::uint64_t, int> directed;
+    const auto key = [](std::uint32_t a, std::uint32_t b) { return std::uint64_t(a) << 32 | b; };
+    for (const auto& t : m.triangles)
+        for (int c = 0; c < 3; ++c) ++directed[key(t[c], t[(c + 1) % 3])];
+    std::vector<char> interior(m.vertices.size(), 1), used(m.vertices.size(), 0);
+    for (const auto& t : m.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t v = t[c], a = t[(c + 1) % 3], b = t[(c + 2) % 3];
+            used[v] = 1;
+            if (a == v || b == v || a == b || directed[key(v, a)] != 1 || directed[key(a, v)] != 1) interior[v] = 0;
+        }
+    int valences[16] = {}, moving = 0;
+    for (const int threads : {1, 2, 3, 5}) {
+        VertexRings r;
+        tbb::task_arena(threads).execute([&] { r = buildVertexRings(m); });
+        ASSERT_EQ(r.fixed.size(), m.vertices.size());
+        for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+            ASSERT_EQ(r.fixed[v], used[v] && interior[v] ? 0 : 1) << v << ", " << threads << " threads";
+            if (threads == 1) {
+                valences[std::min<std::uint32_t>(15, r.offsets[v + 1] - r.offsets[v])] += !interior[v];
+                moving += !r.fixed[v];
+            }
+        }
+    }
+    for (int n = 1; n <= 10; ++n) EXPECT_GT(valences[n], 0) << "no fixed vertex of valence " << n;
+    EXPECT_GT(moving, 100000);
 }
 
 TEST(MeshSmoothing, NoisySphereGetsRounderWithoutShrinking) {
