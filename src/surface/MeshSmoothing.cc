@@ -199,13 +199,12 @@ void numberVertices(const Buffer<std::uint32_t>& valence, bool byValence, Fans& 
     }
 }
 
-/// at[v] = f.offsets[index of mesh vertex v in the fans]: where its fan starts.
-/// fromMesh: mesh vertex -> index in the fans (empty: the same).
-Buffer<std::uint32_t> fanStarts(const Fans& f, const Buffer<std::uint32_t>& fromMesh) {
+/// at[v] = f.offsets[index of mesh vertex v in the fans]: where its fan starts (at: resized,
+/// any buffer that is no longer needed). fromMesh: mesh vertex -> index in the fans (empty: the same).
+void fanStarts(const Fans& f, const Buffer<std::uint32_t>& fromMesh, Buffer<std::uint32_t>& at) {
     const std::size_t nv = f.offsets.size() - 1;
-    Buffer<std::uint32_t> at(nv);
+    at.resize(nv);
     forEach(nv, [&](std::size_t v) { at[v] = f.offsets[fromMesh.empty() ? v : fromMesh[v]]; });
-    return at;
 }
 
 /// f.next (withNext) and f.previous, each fan in the order of mesh.triangles: every part of the
@@ -329,7 +328,7 @@ void markFixed(Fans& f) {
 /// thread count.
 Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     const std::size_t nv = mesh.vertices.size();
-    const Buffer<std::uint32_t> valence = countValences(mesh);
+    Buffer<std::uint32_t> valence = countValences(mesh);
     Fans f;
     numberVertices(valence, byValence, f);
     Buffer<std::uint32_t> fromMesh;
@@ -340,8 +339,8 @@ Fans buildFans(const TriangleMesh& mesh, bool byValence, bool withFixed) {
     f.offsets.resize(nv + 1);
     f.offsets[0] = 0;
     for (std::size_t i = 0; i < nv; ++i) f.offsets[i + 1] = f.offsets[i] + valence[byValence ? f.toMesh[i] : i];
-    Buffer<std::uint32_t> at = fanStarts(f, fromMesh);
-    fillFans(mesh, at, fromMesh, f);
+    fanStarts(f, fromMesh, valence);  // the valences' buffer: no longer read
+    fillFans(mesh, valence, fromMesh, f);
     if (withFixed) markFixed(f);
     return f;
 }
@@ -355,7 +354,8 @@ void refillPrevious(const TriangleMesh& mesh, Fans& f) {
         fromMesh.resize(f.toMesh.size());
         forEach(f.toMesh.size(), [&](std::size_t i) { fromMesh[f.toMesh[i]] = std::uint32_t(i); });
     }
-    Buffer<std::uint32_t> at = fanStarts(f, fromMesh);
+    Buffer<std::uint32_t> at;
+    fanStarts(f, fromMesh, at);
     fillFans(mesh, at, fromMesh, f, /*withNext=*/false);
 }
 
@@ -408,7 +408,7 @@ void vertexNormals(const Fans& f, const Edge& edge, const Store& store) {
 struct Umbrella {
     const Fans* fans;
     Buffer<float> weights;  ///< one per fan entry; empty: uniform
-    Buffer<float> scale;    ///< per vertex: 1 / valence if uniform, else 1; 0 at fixed vertices
+    Buffer<float> scale;    ///< per vertex: 1 / valence, 0 at fixed vertices; uniform only (else empty, unread)
     Buffer<float> total;    ///< per vertex: sum of its weights, <= 1 (0 at fixed vertices)
 
     /// f(std::integral_constant<std::uint32_t, N>, std::bool_constant<uniform>) for run r.
@@ -498,7 +498,7 @@ Umbrella uniformUmbrella(const Fans& f) {
 /// vertex moves at the rate f only.
 Umbrella featureUmbrella(const Fans& f, const std::vector<Vec3f>& normals, double angleDegrees, double floor) {
     const std::size_t nv = f.fixed.size();
-    Umbrella u{&f, Buffer<float>(f.next.size()), Buffer<float>(nv, 1.0f), Buffer<float>(nv)};
+    Umbrella u{&f, Buffer<float>(f.next.size()), {}, Buffer<float>(nv)};
     const float scale = float(1.0 / (1.0 - std::cos(angleDegrees * kPi / 180.0)));
     const float lo = float(floor), hi = float(1.0 - floor);
     float* w = u.weights.data();
