@@ -70,6 +70,15 @@ void forEach(std::size_t count, const Body& body) {
     });
 }
 
+/// f(std::true_type) if flag, else f(std::false_type): a loop compiled for each case.
+template <typename F>
+void withFlag(bool flag, const F& f) {
+    if (flag)
+        f(std::true_type{});
+    else
+        f(std::false_type{});
+}
+
 /// Vertices [begin, end) of one valence in the numbering of the fans; valence 0: of any valence
 /// (each its own, from the offsets).
 struct Run {
@@ -220,10 +229,10 @@ void fillFans(const TriangleMesh& mesh, Buffer<std::uint32_t>& at, const Buffer<
     std::uint32_t* start = at.data();
     std::uint32_t* next = f.next.data();
     std::uint32_t* previous = f.previous.data();
-    const auto fill = [&](auto renumbered, auto nextToo, std::uint32_t lo, std::uint32_t hi) {
+    const auto fill = [&](auto renumbered, auto nextToo, auto whole, std::uint32_t lo, std::uint32_t hi) {
         const auto here = [&](std::uint32_t v) { return renumbered() ? map[v] : v; };
         const auto corner = [&](std::uint32_t v, std::uint32_t a, std::uint32_t b) {
-            if (v - lo >= hi - lo) return;
+            if (!whole() && v - lo >= hi - lo) return;
             const std::uint32_t k = start[v]++;
             if (nextToo()) next[k] = here(a);
             previous[k] = here(b);
@@ -236,11 +245,12 @@ void fillFans(const TriangleMesh& mesh, Buffer<std::uint32_t>& at, const Buffer<
         }
     };
     forVertexParts(nv, [&](std::uint32_t lo, std::uint32_t hi) {
-        const bool renumbered = !fromMesh.empty();
-        if (renumbered && withNext) fill(std::true_type{}, std::true_type{}, lo, hi);
-        else if (renumbered) fill(std::true_type{}, std::false_type{}, lo, hi);
-        else if (withNext) fill(std::false_type{}, std::true_type{}, lo, hi);
-        else fill(std::false_type{}, std::false_type{}, lo, hi);
+        withFlag(!fromMesh.empty(), [&](auto renumbered) {
+            withFlag(withNext, [&](auto nextToo) {
+                // one part: every corner is its own
+                withFlag(lo == 0 && hi == nv, [&](auto whole) { fill(renumbered, nextToo, whole, lo, hi); });
+            });
+        });
     });
 }
 
@@ -428,20 +438,26 @@ struct Umbrella {
     void sourceRun(const Run& r, const Vec4f* y, float sign, float first, Vec4f* s, Vec4f* d) const {
         const std::uint32_t* offsets = fans->offsets.data();
         const std::uint32_t* next = fans->next.data();
-        const auto weight = [&](std::uint32_t k, std::uint32_t v) { return Uniform ? scale[v] : weights[k]; };
+        const float* w = weights.data();
+        const float* sc = scale.data();
         std::uint32_t k = offsets[r.begin];
         for (std::uint32_t v = r.begin; v < r.end; ++v) {
-            const std::uint32_t end = N ? k + N : offsets[v + 1];
+            const std::uint32_t count = N ? N : offsets[v + 1] - k;  // a constant where unrolled
+            const std::uint32_t* n = next + k;
+            const float* wk = w + k;
+            const auto weight = [&](std::uint32_t m) { return Uniform ? sc[v] : wk[m]; };
             const Vec4f yv = y[v];
             Vec4f even = Vec4f::Zero(), odd = Vec4f::Zero();
-            for (; k + 1 < end; k += 2) {
-                even += weight(k, v) * (y[next[k]] - yv);
-                odd += weight(k + 1, v) * (y[next[k + 1]] - yv);
+            std::uint32_t m = 0;
+            for (; m + 1 < count; m += 2) {
+                even += weight(m) * (y[n[m]] - yv);
+                odd += weight(m + 1) * (y[n[m + 1]] - yv);
             }
-            if (k < end) even += weight(k, v) * (y[next[k]] - yv);
-            k = end;
-            s[v] = sign * (even + odd);
-            d[v] = first * s[v];
+            if (m < count) even += weight(m) * (y[n[m]] - yv);
+            k += count;
+            const Vec4f sv = sign * (even + odd);
+            s[v] = sv;
+            d[v] = first * sv;
         }
     }
 
