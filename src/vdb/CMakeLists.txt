@@ -23,6 +23,12 @@ aniso_add_library(aniso_vdb vdb
   DensityFog.cc
   VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_io aniso_core OpenVDB::openvdb)
+# Blosc, as OpenVDB calls it, for the leaf buffers written without a stream (vdb/LeafBufferBytes.h);
+# an OpenVDB built without Blosc leaves them to OpenVDB.
+if(TARGET Blosc::blosc)
+  target_link_libraries(aniso_vdb PRIVATE Blosc::blosc)
+  target_compile_definitions(aniso_vdb PRIVATE ANISO_HAVE_BLOSC)
+endif()
 # The rasteriser's rows of 8 voxels also in AVX2 (vdb/SplatRowKernels.h), chosen at run time on
 # processors that have it: only that file is compiled with -mavx2. No contraction to fused
 # multiply-adds in either file, whatever the flags: every version gives the same bits.

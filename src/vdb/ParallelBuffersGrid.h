@@ -5,10 +5,15 @@
 // Zip per 8^3 leaf, half of a .vdb's writing time. Here blocks of leaves are serialised into
 // memory in parallel, each with a copy of the stream's OpenVDB state (compression flags, grid
 // background, half floats: copyfmt copies the iword/pword slots where io:: keeps them), and
-// the blocks are written in order: the same bytes as GridT::writeBuffers (tested).
+// the blocks are written in order: the same bytes as GridT::writeBuffers (tested). Without Zip
+// a block's leaves are appended to a byte vector by vdb/LeafBufferBytes.h (the same bytes
+// without a stream and an allocation per value array); with Zip each leaf is OpenVDB's.
 // Included only by VdbWriter.cc (OpenVDB headers are slow to compile).
 #pragma once
 
+#include "vdb/LeafBufferBytes.h"
+
+#include <openvdb/io/io.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -72,15 +77,26 @@ public:
         constexpr std::size_t kBlocksPerGroup = 16;
         const std::size_t blockCount = (count + kLeavesPerBlock - 1) / kLeavesPerBlock;
         const bool half = this->saveFloatAsHalf();
+        const std::uint32_t compression = openvdb::io::getDataCompression(os);
+        const bool ownBytes = leafBufferBytesHandle(compression);
+        const auto& background = this->tree().background();  // the stream's (RootNode::writeTopology)
         for (std::size_t first = 0; first < blockCount; first += kBlocksPerGroup) {
             std::vector<ByteBuffer> blocks(std::min(kBlocksPerGroup, blockCount - first));
             tbb::parallel_for(std::size_t(0), blocks.size(), [&](std::size_t k) {
+                const std::size_t b = first + k;
+                const std::size_t begin = b * kLeavesPerBlock, end = std::min(count, begin + kLeavesPerBlock);
+                if (ownBytes) {
+                    std::vector<char>& bytes = blocks[k].bytes();
+                    bytes.reserve((end - begin) * (sizeof(typename GridT::ValueType) * 512 / 2 + 128));
+                    LeafBufferScratch scratch;
+                    for (std::size_t i = begin; i < end; ++i)
+                        appendLeafBuffers(bytes, leaves.leaf(i), background, compression, half, scratch);
+                    return;
+                }
                 std::ostream local(&blocks[k]);
                 local.copyfmt(os);  // OpenVDB's per-stream state
                 local.exceptions(std::ios_base::goodbit);
-                const std::size_t b = first + k;
-                for (std::size_t i = b * kLeavesPerBlock, end = std::min(count, i + kLeavesPerBlock); i < end; ++i)
-                    leaves.leaf(i).writeBuffers(local, half);
+                for (std::size_t i = begin; i < end; ++i) leaves.leaf(i).writeBuffers(local, half);
             });
             for (ByteBuffer& block : blocks) os.write(block.bytes().data(), std::streamsize(block.bytes().size()));
         }
