@@ -11,8 +11,9 @@ aniso_add_library(aniso_surface surface
   FieldSplats.cc
   MeshSmoothing.cc
   EdgeSharpening.cc
-  MeshDecimation.cc)
-target_link_libraries(aniso_surface PUBLIC aniso_core PRIVATE meshoptimizer::meshoptimizer)
+  MeshDecimation.cc
+  EdgeCollapse.cc)
+target_link_libraries(aniso_surface PUBLIC aniso_core PRIVATE TBB::tbb)
 
 # The inner loops of the statistics stage also in AVX2 (surface/SumsKernel.h), chosen at run
 # time on processors that have it: only that file is compiled with -mavx2.
