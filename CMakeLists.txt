@@ -30,7 +30,6 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)          # needs project(... C CXX)
 find_package(CLI11 CONFIG QUIET)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)      # stats JSON, scene files, rigid-body files
 find_package(ZLIB REQUIRED)
-find_package(meshoptimizer CONFIG REQUIRED)         # mesh decimation (surface/MeshDecimation.h); Debian: libmeshoptimizer-dev
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)

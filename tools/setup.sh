@@ -13,7 +13,6 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev   # OpenVDB 10.0.1 (+ Boost: docs/build.md pitfall 1)
   libeigen3-dev libtbb-dev zlib1g-dev
-  libmeshoptimizer-dev                                     # meshopt_simplify: --decimate-error
   libhdf5-dev hdf5-tools
   libcli11-dev libgtest-dev libbenchmark-dev nlohmann-json3-dev
   python3 python3-pip

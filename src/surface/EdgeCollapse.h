@@ -43,9 +43,10 @@ using Triangle = std::array<std::uint32_t, 3>;
 
 /// The triangles left after the collapses, in their input order, on the input's vertex indices
 /// (the removed vertices appear in none). `normals` (outward, one per vertex, or empty): a
-/// collapse may not make a triangle face against the sum of its vertices' normals. The input
-/// must be closed and edge-manifold with every edge once in each direction; a vertex whose
-/// triangles do not form a single fan is never moved nor collapsed onto.
+/// collapse may not make a triangle face against the sum of its vertices' normals. Meant for a
+/// closed oriented manifold: a vertex whose triangles do not form one fan (every edge once in
+/// each direction around it), or that has more than 64 or fewer than 3, never moves, is never
+/// collapsed onto, and its neighbours never move.
 std::vector<Triangle> collapseEdges(const std::vector<Eigen::Vector3f>& vertices,
                                     const std::vector<Eigen::Vector3f>& normals,
                                     const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings,

@@ -32,8 +32,9 @@ struct MeshDecimationReport {
 };
 
 /// Decimates `mesh` in place (vertices, normals, velocities and triangles); nothing when
-/// settings.maxError <= 0, the mesh has no triangles or is not closed and edge-manifold. The
-/// result is closed, oriented and a 2-manifold, has no two triangles on the same vertices, keeps
+/// settings.maxError <= 0 or the mesh has no triangles; nothing near a vertex that is not a
+/// closed oriented manifold's (collapseEdges). Where the input is one, the result is closed,
+/// oriented and a 2-manifold, has no two triangles on the same vertices, keeps
 /// every component (droplet) with at least 4 vertices, and no collapse made a triangle face
 /// against its vertices' normals, flip, turn by more than 30 degrees or get thin. Stage
 /// "decimate" on `timer`.

@@ -97,8 +97,7 @@ Checked checkMesh(const TriangleMesh& m, const TriangleMesh& full, double errorB
 
 /// Decimates the sphere's or box's uniform mesh at each bound (voxels): checkMesh, the centroids
 /// within the uniform mesh's largest vertex distance + `slack` x the bound; the counts, the
-/// uniform mesh's first (not always fewer as the bound grows: where a collapse broke the
-/// manifold, the retry locks vertices, and after the last retry the mesh stays uniform).
+/// uniform mesh's first.
 std::vector<std::size_t> checkBounds(const ParticleFrame& f, const char* shape, const std::vector<double>& bounds,
                                      double slack, const std::function<double(const Vec3d&)>& sdf,
                                      const std::function<Vec3d(const Vec3d&)>& normalOf) {
@@ -199,8 +198,8 @@ TEST(DecimatedMesh, OffIsIdentityAndTheLevelSetIsUnchanged) {
     EXPECT_EQ(differing, 0u);
 }
 
-// The same bytes with 1 and 2 threads (the decimation is one serial pass over a mesh that is
-// itself the same for any thread count).
+// The same bytes with 1 and 2 threads (the decimation runs in parallel over spatial cells, each
+// cell's collapses in an order of its own; the mesh before it is the same for any thread count).
 TEST(DecimatedMesh, SameForAnyThreadCount) {
     const ParticleFrame f = sphere();
     TriangleMesh one, two;
