@@ -311,7 +311,7 @@ private:
             everFree_[u] |= std::uint8_t(isFree);
         }
         Heap heap;
-        std::vector<std::pair<double, std::uint32_t>> candidates;
+        std::vector<std::pair<double, std::uint32_t>> candidates, scratch;  // u's targets; a neighbour's
         for (std::size_t k = begin; k < end; ++k)
             if (free_[keyed[k].second]) push(keyed[k].second, candidates, heap);
         std::size_t done = 0;
@@ -336,7 +336,7 @@ private:
                 ring(v, ringV);
                 ringV.push_back(v);
                 for (std::uint32_t w : ringV)
-                    if (cell_[w] == cell && free_[w] && !removed_[w] && !queued_[w]) push(w, candidates, heap);
+                    if (cell_[w] == cell && free_[w] && !removed_[w] && !queued_[w]) push(w, scratch, heap);
                 break;
             }
         }
