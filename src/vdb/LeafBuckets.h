@@ -23,7 +23,10 @@ struct LeafBuckets {
 /// Buckets items 0 .. count - 1 (count < 2^32) by the leaves that item i's voxel box
 /// voxelBox(i) (inclusive, index coordinates) meets. Parallel (TBB), linear in the number of
 /// (leaf, item) pairs; the result is the same for any thread count. voxelBox is called once
-/// an item, from several threads.
+/// an item, from several threads. Where the items' leaves lie in a box of at most
+/// max(count, 4096) leaves (a mesh's triangles), the pairs are counted and placed in a dense
+/// array of that box (4 B a leaf, serial passes of a few instructions a pair); else through
+/// coarse trees (parallel).
 LeafBuckets bucketByLeaf(std::size_t count, const std::function<openvdb::CoordBBox(std::size_t)>& voxelBox);
 
 }  // namespace aniso

@@ -120,9 +120,12 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
             }
             auto seedLeaf = std::make_unique<SeedLeaf>();
             seedLeaf->origin = leafOrigin;
+            std::size_t seedCount = 0;
+            for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset)
+                seedCount += best->distanceSquared[offset] < kSeedRadius * kSeedRadius ? 1 : 0;
+            seedLeaf->seeds.reserve(seedCount);
             for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
                 if (!(best->distanceSquared[offset] < kSeedRadius * kSeedRadius)) continue;
-                seedLeaf->on.setOn(offset);
                 const std::uint32_t k = best->triangle[offset];
                 const auto& tri = mesh.triangles[buckets.items[buckets.start[g] + k]];
                 const seeds::PreparedTriangle& triangle = prepared[k];
@@ -148,8 +151,8 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                 }
                 if (s == 0) s = sideSign.inside(sideAcc.getValue(ijk)) ? -1 : 1;
                 const double d = std::sqrt(best->distanceSquared[offset]);
-                seedLeaf->distance[offset] = float(s < 0 ? -d : d);
-                seedLeaf->closest[offset] = openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z()));
+                seedLeaf->append(offset, openvdb::Vec3s(float(closest.x()), float(closest.y()), float(closest.z())),
+                                 float(s < 0 ? -d : d));
             }
             seeds[g] = std::move(seedLeaf);
         }
@@ -165,27 +168,58 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     const double reachSquared = halfWidthVoxels * halfWidthVoxels;  // farther: off the band anyway
     auto leaves = shellLeaves(seeds, shells, reachSquared, origin, [&](const Coord& leafOrigin, const ShellLeafValues& in) {
         throwIfInterrupted(interrupt, "level set");  // (the leaves are owned: nothing leaks)
-        auto leaf = std::make_unique<FloatLeaf>(leafOrigin, w, false);
+        // (every value is written below: the buffer is not filled first)
+        auto leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), leafOrigin, w, false);
+        leaf->buffer().allocate();
         const FloatLeaf* sideLeaf = side.tree().probeConstLeaf(leafOrigin);
         const float* sideValues = sideLeaf ? sideLeaf->buffer().data() : nullptr;
         const float sideTile = sideLeaf ? 0.0f : side.tree().getValue(leafOrigin);
         float* values = leaf->buffer().data();  // written directly, the mask set once
         FloatLeaf::NodeMaskType active;
-        for (openvdb::Index offset = 0; offset < FloatLeaf::SIZE; ++offset) {
+        // The voxel's value as the band defines it (inactive ones at +-w by their sign).
+        const auto seedValue = [&](const SeedLeaf::Seed& seed) { return float(double(seed.distance) * voxel); };
+        const auto valueAt = [&](openvdb::Index offset) {  // (not a seed's)
             const bool inside = sideSign.inside(sideValues ? sideValues[offset] : sideTile);
-            float v = inside ? -w : w;
-            if (in.seeds && in.seeds->on.isOn(offset)) {
-                v = float(double(in.seeds->distance[offset]) * voxel);
-            } else if (in.reached.isOn(offset)) {
-                const Vec3d p = seeding.local(leafOrigin + FloatLeaf::offsetToLocalCoord(offset));
-                const double d = (p - Vec3d(in.closest[offset])).length();
-                v = float((inside ? -d : d) * voxel);
-            }
+            if (!in.reached.isOn(offset)) return inside ? -w : w;
+            const Vec3d p = seeding.local(leafOrigin + FloatLeaf::offsetToLocalCoord(offset));
+            const double d = (p - Vec3d(in.closest[offset])).length();
+            return float((inside ? -d : d) * voxel);
+        };
+        // Only the seeds and the reached voxels can be active (|value| < w).
+        FloatLeaf::NodeMaskType candidates = in.reached;
+        if (in.seeds) candidates |= in.seeds->on;
+        std::size_t seed = 0;  // the seeds' records, in the same ascending order
+        for (auto it = candidates.beginOn(); it; ++it) {
+            const bool isSeed = in.seeds && in.seeds->on.isOn(it.pos());
+            const float v = isSeed ? seedValue(in.seeds->seeds[seed++]) : valueAt(it.pos());
             if (std::fabs(v) < w) {
-                values[offset] = v;
-                active.setOn(offset);
-            } else {
-                values[offset] = v > 0 ? w : -w;
+                values[it.pos()] = v;
+                active.setOn(it.pos());
+            }
+        }
+        // The inactive values: what tools::signedFloodFill gives a leaf (so it runs from the
+        // internal nodes up, minLevel 1): the sign of the last active voxel before, in its scan.
+        if (active.isOff()) {
+            const float v0 = in.seeds && in.seeds->on.isOn(0) ? seedValue(in.seeds->at(0)) : valueAt(0);
+            std::fill(values, values + FloatLeaf::SIZE, v0 > 0 ? w : -w);
+        } else {
+            bool xInside = values[active.findFirstOn()] < 0;
+            for (openvdb::Index x = 0; x < 8; ++x) {
+                const openvdb::Index x00 = x << 6;
+                if (active.isOn(x00)) xInside = values[x00] < 0;
+                bool yInside = xInside;
+                for (openvdb::Index y = 0; y < 8; ++y) {
+                    const openvdb::Index xy0 = x00 + (y << 3);
+                    if (active.isOn(xy0)) yInside = values[xy0] < 0;
+                    bool zInside = yInside;
+                    for (openvdb::Index xyz = xy0; xyz < xy0 + 8; ++xyz) {
+                        if (active.isOn(xyz)) {
+                            zInside = values[xyz] < 0;
+                        } else {
+                            values[xyz] = zInside ? -w : w;
+                        }
+                    }
+                }
             }
         }
         leaf->setValueMask(active);
@@ -193,7 +227,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     });
     seeds.clear();
     for (auto& leaf : leaves) tree->addLeaf(leaf.release());
-    openvdb::tools::signedFloodFill(*tree);
+    openvdb::tools::signedFloodFill(*tree, true, 1, /*minLevel: the leaves are filled above*/ 1);
     openvdb::tools::pruneLevelSet(*tree);
     return grid;
 }

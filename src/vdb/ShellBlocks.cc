@@ -2,8 +2,6 @@
 
 #include "core/Errors.h"
 
-#include <openvdb/tools/Morphology.h>
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -153,21 +151,24 @@ private:
 
     /// Copies the seeds of `s` in its local box [lo, hi] (offsets 0 .. 7 in the leaf) into the
     /// block: the leaf mask's 64-bit word x holds (y, z) at bit 8 y + z, so each x of the box
-    /// is one word masked to the box's rows and columns, visited bit by bit. Returns the count.
+    /// is one word, visited bit by bit (counting the records), those in the box's rows and
+    /// columns loaded. Returns the count.
     std::size_t loadOverlap(const SeedLeaf& s, const Coord& lo, const Coord& hi) {
         std::uint64_t yz = 0;
         for (int y = lo.y(); y <= hi.y(); ++y) yz |= span(lo.z(), hi.z()) << (8 * y);
         const Coord shift = s.origin - mLow;
         std::size_t count = 0;
         for (int x = lo.x(); x <= hi.x(); ++x) {
-            std::uint64_t word = s.on.getWord<std::uint64_t>(openvdb::Index(x)) & yz;
-            while (word) {
+            std::uint64_t word = s.on.getWord<std::uint64_t>(openvdb::Index(x));
+            if (!(word & yz)) continue;
+            std::size_t k = s.before[std::size_t(x)];  // the seed's record: the word's seeds in order
+            for (; word; word &= word - 1, ++k) {
                 const int bit = __builtin_ctzll(word);
-                word &= word - 1;
+                if (!((yz >> bit) & 1)) continue;
                 const int bx = x + shift.x(), by = (bit >> 3) + shift.y(), bz = (bit & 7) + shift.z();
                 const std::size_t row = rowIndex(bx, by);
                 mRows[row] |= std::uint64_t(1) << bz;
-                mClosest[row * std::size_t(mD) + std::size_t(bz)] = Vec3d(s.closest[(x << 6) | bit]);
+                mClosest[row * std::size_t(mD) + std::size_t(bz)] = Vec3d(s.seeds[k].closest);
                 ++count;
             }
         }
@@ -251,9 +252,19 @@ std::vector<std::unique_ptr<FloatLeaf>> shellLeaves(
         openvdb::tree::ValueAccessor<openvdb::Int32Tree> acc(index);
         for (std::size_t g = 0; g < seeds.size(); ++g) acc.setValueOn(seeds[g]->origin >> 3, std::int32_t(g));
     }
-    openvdb::MaskTree reach(index, false, openvdb::TopologyCopy());
-    openvdb::tools::dilateActiveValues(reach, (shells + kLeafDim - 1) / kLeafDim, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
+    // (the 26-neighbour dilation by r leaves, as a cube of (2 r + 1)^3 around each seed leaf:
+    // set directly, a fraction of tools::dilateActiveValues's cost on a tree this small)
+    openvdb::MaskTree reach(false);
+    {
+        const int r = (shells + kLeafDim - 1) / kLeafDim;
+        openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(reach);
+        for (const auto& s : seeds) {
+            const Coord c = s->origin >> 3;
+            for (int dx = -r; dx <= r; ++dx)
+                for (int dy = -r; dy <= r; ++dy)
+                    for (int dz = -r; dz <= r; ++dz) acc.setValueOn(c.offsetBy(dx, dy, dz));
+        }
+    }
     std::vector<Coord> origins;
     origins.reserve(std::size_t(reach.activeVoxelCount()));
     for (auto it = reach.cbeginValueOn(); it; ++it) {

@@ -5,7 +5,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -13,13 +15,30 @@
 namespace aniso {
 
 /// The seeds of one 8^3 leaf: the voxels within 1 voxel of the mesh with their exact closest
-/// point. Values are set only where `on` is (the rest is left uninitialised).
+/// point, one 16 B record a seed in ascending offset order (a leaf holds ~100 seeds of its 512
+/// voxels: 16 B a voxel, written once into fresh memory, was most of the level set's cache
+/// misses and page faults).
 struct SeedLeaf {
-    SeedLeaf() {}  // (no zeroing of the 6 KiB of values)
-    openvdb::Coord origin;              ///< global index coordinates, multiple of 8
-    openvdb::util::NodeMask<3> on;      ///< the seeds, offsets as openvdb leaves number them
-    openvdb::Vec3s closest[512];        ///< closest point on the mesh, local index coordinates (voxels)
-    float distance[512];                ///< signed distance to the mesh, voxels (negative inside)
+    struct Seed {
+        openvdb::Vec3s closest;  ///< closest point on the mesh, local index coordinates (voxels)
+        float distance;          ///< signed distance to the mesh, voxels (negative inside)
+    };
+    openvdb::Coord origin;                  ///< global index coordinates, multiple of 8
+    openvdb::util::NodeMask<3> on;          ///< the seeds, offsets as openvdb leaves number them
+    std::vector<Seed> seeds;                ///< one a voxel of `on`, by ascending offset
+    std::array<std::uint16_t, 8> before{};  ///< the seeds in the mask's words below word x
+
+    /// Adds the seed at `offset`, above every offset added before.
+    void append(openvdb::Index offset, const openvdb::Vec3s& closest, float distance) {
+        on.setOn(offset);
+        seeds.push_back({closest, distance});
+        for (openvdb::Index x = (offset >> 6) + 1; x < 8; ++x) ++before[x];
+    }
+    /// The seed at `offset` (where on.isOn(offset)).
+    const Seed& at(openvdb::Index offset) const {
+        const std::uint64_t below = on.getWord<std::uint64_t>(offset >> 6) & ((std::uint64_t(1) << (offset & 63)) - 1);
+        return seeds[before[offset >> 6] + std::size_t(__builtin_popcountll(below))];
+    }
 };
 
 /// What one leaf of the level set receives from its block.

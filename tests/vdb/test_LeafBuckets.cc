@@ -1,6 +1,7 @@
 // bucketByLeaf: every (leaf, item) pair whose voxel box meets the leaf, once, items ascending,
 // against a brute-force reference, for boxes across leaf borders, negative and far coordinates,
-// and the same for any thread count.
+// and the same for any thread count and either path (a dense array of a compact set's leaves,
+// coarse trees for a sparse one).
 #include "vdb/LeafBuckets.h"
 
 #include <tbb/global_control.h>
@@ -76,4 +77,23 @@ TEST(LeafBuckets, NoItemsNoLeaves) {
     EXPECT_EQ(b.leafCount(), 0u);
     EXPECT_EQ(b.start, std::vector<std::size_t>{0});
     EXPECT_TRUE(b.items.empty());
+}
+
+TEST(LeafBuckets, SparseBoxesGiveTheCompactOnesResultInTheSameOrder) {
+    // 5000 boxes in ~11^3 leaves take the dense path; one more box 2^20 leaves away makes the
+    // bounds far larger than the item count (the coarse trees): the first boxes' leaves, items
+    // and leaf order must not change, and the far box must be the last leaf's only item.
+    const auto compact = randomBoxes(5000, 0);
+    auto sparse = compact;
+    const openvdb::Coord far(8 << 20, 8 << 20, 8 << 20);
+    sparse.emplace_back(far, far.offsetBy(3));
+    const LeafBuckets a = bucketByLeaf(compact.size(), [&](std::size_t i) { return compact[i]; });
+    const LeafBuckets b = bucketByLeaf(sparse.size(), [&](std::size_t i) { return sparse[i]; });
+    EXPECT_EQ(asMap(b), reference(sparse));
+    ASSERT_EQ(b.leafCount(), a.leafCount() + 1);
+    EXPECT_EQ(std::vector<openvdb::Coord>(b.leafOrigins.begin(), b.leafOrigins.end() - 1), a.leafOrigins);
+    EXPECT_EQ(std::vector<std::size_t>(b.start.begin(), b.start.end() - 1), a.start);
+    EXPECT_EQ(std::vector<std::uint32_t>(b.items.begin(), b.items.end() - 1), a.items);
+    EXPECT_EQ(b.leafOrigins.back(), far);
+    EXPECT_EQ(b.items.back(), std::uint32_t(compact.size()));
 }

@@ -50,9 +50,7 @@ std::vector<std::unique_ptr<SeedLeaf>> seedLeaves(const Points& seeds) {
             leaf->origin = o;
         }
         const auto offset = openvdb::FloatTree::LeafNodeType::coordToOffset(g);
-        leaf->on.setOn(offset);
-        leaf->closest[offset] = q;
-        leaf->distance[offset] = 0.5f;
+        leaf->append(offset, q, 0.5f);  // (the map's order is ascending offsets within a leaf)
     }
     std::vector<std::unique_ptr<SeedLeaf>> out;
     for (auto& [o, leaf] : byLeaf) out.push_back(std::move(leaf));
