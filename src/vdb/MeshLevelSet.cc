@@ -51,13 +51,25 @@ public:
         const Eigen::Vector3f lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
         Coord cmin, cmax;
         for (int i = 0; i < 3; ++i) {
-            cmin[i] = mOrigin[i] + int(std::ceil(double(lo[i]) - kSeedRadius));
-            cmax[i] = mOrigin[i] + int(std::floor(double(hi[i]) + kSeedRadius));
+            cmin[i] = mOrigin[i] + ceilToInt(double(lo[i]) - kSeedRadius);
+            cmax[i] = mOrigin[i] + floorToInt(double(hi[i]) + kSeedRadius);
         }
         return {cmin, cmax};
     }
 
 private:
+    // int(std::ceil(x)) and int(std::floor(x)) for x in int range, exactly (the truncation and
+    // the comparison are exact): a few instructions, where std::ceil / std::floor are library
+    // calls at the x86-64 baseline (~180 instructions a voxelRange, asked 2.8 times a triangle).
+    static int ceilToInt(double x) {
+        const int i = int(x);
+        return i + (double(i) < x ? 1 : 0);
+    }
+    static int floorToInt(double x) {
+        const int i = int(x);
+        return i - (x < double(i) ? 1 : 0);
+    }
+
     const TriangleMesh& mMesh;
     Coord mOrigin;
 };
