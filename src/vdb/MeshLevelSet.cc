@@ -59,8 +59,8 @@ public:
 
 private:
     // int(std::ceil(x)) and int(std::floor(x)) for x in int range, exactly (the truncation and
-    // the comparison are exact): a few instructions, where std::ceil / std::floor are library
-    // calls at the x86-64 baseline (~180 instructions a voxelRange, asked 2.8 times a triangle).
+    // the comparison are exact): a few instructions, where std::ceil / std::floor are long
+    // sequences at the x86-64 baseline (no SSE4.1 roundsd; voxelRange is asked 2.8 times a triangle).
     static int ceilToInt(double x) {
         const int i = int(x);
         return i + (double(i) < x ? 1 : 0);
