@@ -348,9 +348,12 @@ def vdb_same_but_limit(a, b):
 def test_memory_peak(c):
     """--memory-limit bounds the whole process (the budget counts the resident set measured as
     the tiles start and after their colour field, and the mesh phase: vdb/TileChoice.h): on a
-    64,000-particle block (`--vdb --obj`, its untiled peak P ~87 MiB, ~45 MiB of it the program and
-    the frame), a limit of 1.12 P is met (the old budget, a 70 MB model base plus the frame, refused
+    64,000-particle block (`--vdb --obj`, its untiled peak P ~75 MiB, ~44 MiB of it the program and
+    the frame), a limit of 1.2 P is met (the old budget, a 70 MB model base plus the frame, refused
     it), with the untiled grids and mesh; at 0.92 P the run is refused (exit 4) or meets it. The
+    tiled run's floor is ~83 MiB (the model's stage-A guard, surface/SurfaceMemory.h, counts a
+    tile's mesh work too): 1.12 P was 97 MiB when P was 87 MiB, and is at that floor since the
+    leaf mesher and the level set's seed records brought P to 75 MiB. The
     peaks are --stats peak_memory_mib and wait4's ru_maxrss. Every run comes before the OBJs are
     read: a child's ru_maxrss starts from this process's resident set at the fork. 2-4 s a run."""
     block = [c.cache("block.h5part", "--n", "40"), "-q"]
@@ -372,7 +375,7 @@ def test_memory_peak(c):
     check(code == 0, f"untiled run: exit {code}")
     whole = stats("u.json")["peak_memory_mib"]
     runs = []
-    for share, must_fit in ((1.12, True), (0.92, False)):
+    for share, must_fit in ((1.2, True), (0.92, False)):
         limit = f"{share * whole / 1024:.3f}"  # GiB, "0.xyz"
         tag = f"m{share}"
         code, rss, stderr = measured("--vdb", f"{tag}.vdb", "--obj", f"{tag}.obj", "--memory-limit", limit, "--stats", f"{tag}.json")
