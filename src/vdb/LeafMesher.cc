@@ -382,8 +382,7 @@ std::optional<TriangleMesh> meshLeavesUniform(const openvdb::FloatGrid& grid, do
                     openvdb::Vec3d p = points[i];
                     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) unsupported = true;
                     p += xyz;
-                    // VolumeToMesh's transform: scale 1, then the translation -origin
-                    p = openvdb::Vec3d(p[0] * 1.0 + shift[0], p[1] * 1.0 + shift[1], p[2] * 1.0 + shift[2]);
+                    p += shift;  // VolumeToMesh's transform (scale 1, translation -origin): p * 1 + t, exactly
                     *vertex++ = Eigen::Vector3f(float(p[0]), float(p[1]), float(p[2]));
                 }
                 // The quads of the cell's edges from its corner 0 along +x, +y, +z.
