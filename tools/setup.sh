@@ -13,6 +13,7 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libopenvdb-dev libopenvdb-tools libboost-iostreams-dev   # OpenVDB 10.0.1 (+ Boost: docs/build.md pitfall 1)
   libeigen3-dev libtbb-dev zlib1g-dev
+  libblosc-dev                                             # blosc.h: vdb/LeafBufferBytes.h (also an OpenVDB dependency)
   libhdf5-dev hdf5-tools
   libcli11-dev libgtest-dev libbenchmark-dev nlohmann-json3-dev
   python3 python3-pip
