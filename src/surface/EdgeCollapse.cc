@@ -19,11 +19,13 @@ namespace {
 using Vec3d = Eigen::Vector3d;
 
 constexpr std::uint32_t kNone = UINT32_MAX;
+constexpr std::uint64_t kNoCell = UINT64_MAX;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kCellEdges = 32;  // default cell edge, in mean edge lengths of the input
 // The passes: offsets of the cell grid, in cells along each axis. A vertex near a cell face in one
 // pass (locked) lies inside a cell in the next.
 constexpr double kPassShifts[] = {0.0, 0.5, 0.25};
+static_assert(std::size(kPassShifts) < 4, "the cells' clocks keep the pass in two bits");
 constexpr std::size_t kSampleStride = 8;  // triangles sampled for the mean edge length
 constexpr std::size_t kMaxValence = 64;    // a vertex with more triangles is left as it is
 
@@ -31,11 +33,15 @@ constexpr std::size_t kMaxValence = 64;    // a vertex with more triangles is le
 struct Quadric {
     double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0, c = 0, weight = 0;
 
-    void addPlane(const Vec3d& n, double d, double area) {
-        a00 += area * n.x() * n.x(), a01 += area * n.x() * n.y(), a02 += area * n.x() * n.z();
-        a11 += area * n.y() * n.y(), a12 += area * n.y() * n.z(), a22 += area * n.z() * n.z();
-        b0 += area * d * n.x(), b1 += area * d * n.y(), b2 += area * d * n.z();
-        c += area * d * d, weight += area;
+    /// The plane through p of normal m (any length > 0: twice the triangle's area), weighted by
+    /// the triangle's area |m| / 2: (area / |m|^2) (m.x - m.p)^2 = (m.x - m.p)^2 / (2 |m|).
+    void addTriangle(const Vec3d& m, const Vec3d& p) {
+        const double length = m.norm(), s = 0.5 / length, d = -m.dot(p);
+        const Vec3d sm = s * m;
+        a00 += sm.x() * m.x(), a01 += sm.x() * m.y(), a02 += sm.x() * m.z();
+        a11 += sm.y() * m.y(), a12 += sm.y() * m.z(), a22 += sm.z() * m.z();
+        b0 += d * sm.x(), b1 += d * sm.y(), b2 += d * sm.z();
+        c += d * d * s, weight += 0.5 * length;
     }
     void add(const Quadric& q) {
         a00 += q.a00, a01 += q.a01, a02 += q.a02, a11 += q.a11, a12 += q.a12, a22 += q.a22;
@@ -49,10 +55,11 @@ struct Quadric {
     }
 };
 
-/// Squared error (world units^2) of the vertex at p standing for the vertices of quadrics q and r.
-double squaredError(const Quadric& q, const Quadric& r, const Vec3d& p) {
+/// Squared error (world units^2) of the vertex at p standing for the vertices of quadrics q and r,
+/// rAtP = r.at(p) (a vertex's own quadric at its own position, kept per vertex).
+double squaredError(const Quadric& q, const Quadric& r, double rAtP, const Vec3d& p) {
     const double w = q.weight + r.weight;
-    return w > 0 ? std::max(0.0, (q.at(p) + r.at(p)) / w) : 0.0;
+    return w > 0 ? std::max(0.0, (q.at(p) + rAtP) / w) : 0.0;
 }
 
 /// Shape quality of a triangle from its doubled-area vector and its edges: 4 sqrt(3) area / sum of
@@ -86,14 +93,16 @@ public:
               const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings)
         : positions_(vertices), normals_(normals.size() == vertices.size() ? &normals : nullptr), settings_(settings), triangles_(triangles),
           alive_(triangles.size(), 1), next_(3 * triangles.size()), head_(vertices.size(), kNone),
-          quadrics_(vertices.size()), removed_(vertices.size(), 0), fixed_(vertices.size(), 0),
-          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), stamp_(vertices.size(), 0),
+          quadrics_(vertices.size()), selfError_(vertices.size(), 0), removed_(vertices.size(), 0), fixed_(vertices.size(), 0),
+          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0), stamp_(vertices.size(), 0),
           cell_(vertices.size(), 0) {
         for (std::size_t c = 3 * triangles.size(); c-- > 0;) {  // each list in corner order
             const std::uint32_t v = triangles[c / 3][c % 3];
             next_[c] = head_[v];
             head_[v] = std::uint32_t(c);
         }
+        lo_ = hi_ = vertices.front();
+        for (const auto& p : vertices) lo_ = lo_.cwiseMin(p), hi_ = hi_.cwiseMax(p);
         cosTurn_ = std::cos(settings.maxNormalTurnDegrees * kPi / 180);
         bound2_ = settings.maxError * settings.maxError;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices.size(), 4096),
@@ -104,31 +113,79 @@ public:
 
     /// One pass: cells of edge `cellSize` (world units), offset by `shift` cells.
     void pass(double cellSize, double shift) {
-        const std::size_t n = positions_.size();
-        Eigen::Vector3f lo = positions_.front();
-        for (const auto& p : positions_) lo = lo.cwiseMin(p);
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
-        keyed.reserve(n);
-        for (std::size_t v = 0; v < n; ++v) {
-            if (removed_[v]) continue;
-            const Vec3d q = (positions_[v] - lo).cast<double>() / cellSize + Vec3d::Constant(shift);
-            const auto axis = [](double x) { return std::uint64_t(std::max(0.0, std::floor(x))) & 0x1fffff; };
-            keyed.emplace_back(axis(q.x()) << 42 | axis(q.y()) << 21 | axis(q.z()), std::uint32_t(v));
+        const std::uint32_t n = std::uint32_t(positions_.size());
+        unsettleChanged();
+        const auto axis = [&](float x, float lo) { return std::uint64_t(std::max(0.0, std::floor(double(x - lo) / cellSize + shift))); };
+        std::array<std::uint64_t, 3> dims;
+        for (int a = 0; a < 3; ++a) dims[a] = axis(hi_[a], lo_[a]) + 1;  // axis() is monotonic
+        if (dims[0] * dims[1] * dims[2] > std::max<std::uint64_t>(4 * std::uint64_t(n), 1 << 20) ||
+            dims[0] > 0x1fffff || dims[1] > 0x1fffff || dims[2] > 0x1fffff)
+            dims = {0x200000, 0x200000, 0x200000};  // sparse: cells by sorting their keys
+        const bool dense = dims[0] < 0x200000;
+        // cell_[v]: v's cell (its index in the dense grid, or its 63-bit key); kNoCell: removed.
+        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 8192), [&](const tbb::blocked_range<std::uint32_t>& r) {
+            for (std::uint32_t v = r.begin(); v != r.end(); ++v) {
+                if (removed_[v]) {
+                    cell_[v] = kNoCell;
+                    continue;
+                }
+                const Eigen::Vector3f& p = positions_[v];
+                const std::uint64_t x = axis(p.x(), lo_.x()) & 0x1fffff, y = axis(p.y(), lo_.y()) & 0x1fffff,
+                                    z = axis(p.z(), lo_.z()) & 0x1fffff;
+                cell_[v] = dense ? (x * dims[1] + y) * dims[2] + z : x << 42 | y << 21 | z;
+            }
+        });
+        // The live vertices grouped by cell, each cell's in index order: order_[starts[c], starts[c + 1]).
+        std::vector<std::uint32_t> starts;
+        order_.clear();
+        if (dense) {
+            std::vector<std::uint32_t> count(dims[0] * dims[1] * dims[2] + 1, 0);
+            for (std::uint32_t v = 0; v < n; ++v)
+                if (cell_[v] != kNoCell) ++count[cell_[v] + 1];
+            for (std::size_t c = 0; c + 1 < count.size(); ++c) {
+                if (count[c + 1] > 0) starts.push_back(count[c]);
+                count[c + 1] += count[c];
+            }
+            starts.push_back(count.back());
+            order_.resize(count.back());
+            for (std::uint32_t v = 0; v < n; ++v)
+                if (cell_[v] != kNoCell) order_[count[cell_[v]]++] = v;
+        } else {
+            std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+            keyed.reserve(n);
+            for (std::uint32_t v = 0; v < n; ++v)
+                if (cell_[v] != kNoCell) keyed.emplace_back(cell_[v], v);
+            tbb::parallel_sort(keyed.begin(), keyed.end());
+            for (std::size_t k = 0; k < keyed.size(); ++k) {
+                if (k == 0 || keyed[k].first != keyed[k - 1].first) starts.push_back(std::uint32_t(k));
+                order_.push_back(keyed[k].second);
+            }
+            starts.push_back(std::uint32_t(keyed.size()));
         }
-        tbb::parallel_sort(keyed.begin(), keyed.end());
-        std::vector<std::size_t> starts;
-        for (std::size_t k = 0; k < keyed.size(); ++k) {
-            if (k == 0 || keyed[k].first != keyed[k - 1].first) starts.push_back(k);
-            cell_[keyed[k].second] = std::uint32_t(starts.size() - 1);
-        }
-        starts.push_back(keyed.size());
         std::vector<std::size_t> done(starts.size() - 1, 0);
+        ++passIndex_;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, done.size(), 1),
                           [&](const tbb::blocked_range<std::size_t>& r) {
                               for (std::size_t c = r.begin(); c != r.end(); ++c)
-                                  done[c] = decimateCell(keyed, starts[c], starts[c + 1]);
+                                  done[c] = decimateCell(starts[c], starts[c + 1]);
                           });
         for (std::size_t d : done) collapses_ += d;
+    }
+
+    /// A settled vertex (its last evaluation found no collapse) is evaluated again only when it
+    /// or a neighbour changed since (its triangles, ring or quadric: all a collapse's outcome
+    /// depends on). Between passes.
+    void unsettleChanged() {
+        tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, std::uint32_t(positions_.size()), 8192),
+                          [&](const tbb::blocked_range<std::uint32_t>& r) {
+                              for (std::uint32_t u = r.begin(); u != r.end(); ++u) {
+                                  const std::uint32_t at = settledAt_[u];
+                                  if (!at || removed_[u]) continue;
+                                  bool changed = changedAt_[u] > at;
+                                  forEachCorner(u, [&](std::uint32_t c) { changed = changed || changedAt_[after(c)] > at; });
+                                  if (changed) settledAt_[u] = 0;
+                              }
+                          });
     }
 
     std::vector<Triangle> result(EdgeCollapseReport* report) const {
@@ -178,35 +235,28 @@ private:
         const Vec3d p = position(v);
         for (std::uint32_t c = head_[v]; c != kNone; c = next_[c]) {
             const std::uint32_t a = after(c), b = before(c);
-            const Vec3d n = (position(a) - p).cross(position(b) - p);
-            const double twiceArea = n.norm();
-            if (twiceArea > 0) quadrics_[v].addPlane(n / twiceArea, -n.dot(p) / twiceArea, 0.5 * twiceArea);
+            const Vec3d n = (position(a) - p).cross(position(b) - p);  // twice the area
+            if (n.squaredNorm() > 0) quadrics_[v].addTriangle(n, p);
             if (count < kMaxValence) edges[count] = {a, b};
             ++count;
         }
+        selfError_[v] = quadrics_[v].at(p);
         if (count > kMaxValence || count < 3) {
             fixed_[v] = 1;
             return;
         }
-        const auto first = edges.begin(), last = edges.begin() + count;
-        // One fan: following after -> before from the first triangle returns to it after them all.
-        std::sort(first, last);
-        bool oneFan = true;
-        for (auto it = first + 1; it != last; ++it) oneFan = oneFan && it->first != (it - 1)->first;
-        if (oneFan) {
-            std::size_t steps = 0;
-            std::uint32_t x = first->first;
-            do {
-                const auto it = std::lower_bound(first, last, std::make_pair(x, std::uint32_t(0)));
-                if (it == last || it->first != x) {
-                    oneFan = false;
-                    break;
-                }
-                x = it->second;
-                ++steps;
-            } while (x != first->first && steps <= count);
-            oneFan = oneFan && steps == count;
-        }
+        // One fan: following after -> before from a triangle returns to it after them all (then
+        // no two triangles share their after vertex either: the walk visits `count` distinct ones).
+        std::size_t steps = 0;
+        std::uint32_t x = edges[0].first;
+        do {
+            std::size_t k = 0;
+            while (k < count && edges[k].first != x) ++k;
+            if (k == count) break;
+            x = edges[k].second;
+            ++steps;
+        } while (x != edges[0].first && steps <= count);
+        const bool oneFan = x == edges[0].first && steps == count;
         fixed_[v] = !oneFan;
     }
 
@@ -218,19 +268,34 @@ private:
         forEachCorner(u, [&](std::uint32_t c) {
             const std::uint32_t v = after(c);
             if (fixed_[v]) return;
-            const double e = squaredError(q, quadrics_[v], position(v));
+            const double e = squaredError(q, quadrics_[v], selfError_[v], position(v));
             if (e <= bound2_) out.emplace_back(e, v);
         });
         std::sort(out.begin(), out.end());
     }
 
-    /// Queues free vertex u at the cost of its cheapest target, if it has one.
-    void push(std::uint32_t u, std::vector<std::pair<double, std::uint32_t>>& scratch, Heap& heap) {
-        targets(u, scratch);
-        ++stamp_[u];
-        queued_[u] = !scratch.empty();
-        if (queued_[u]) heap.push({scratch.front().first, u, stamp_[u]});
+    /// The cost of u's cheapest target within the bound (ties: lower index), or a negative value.
+    double cheapest(std::uint32_t u) {
+        const Quadric& q = quadrics_[u];
+        double best = -1;
+        std::uint32_t bestVertex = kNone;
+        forEachCorner(u, [&](std::uint32_t c) {
+            const std::uint32_t v = after(c);
+            if (fixed_[v]) return;
+            const double e = squaredError(q, quadrics_[v], selfError_[v], position(v));
+            if (e <= bound2_ && (best < 0 || e < best || (e == best && v < bestVertex))) best = e, bestVertex = v;
+        });
+        return best;
     }
+
+    /// Queues free vertex u at `cost` (its cheapest target's; negative: none).
+    void push(std::uint32_t u, double cost, Heap& heap, std::uint32_t now) {
+        ++stamp_[u];
+        queued_[u] = cost >= 0;
+        settledAt_[u] = queued_[u] ? 0 : now;
+        if (queued_[u]) heap.push({cost, u, stamp_[u]});
+    }
+    void push(std::uint32_t u, Heap& heap, std::uint32_t now) { push(u, cheapest(u), heap, now); }
 
     /// Whether u -> v keeps the mesh a manifold with sound triangles (ringU: u's one-ring).
     bool canCollapse(std::uint32_t u, std::uint32_t v, const std::vector<std::uint32_t>& ringU,
@@ -295,25 +360,30 @@ private:
         head_[u] = kNone;
         removed_[u] = 1;
         quadrics_[v].add(quadrics_[u]);
+        selfError_[v] = quadrics_[v].at(position(v));
     }
 
-    /// The cell of vertices keyed[begin, end): its free vertices collapsed, cheapest first.
-    std::size_t decimateCell(const std::vector<std::pair<std::uint64_t, std::uint32_t>>& keyed, std::size_t begin,
-                             std::size_t end) {
-        const std::uint32_t cell = cell_[keyed[begin].second];
+    /// The cell of vertices order_[begin, end): its free vertices collapsed, cheapest first.
+    std::size_t decimateCell(std::size_t begin, std::size_t end) {
+        const std::vector<std::uint32_t>& keyed = order_;
+        const std::uint64_t cell = cell_[keyed[begin]];
         std::vector<std::uint32_t> ringU, ringV;
         for (std::size_t k = begin; k < end; ++k) {
-            queued_[keyed[k].second] = 0;
-            const std::uint32_t u = keyed[k].second;
+            queued_[keyed[k]] = 0;
+            const std::uint32_t u = keyed[k];
             bool isFree = !fixed_[u];  // and its neighbours manifold fans in its cell
             forEachCorner(u, [&](std::uint32_t c) { isFree = isFree && cell_[after(c)] == cell && !fixed_[after(c)]; });
             free_[u] = isFree;
             everFree_[u] |= std::uint8_t(isFree);
         }
         Heap heap;
-        std::vector<std::pair<double, std::uint32_t>> candidates, scratch;  // u's targets; a neighbour's
+        std::vector<std::pair<double, std::uint32_t>> candidates;  // u's targets
+        // The cell's clock: the pass in the top bits, its collapses so far below. A vertex's
+        // changes in a pass come only from its cell's task when it is free there (its ring is
+        // in the cell), so the times of a settled vertex and of its neighbours' changes compare.
+        std::uint32_t now = std::uint32_t(passIndex_) << 30;  // passes 1, 2, 3
         for (std::size_t k = begin; k < end; ++k)
-            if (free_[keyed[k].second]) push(keyed[k].second, candidates, heap);
+            if (free_[keyed[k]] && !settledAt_[keyed[k]]) push(keyed[k], heap, now);
         std::size_t done = 0;
         while (!heap.empty()) {
             const HeapEntry top = heap.pop_value();
@@ -321,22 +391,25 @@ private:
             if (removed_[u] || top.stamp != stamp_[u]) continue;
             queued_[u] = 0;
             targets(u, candidates);
+            settledAt_[u] = now;  // unless it collapses or is queued again below
             if (candidates.empty()) continue;
             // Queued at a cost that has grown since (a neighbour absorbed others): queued again.
             if (candidates.front().first > top.cost && !heap.empty() && candidates.front().first > heap.top().cost) {
-                push(u, candidates, heap);
+                push(u, candidates.front().first, heap, now);
                 continue;
             }
             ring(u, ringU);
             for (const auto& [e, v] : candidates) {
                 if (!canCollapse(u, v, ringU, ringV)) continue;
                 collapse(u, v);
+                ++now;
+                for (std::uint32_t w : ringU) changedAt_[w] = now;  // v among them
                 ++done;
                 // The vertices whose rings or targets changed: queued again unless they are.
                 ring(v, ringV);
                 ringV.push_back(v);
                 for (std::uint32_t w : ringV)
-                    if (cell_[w] == cell && free_[w] && !removed_[w] && !queued_[w]) push(w, scratch, heap);
+                    if (cell_[w] == cell && free_[w] && !removed_[w] && !queued_[w]) push(w, heap, now);
                 break;
             }
         }
@@ -351,8 +424,16 @@ private:
     std::vector<std::uint8_t> alive_;
     std::vector<std::uint32_t> next_, head_;
     std::vector<Quadric> quadrics_;
+    std::vector<double> selfError_;  // quadrics_[v].at(position(v)), world units^4
     std::vector<std::uint8_t> removed_, fixed_, everFree_, free_, queued_;
-    std::vector<std::uint32_t> stamp_, cell_;
+    // settledAt_: when a free vertex was last evaluated and no collapse found (0: not settled);
+    // changedAt_: when its triangles, ring or quadric last changed (the cells' clocks).
+    std::vector<std::uint32_t> settledAt_, changedAt_;
+    int passIndex_ = 0;
+    std::vector<std::uint32_t> stamp_;
+    std::vector<std::uint64_t> cell_;  // the cell of each vertex in the pass
+    std::vector<std::uint32_t> order_;  // the pass's vertices grouped by cell
+    Eigen::Vector3f lo_, hi_;           // the bounds of the vertices, world units
     double cosTurn_ = 1, bound2_ = 0;
 };
 

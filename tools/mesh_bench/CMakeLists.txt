@@ -14,3 +14,6 @@ target_link_libraries(shortest_float_check PRIVATE aniso_io TBB::tbb)
 # obj_stage: writeObj alone on a mesh read from an OBJ, CPU and wall seconds per write.
 add_executable(obj_stage obj_stage.cc)
 target_link_libraries(obj_stage PRIVATE aniso_io TBB::tbb)
+# decimate_stage: the decimate stage alone on a mesh read from an OBJ, CPU and wall seconds.
+add_executable(decimate_stage decimate_stage.cc)
+target_link_libraries(decimate_stage PRIVATE aniso_surface aniso_io TBB::tbb)

@@ -7,6 +7,7 @@
 //
 // To /dev/null (a device: no temporary, no fsync) it times the formatting and the writes; to a
 // file in a folder it times the whole stage with the fsync and the rename.
+#include "ObjReader.h"
 #include "io/MeshWriter.h"
 
 #include <tbb/global_control.h>
@@ -31,37 +32,6 @@ double processCpuSeconds() {
     return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-aniso::TriangleMesh readObj(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) {
-        std::fprintf(stderr, "obj_stage: cannot read %s\n", path.c_str());
-        std::exit(1);
-    }
-    aniso::TriangleMesh mesh;
-    std::string line;
-    while (std::getline(in, line)) {
-        const char* p = line.c_str();
-        char* end = nullptr;
-        if (line.rfind("v ", 0) == 0 || line.rfind("vn ", 0) == 0) {
-            const bool normal = line[1] == 'n';
-            p += normal ? 3 : 2;
-            Eigen::Vector3f v;
-            for (int k = 0; k < 3; ++k) v[k] = std::strtof(p, &end), p = end;
-            (normal ? mesh.normals : mesh.vertices).push_back(v);
-        } else if (line.rfind("f ", 0) == 0) {
-            p += 2;
-            std::array<std::uint32_t, 3> t{};
-            for (int k = 0; k < 3; ++k) {
-                t[k] = std::uint32_t(std::strtoul(p, &end, 10) - 1);
-                p = end;
-                if (p[0] == '/' && p[1] == '/') std::strtoul(p + 2, &end, 10), p = end;
-            }
-            mesh.triangles.push_back(t);
-        }
-    }
-    return mesh;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,7 +49,7 @@ int main(int argc, char** argv) {
     }
     std::unique_ptr<tbb::global_control> limit;
     if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
-    const aniso::TriangleMesh mesh = readObj(argv[1]);
+    const aniso::TriangleMesh mesh = mesh_bench::readObj(argv[1]);
     std::vector<double> cpu, wall;
     for (int r = 0; r < runs; ++r) {
         const double c0 = processCpuSeconds();
