@@ -20,6 +20,7 @@ using Vec3d = Eigen::Vector3d;
 
 constexpr std::uint32_t kNone = UINT32_MAX;
 constexpr std::uint64_t kNoCell = UINT64_MAX;
+constexpr std::size_t kMaxTriangles = std::size_t(1) << 30;  // corners 4 t + k fit in 32 bits
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kCellEdges = 32;  // default cell edge, in mean edge lengths of the input
 // The passes: offsets of the cell grid, in cells along each axis. A vertex near a cell face in one
@@ -83,8 +84,8 @@ struct Heap : std::priority_queue<HeapEntry, std::vector<HeapEntry>, std::greate
     }
 };
 
-/// The mesh as it is being collapsed: triangles with their corner lists per vertex (corner 3 t + k
-/// is vertex k of triangle t; a vertex's list links its corners, dead triangles' corners dropped
+/// The mesh as it is being collapsed: triangles with their corner lists per vertex (corner 4 t + k
+/// is vertex k < 3 of triangle t: shifts, not divisions by 3; a vertex's list links its corners, dead triangles' corners dropped
 /// when met), each vertex's quadric. In a pass, the vertices of a cell are touched only by that
 /// cell's task: a free vertex (its whole one-ring in its cell) and its triangles are its cell's.
 class Collapser {
@@ -92,12 +93,13 @@ public:
     Collapser(const std::vector<Eigen::Vector3f>& vertices, const std::vector<Eigen::Vector3f>& normals,
               const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings)
         : positions_(vertices), normals_(normals.size() == vertices.size() ? &normals : nullptr), settings_(settings), triangles_(triangles),
-          alive_(triangles.size(), 1), next_(3 * triangles.size()), head_(vertices.size(), kNone),
+          alive_(triangles.size(), 1), next_(4 * triangles.size()), head_(vertices.size(), kNone),
           quadrics_(vertices.size()), selfError_(vertices.size(), 0), removed_(vertices.size(), 0), fixed_(vertices.size(), 0),
           everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0), stamp_(vertices.size(), 0),
           cell_(vertices.size(), 0) {
-        for (std::size_t c = 3 * triangles.size(); c-- > 0;) {  // each list in corner order
-            const std::uint32_t v = triangles[c / 3][c % 3];
+        for (std::size_t c = 4 * triangles.size(); c-- > 0;) {  // each list in corner order
+            if ((c & 3) == 3) continue;
+            const std::uint32_t v = triangles[c >> 2][c & 3];
             next_[c] = head_[v];
             head_[v] = std::uint32_t(c);
         }
@@ -209,7 +211,7 @@ private:
         std::uint32_t* link = &head_[v];
         while (*link != kNone) {
             const std::uint32_t c = *link;
-            if (!alive_[c / 3]) {
+            if (!alive_[c >> 2]) {
                 *link = next_[c];
                 continue;
             }
@@ -217,8 +219,8 @@ private:
             link = &next_[c];
         }
     }
-    std::uint32_t after(std::uint32_t c) const { return triangles_[c / 3][(c % 3 + 1) % 3]; }
-    std::uint32_t before(std::uint32_t c) const { return triangles_[c / 3][(c % 3 + 2) % 3]; }
+    std::uint32_t after(std::uint32_t c) const { return triangles_[c >> 2][(c & 3) == 2 ? 0 : (c & 3) + 1]; }
+    std::uint32_t before(std::uint32_t c) const { return triangles_[c >> 2][(c & 3) == 0 ? 2 : (c & 3) - 1]; }
 
     /// The one-ring of v, sorted.
     void ring(std::uint32_t v, std::vector<std::uint32_t>& out) {
@@ -230,14 +232,14 @@ private:
 
     /// v's quadric (the planes of its triangles), and whether its triangles form one fan.
     void initVertex(std::uint32_t v) {
-        std::array<std::pair<std::uint32_t, std::uint32_t>, kMaxValence> edges;  // after -> before, around v
+        std::uint32_t afterOf[kMaxValence], beforeOf[kMaxValence];  // the edges after -> before around v
         std::size_t count = 0;
         const Vec3d p = position(v);
         for (std::uint32_t c = head_[v]; c != kNone; c = next_[c]) {
             const std::uint32_t a = after(c), b = before(c);
             const Vec3d n = (position(a) - p).cross(position(b) - p);  // twice the area
             if (n.squaredNorm() > 0) quadrics_[v].addTriangle(n, p);
-            if (count < kMaxValence) edges[count] = {a, b};
+            if (count < kMaxValence) afterOf[count] = a, beforeOf[count] = b;
             ++count;
         }
         selfError_[v] = quadrics_[v].at(p);
@@ -248,15 +250,15 @@ private:
         // One fan: following after -> before from a triangle returns to it after them all (then
         // no two triangles share their after vertex either: the walk visits `count` distinct ones).
         std::size_t steps = 0;
-        std::uint32_t x = edges[0].first;
+        std::uint32_t x = afterOf[0];
         do {
             std::size_t k = 0;
-            while (k < count && edges[k].first != x) ++k;
+            while (k < count && afterOf[k] != x) ++k;
             if (k == count) break;
-            x = edges[k].second;
+            x = beforeOf[k];
             ++steps;
-        } while (x != edges[0].first && steps <= count);
-        const bool oneFan = x == edges[0].first && steps == count;
+        } while (x != afterOf[0] && steps <= count);
+        const bool oneFan = x == afterOf[0] && steps == count;
         fixed_[v] = !oneFan;
     }
 
@@ -348,8 +350,8 @@ private:
     /// u -> v: u's triangles on v die, the others take v for u; v takes u's quadric.
     void collapse(std::uint32_t u, std::uint32_t v) {
         forEachCorner(u, [&](std::uint32_t c) {
-            if (after(c) == v || before(c) == v) alive_[c / 3] = 0;
-            else triangles_[c / 3][c % 3] = v;
+            if (after(c) == v || before(c) == v) alive_[c >> 2] = 0;
+            else triangles_[c >> 2][c & 3] = v;
         });
         std::uint32_t tail = kNone;
         forEachCorner(u, [&](std::uint32_t c) { tail = c; });  // also unlinks the two dead
@@ -444,7 +446,8 @@ std::vector<Triangle> collapseEdges(const std::vector<Eigen::Vector3f>& vertices
                                     const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings,
                                     EdgeCollapseReport* report) {
     if (report) *report = {};
-    if (!(settings.maxError > 0) || triangles.empty() || vertices.empty()) return triangles;
+    if (!(settings.maxError > 0) || triangles.empty() || vertices.empty() || triangles.size() >= kMaxTriangles)
+        return triangles;
     double cellSize = settings.cellSize;
     if (!(cellSize > 0)) {
         double sum = 0;
