@@ -117,7 +117,8 @@ public:
     void pass(double cellSize, double shift) {
         const std::uint32_t n = std::uint32_t(positions_.size());
         unsettleChanged();
-        const auto axis = [&](float x, float lo) { return std::uint64_t(std::max(0.0, std::floor(double(x - lo) / cellSize + shift))); };
+        // x >= lo: truncation is the floor
+        const auto axis = [&](float x, float lo) { return std::uint64_t(std::max(0.0, double(x - lo) / cellSize + shift)); };
         std::array<std::uint64_t, 3> dims;
         for (int a = 0; a < 3; ++a) dims[a] = axis(hi_[a], lo_[a]) + 1;  // axis() is monotonic
         if (dims[0] * dims[1] * dims[2] > std::max<std::uint64_t>(4 * std::uint64_t(n), 1 << 20) ||
@@ -235,14 +236,16 @@ private:
         std::uint32_t afterOf[kMaxValence], beforeOf[kMaxValence];  // the edges after -> before around v
         std::size_t count = 0;
         const Vec3d p = position(v);
+        Quadric q;
         for (std::uint32_t c = head_[v]; c != kNone; c = next_[c]) {
             const std::uint32_t a = after(c), b = before(c);
             const Vec3d n = (position(a) - p).cross(position(b) - p);  // twice the area
-            if (n.squaredNorm() > 0) quadrics_[v].addTriangle(n, p);
+            if (n.squaredNorm() > 0) q.addTriangle(n, p);
             if (count < kMaxValence) afterOf[count] = a, beforeOf[count] = b;
             ++count;
         }
-        selfError_[v] = quadrics_[v].at(p);
+        quadrics_[v] = q;
+        selfError_[v] = q.at(p);
         if (count > kMaxValence || count < 3) {
             fixed_[v] = 1;
             return;

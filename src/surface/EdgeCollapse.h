@@ -46,7 +46,8 @@ using Triangle = std::array<std::uint32_t, 3>;
 /// collapse may not make a triangle face against the sum of its vertices' normals. Meant for a
 /// closed oriented manifold: a vertex whose triangles do not form one fan (every edge once in
 /// each direction around it), or that has more than 64 or fewer than 3, never moves, is never
-/// collapsed onto, and its neighbours never move.
+/// collapsed onto, and its neighbours never move. A mesh of 2^30 triangles or more is returned
+/// as it is.
 std::vector<Triangle> collapseEdges(const std::vector<Eigen::Vector3f>& vertices,
                                     const std::vector<Eigen::Vector3f>& normals,
                                     const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings,

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -295,4 +296,28 @@ TEST(EdgeCollapse, SameForAnyThreadCount) {
         EXPECT_EQ(one, two) << cell;
         EXPECT_EQ(r1.collapses, r2.collapses) << cell;
     }
+}
+
+// A droplet far away (a tetrahedron, never collapsed) stretches the cell grid beyond a dense
+// array (the cells are then found by sorting their keys): the sphere's collapses stay the same,
+// as the grid's origin and cell size are.
+TEST(EdgeCollapse, AFarDropletChangesNothingElse) {
+    const TriangleMesh sphere = icosphere(5, 1.0);
+    TriangleMesh tetra;
+    tetra.vertices = {Vec3f(1e4f, 0, 0), Vec3f(1e4f + 0.1f, 0, 0), Vec3f(1e4f, 0.1f, 0), Vec3f(1e4f, 0, 0.1f)};
+    tetra.triangles = {Triangle{0, 2, 1}, Triangle{0, 1, 3}, Triangle{0, 3, 2}, Triangle{1, 2, 3}};
+    setNormals(tetra);
+    TriangleMesh both = sphere;
+    append(both, tetra);
+    EdgeCollapseSettings s;
+    s.maxError = 3e-3;
+    s.cellSize = 0.1;  // 1e5 x 20 x 20 cells with the droplet
+    const std::vector<Triangle> alone = collapseEdges(sphere.vertices, sphere.normals, sphere.triangles, s);
+    const std::vector<Triangle> withDroplet = collapseEdges(both.vertices, both.normals, both.triangles, s);
+    ASSERT_LT(alone.size(), sphere.triangles.size() * 9 / 10);
+    ASSERT_EQ(withDroplet.size(), alone.size() + 4);
+    EXPECT_TRUE(std::equal(alone.begin(), alone.end(), withDroplet.begin()));
+    const auto offset = std::uint32_t(sphere.vertices.size());
+    for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(withDroplet[alone.size() + k][c], tetra.triangles[k][c] + offset);
 }
