@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <queue>
+#include <type_traits>
 #include <utility>
 
 namespace aniso {
@@ -19,7 +20,7 @@ namespace {
 using Vec3d = Eigen::Vector3d;
 
 constexpr std::uint32_t kNone = UINT32_MAX;
-constexpr std::uint64_t kNoCell = UINT64_MAX;
+constexpr std::uint32_t kNoCell = UINT32_MAX;
 constexpr std::size_t kMaxTriangles = std::size_t(1) << 30;  // corners 4 t + k fit in 32 bits
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kCellEdges = 32;  // default cell edge, in mean edge lengths of the input
@@ -72,7 +73,7 @@ double quality(const Vec3d& twiceArea, const Vec3d& e0, const Vec3d& e1, const V
 
 struct HeapEntry {
     double cost;  // squared error, world units^2
-    std::uint32_t vertex, stamp;
+    std::uint32_t vertex;  // queued at most once (queued_), so never stale
     bool operator>(const HeapEntry& o) const { return cost != o.cost ? cost > o.cost : vertex > o.vertex; }
 };
 /// A min-heap of entries (std::priority_queue with a pop that returns the top).
@@ -93,14 +94,14 @@ public:
     Collapser(const std::vector<Eigen::Vector3f>& vertices, const std::vector<Eigen::Vector3f>& normals,
               const std::vector<Triangle>& triangles, const EdgeCollapseSettings& settings)
         : positions_(vertices), normals_(normals.size() == vertices.size() ? &normals : nullptr), settings_(settings), triangles_(triangles),
-          alive_(triangles.size(), 1), next_(4 * triangles.size()), head_(vertices.size(), kNone),
+          alive_(triangles.size(), 1), next_(3 * triangles.size()), head_(vertices.size(), kNone),
           quadrics_(vertices.size()), selfError_(vertices.size(), 0), removed_(vertices.size(), 0), fixed_(vertices.size(), 0),
-          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0), stamp_(vertices.size(), 0),
+          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0),
           cell_(vertices.size(), 0) {
         for (std::size_t c = 4 * triangles.size(); c-- > 0;) {  // each list in corner order
             if ((c & 3) == 3) continue;
             const std::uint32_t v = triangles[c >> 2][c & 3];
-            next_[c] = head_[v];
+            next_[slot(c)] = head_[v];
             head_[v] = std::uint32_t(c);
         }
         lo_ = hi_ = vertices.front();
@@ -121,21 +122,24 @@ public:
         const auto axis = [&](float x, float lo) { return std::uint64_t(std::max(0.0, double(x - lo) / cellSize + shift)); };
         std::array<std::uint64_t, 3> dims;
         for (int a = 0; a < 3; ++a) dims[a] = axis(hi_[a], lo_[a]) + 1;  // axis() is monotonic
-        if (dims[0] * dims[1] * dims[2] > std::max<std::uint64_t>(4 * std::uint64_t(n), 1 << 20) ||
+        if (dims[0] * dims[1] * dims[2] > std::max<std::uint64_t>(n, 1 << 16) ||
             dims[0] > 0x1fffff || dims[1] > 0x1fffff || dims[2] > 0x1fffff)
             dims = {0x200000, 0x200000, 0x200000};  // sparse: cells by sorting their keys
         const bool dense = dims[0] < 0x200000;
-        // cell_[v]: v's cell (its index in the dense grid, or its 63-bit key); kNoCell: removed.
+        // cell_[v]: v's cell (its index in the dense grid, or its rank among the keys); kNoCell: removed.
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(dense ? 0 : n);  // sparse: key, vertex
         tbb::parallel_for(tbb::blocked_range<std::uint32_t>(0, n, 8192), [&](const tbb::blocked_range<std::uint32_t>& r) {
             for (std::uint32_t v = r.begin(); v != r.end(); ++v) {
                 if (removed_[v]) {
                     cell_[v] = kNoCell;
+                    if (!dense) keyed[v] = {UINT64_MAX, v};
                     continue;
                 }
                 const Eigen::Vector3f& p = positions_[v];
                 const std::uint64_t x = axis(p.x(), lo_.x()) & 0x1fffff, y = axis(p.y(), lo_.y()) & 0x1fffff,
                                     z = axis(p.z(), lo_.z()) & 0x1fffff;
-                cell_[v] = dense ? (x * dims[1] + y) * dims[2] + z : x << 42 | y << 21 | z;
+                if (dense) cell_[v] = std::uint32_t((x * dims[1] + y) * dims[2] + z);
+                else keyed[v] = {x << 42 | y << 21 | z, v};
             }
         });
         // The live vertices grouped by cell, each cell's in index order: order_[starts[c], starts[c + 1]).
@@ -154,14 +158,12 @@ public:
             for (std::uint32_t v = 0; v < n; ++v)
                 if (cell_[v] != kNoCell) order_[count[cell_[v]]++] = v;
         } else {
-            std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
-            keyed.reserve(n);
-            for (std::uint32_t v = 0; v < n; ++v)
-                if (cell_[v] != kNoCell) keyed.emplace_back(cell_[v], v);
-            tbb::parallel_sort(keyed.begin(), keyed.end());
+            tbb::parallel_sort(keyed.begin(), keyed.end());  // the removed last
+            while (!keyed.empty() && keyed.back().first == UINT64_MAX) keyed.pop_back();
             for (std::size_t k = 0; k < keyed.size(); ++k) {
                 if (k == 0 || keyed[k].first != keyed[k - 1].first) starts.push_back(std::uint32_t(k));
                 order_.push_back(keyed[k].second);
+                cell_[keyed[k].second] = std::uint32_t(starts.size() - 1);
             }
             starts.push_back(std::uint32_t(keyed.size()));
         }
@@ -191,6 +193,13 @@ public:
                           });
     }
 
+    /// Frees what only the passes use (the result needs triangles_, alive_, removed_, everFree_).
+    void releasePassState() {
+        const auto release = [](auto& v) { std::remove_reference_t<decltype(v)>().swap(v); };
+        release(next_), release(head_), release(quadrics_), release(selfError_), release(fixed_), release(free_);
+        release(queued_), release(settledAt_), release(changedAt_), release(cell_), release(order_);
+    }
+
     std::vector<Triangle> result(EdgeCollapseReport* report) const {
         std::vector<Triangle> out;
         for (std::size_t t = 0; t < triangles_.size(); ++t)
@@ -213,13 +222,14 @@ private:
         while (*link != kNone) {
             const std::uint32_t c = *link;
             if (!alive_[c >> 2]) {
-                *link = next_[c];
+                *link = next_[slot(c)];
                 continue;
             }
             f(c);
-            link = &next_[c];
+            link = &next_[slot(c)];
         }
     }
+    static std::size_t slot(std::uint32_t c) { return c - (c >> 2); }  // 3 t + k: next_ of corner c
     std::uint32_t after(std::uint32_t c) const { return triangles_[c >> 2][(c & 3) == 2 ? 0 : (c & 3) + 1]; }
     std::uint32_t before(std::uint32_t c) const { return triangles_[c >> 2][(c & 3) == 0 ? 2 : (c & 3) - 1]; }
 
@@ -237,7 +247,7 @@ private:
         std::size_t count = 0;
         const Vec3d p = position(v);
         Quadric q;
-        for (std::uint32_t c = head_[v]; c != kNone; c = next_[c]) {
+        for (std::uint32_t c = head_[v]; c != kNone; c = next_[slot(c)]) {
             const std::uint32_t a = after(c), b = before(c);
             const Vec3d n = (position(a) - p).cross(position(b) - p);  // twice the area
             if (n.squaredNorm() > 0) q.addTriangle(n, p);
@@ -295,10 +305,9 @@ private:
 
     /// Queues free vertex u at `cost` (its cheapest target's; negative: none).
     void push(std::uint32_t u, double cost, Heap& heap, std::uint32_t now) {
-        ++stamp_[u];
         queued_[u] = cost >= 0;
         settledAt_[u] = queued_[u] ? 0 : now;
-        if (queued_[u]) heap.push({cost, u, stamp_[u]});
+        if (queued_[u]) heap.push({cost, u});
     }
     void push(std::uint32_t u, Heap& heap, std::uint32_t now) { push(u, cheapest(u), heap, now); }
 
@@ -359,7 +368,7 @@ private:
         std::uint32_t tail = kNone;
         forEachCorner(u, [&](std::uint32_t c) { tail = c; });  // also unlinks the two dead
         if (tail != kNone) {
-            next_[tail] = head_[v];
+            next_[slot(tail)] = head_[v];
             head_[v] = head_[u];
         }
         head_[u] = kNone;
@@ -371,7 +380,7 @@ private:
     /// The cell of vertices order_[begin, end): its free vertices collapsed, cheapest first.
     std::size_t decimateCell(std::size_t begin, std::size_t end) {
         const std::vector<std::uint32_t>& keyed = order_;
-        const std::uint64_t cell = cell_[keyed[begin]];
+        const std::uint32_t cell = cell_[keyed[begin]];
         std::vector<std::uint32_t> ringU, ringV;
         for (std::size_t k = begin; k < end; ++k) {
             queued_[keyed[k]] = 0;
@@ -393,7 +402,7 @@ private:
         while (!heap.empty()) {
             const HeapEntry top = heap.pop_value();
             const std::uint32_t u = top.vertex;
-            if (removed_[u] || top.stamp != stamp_[u]) continue;
+            if (removed_[u]) continue;
             queued_[u] = 0;
             targets(u, candidates);
             settledAt_[u] = now;  // unless it collapses or is queued again below
@@ -435,8 +444,7 @@ private:
     // changedAt_: when its triangles, ring or quadric last changed (the cells' clocks).
     std::vector<std::uint32_t> settledAt_, changedAt_;
     int passIndex_ = 0;
-    std::vector<std::uint32_t> stamp_;
-    std::vector<std::uint64_t> cell_;  // the cell of each vertex in the pass
+    std::vector<std::uint32_t> cell_;  // the cell of each vertex in the pass
     std::vector<std::uint32_t> order_;  // the pass's vertices grouped by cell
     Eigen::Vector3f lo_, hi_;           // the bounds of the vertices, world units
     double cosTurn_ = 1, bound2_ = 0;
@@ -463,6 +471,7 @@ std::vector<Triangle> collapseEdges(const std::vector<Eigen::Vector3f>& vertices
     }
     Collapser collapser(vertices, normals, triangles, settings);
     for (double shift : kPassShifts) collapser.pass(cellSize, shift);
+    collapser.releasePassState();
     return collapser.result(report);
 }
 
