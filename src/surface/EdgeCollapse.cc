@@ -86,9 +86,10 @@ struct Heap : std::priority_queue<HeapEntry, std::vector<HeapEntry>, std::greate
 };
 
 /// The mesh as it is being collapsed: triangles with their corner lists per vertex (corner 4 t + k
-/// is vertex k < 3 of triangle t: shifts, not divisions by 3; a vertex's list links its corners, dead triangles' corners dropped
-/// when met), each vertex's quadric. In a pass, the vertices of a cell are touched only by that
-/// cell's task: a free vertex (its whole one-ring in its cell) and its triangles are its cell's.
+/// is vertex k < 3 of triangle t: shifts, not divisions by 3; a vertex's list links its corners,
+/// dead triangles' corners dropped when met), each vertex's quadric. In a pass, the vertices of a
+/// cell are touched only by that cell's task: a free vertex (its whole one-ring in its cell) and
+/// its triangles are its cell's.
 class Collapser {
 public:
     Collapser(const std::vector<Eigen::Vector3f>& vertices, const std::vector<Eigen::Vector3f>& normals,
@@ -96,7 +97,8 @@ public:
         : positions_(vertices), normals_(normals.size() == vertices.size() ? &normals : nullptr), settings_(settings), triangles_(triangles),
           alive_(triangles.size(), 1), next_(3 * triangles.size()), head_(vertices.size(), kNone),
           quadrics_(vertices.size()), selfError_(vertices.size(), 0), removed_(vertices.size(), 0), fixed_(vertices.size(), 0),
-          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0), settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0),
+          everFree_(vertices.size(), 0), free_(vertices.size(), 0), queued_(vertices.size(), 0),
+          settledAt_(vertices.size(), 0), changedAt_(vertices.size(), 0),
           cell_(vertices.size(), 0) {
         for (std::size_t c = 4 * triangles.size(); c-- > 0;) {  // each list in corner order
             if ((c & 3) == 3) continue;
@@ -118,8 +120,9 @@ public:
     void pass(double cellSize, double shift) {
         const std::uint32_t n = std::uint32_t(positions_.size());
         unsettleChanged();
-        // x >= lo: truncation is the floor
-        const auto axis = [&](float x, float lo) { return std::uint64_t(std::max(0.0, double(x - lo) / cellSize + shift)); };
+        const auto axis = [&](float x, float lo) {  // x >= lo: truncation is the floor
+            return std::uint64_t(std::max(0.0, double(x - lo) / cellSize + shift));
+        };
         std::array<std::uint64_t, 3> dims;
         for (int a = 0; a < 3; ++a) dims[a] = axis(hi_[a], lo_[a]) + 1;  // axis() is monotonic
         if (dims[0] * dims[1] * dims[2] > std::max<std::uint64_t>(n, 1 << 16) ||
@@ -187,7 +190,9 @@ public:
                                   const std::uint32_t at = settledAt_[u];
                                   if (!at || removed_[u]) continue;
                                   bool changed = changedAt_[u] > at;
-                                  forEachCorner(u, [&](std::uint32_t c) { changed = changed || changedAt_[after(c)] > at; });
+                                  forEachCorner(u, [&](std::uint32_t c) {
+                                      changed = changed || changedAt_[after(c)] > at;
+                                  });
                                   if (changed) settledAt_[u] = 0;
                               }
                           });
