@@ -1,6 +1,6 @@
 #include "vdb/DensityFog.h"
 
-#include <openvdb/tools/ValueTransformer.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -13,11 +13,20 @@ openvdb::FloatGrid::Ptr densityFog(const openvdb::FloatGrid& colourField, double
         throw std::invalid_argument("densityFog: iso value " + std::to_string(isoValue) + " is not in (0, 1)");
     openvdb::FloatGrid::Ptr fog = colourField.deepCopy();
     const float scale = float(0.5 / isoValue);
-    // Every value, active or not (inactive ones are the background 0 and stay 0); per value, so
-    // the result is the same for any thread count.
-    openvdb::tools::foreach(fog->beginValueAll(), [scale](const openvdb::FloatGrid::ValueAllIter& it) {
-        it.setValue(std::clamp(*it * scale, 0.0f, 1.0f));
+    const auto fogOf = [scale](float phi) { return std::clamp(phi * scale, 0.0f, 1.0f); };
+    // Every value, active or not (inactive ones are the background 0 and stay 0), each mapped on
+    // its own (the same for any thread count): the leaves' 512 values a leaf at a time (a tree
+    // iterator per voxel was ~85 % of a demo frame's `write vdb`), then the tiles of the internal
+    // nodes and the root (the iterator stopped above the leaves).
+    using FloatTree = openvdb::FloatTree;
+    openvdb::tree::LeafManager<FloatTree> leaves(fog->tree());
+    leaves.foreach([&fogOf](FloatTree::LeafNodeType& leaf, std::size_t) {
+        float* values = leaf.buffer().data();
+        for (openvdb::Index i = 0; i < FloatTree::LeafNodeType::SIZE; ++i) values[i] = fogOf(values[i]);
     });
+    FloatTree::ValueAllIter tile = fog->tree().beginValueAll();
+    tile.setMaxDepth(FloatTree::ValueAllIter::LEAF_DEPTH - 1);
+    for (; tile; ++tile) tile.setValue(fogOf(*tile));
     fog->setName("density");
     fog->setGridClass(openvdb::GRID_FOG_VOLUME);
     fog->insertMeta("aniso_density_mapping", openvdb::StringMetadata("clamp(phi / (2 * aniso_iso), 0, 1)"));

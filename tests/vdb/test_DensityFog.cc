@@ -115,3 +115,38 @@ TEST(DensityFogMapping, MonotoneWithHalfAtIso) {
     EXPECT_THROW(densityFog(phi, 0.0), std::invalid_argument);
     EXPECT_THROW(densityFog(phi, 1.0), std::invalid_argument);
 }
+
+// Every value of the colour field mapped on its own, whatever node holds it: leaf voxels (active
+// and inactive), tiles of both internal levels and of the root, active or not; the same
+// topology. The values span the clamp's three pieces (negative, linear, above 2c).
+TEST(DensityFogMapping, EveryLeafValueAndTileMappedAlike) {
+    openvdb::initialize();
+    openvdb::FloatGrid phi(0.0f);
+    openvdb::FloatTree& tree = phi.tree();
+    const float leafValues[] = {-0.2f, 0.05f, 0.3f, 0.59f, 0.8f, 2.5f};
+    for (int i = 0; i < 300; ++i)  // scattered voxels in a few leaves
+        tree.setValue(openvdb::Coord(i % 13, (i * 7) % 17, (i * 5) % 11), leafValues[i % 6] * (1 + i / 300.0f));
+    for (int i = 0; i < 40; ++i)  // inactive voxels with non-background values
+        tree.setValueOff(openvdb::Coord(i % 5 + 3, 40, i / 5), leafValues[(i + 1) % 6]);
+    tree.addTile(1, openvdb::Coord(512, 0, 0), 0.45f, true);     // an 8^3 tile in a level-1 node
+    tree.addTile(1, openvdb::Coord(520, 0, 0), 0.9f, false);     // an inactive one
+    tree.addTile(2, openvdb::Coord(0, 4096, 0), 0.2f, true);     // a 128^3 tile in a level-2 node
+    tree.addTile(3, openvdb::Coord(8192, 0, 0), 1.4f, true);     // a root tile
+    tree.addTile(3, openvdb::Coord(-8192, 0, 0), -0.3f, false);  // an inactive root tile
+    const double c = 0.3;
+    const float scale = float(0.5 / c);
+    const openvdb::FloatGrid::Ptr fog = densityFog(phi, c);
+    std::size_t values = 0, depths[5] = {0, 0, 0, 0, 0};
+    auto f = fog->cbeginValueAll();
+    for (auto p = phi.cbeginValueAll(); p; ++p, ++f, ++values) {
+        ASSERT_TRUE(f) << "fewer values in the fog";
+        ASSERT_EQ(f.getCoord(), p.getCoord());
+        ASSERT_EQ(f.getDepth(), p.getDepth());
+        ASSERT_EQ(f.isValueOn(), p.isValueOn());
+        ASSERT_EQ(*f, std::clamp(*p * scale, 0.0f, 1.0f)) << p.getCoord() << " depth " << p.getDepth();
+        ++depths[std::min<unsigned>(p.getDepth(), 4)];
+    }
+    EXPECT_FALSE(f) << "more values in the fog";
+    for (unsigned d = 0; d < 4; ++d) EXPECT_GT(depths[d], 0u) << "no value at depth " << d << ": the test shows nothing";
+    EXPECT_EQ(fog->background(), 0.0f);
+}
