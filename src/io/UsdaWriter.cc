@@ -1,13 +1,20 @@
 #include "io/UsdaWriter.h"
 
 #include "io/AtomicFile.h"
+#include "io/DecimalDigits.h"
+#include "io/ShortestFloat.h"
 #include "core/Errors.h"
+
+#include <tbb/parallel_for.h>
 
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <system_error>
+#include <vector>
 
 namespace aniso {
 
@@ -62,16 +69,62 @@ public:
         mText += ",\n";
         line(depth, "}");
     }
-    /// An array of n tuples or numbers, `item(i)` appending element i.
+    /// An array of n items, `[a, b, ...]`, formatted in parallel blocks of items and appended in
+    /// order: `write(p, i)` writes item i at p, at most `maxItemChars` characters with kItemRoom
+    /// bytes of room past them, and returns the end of its text.
     template <class WriteItem>
-    void array(std::size_t n, WriteItem item) {
+    void parallelArray(std::size_t n, std::size_t maxItemChars, const WriteItem& write) {
+        constexpr std::size_t kItemsPerBlock = 8192, kBlocksPerBatch = 16;
+        const std::size_t blockCount = (n + kItemsPerBlock - 1) / kItemsPerBlock;
+        const std::size_t blockChars = kItemsPerBlock * (maxItemChars + 2) + kItemRoom;
+        struct Block {
+            std::unique_ptr<char[]> chars;
+            std::size_t size = 0;
+        };
+        std::vector<Block> blocks(std::min(blockCount, kBlocksPerBatch));  // at most 16 blocks' text at once
         mText += '[';
-        for (std::size_t i = 0; i < n; ++i) {
-            if (i) mText += ", ";
-            item(i);
+        for (std::size_t first = 0; first < blockCount; first += kBlocksPerBatch) {
+            const std::size_t batch = std::min(kBlocksPerBatch, blockCount - first);
+            tbb::parallel_for(std::size_t(0), batch, [&](std::size_t b) {
+                const std::size_t begin = (first + b) * kItemsPerBlock, end = std::min(n, begin + kItemsPerBlock);
+                if (!blocks[b].chars) blocks[b].chars.reset(new char[blockChars]);
+                char* const start = blocks[b].chars.get();
+                char* p = start;
+                for (std::size_t i = begin; i < end; ++i) {
+                    if (i) p = put(p, ", ", 2);
+                    p = write(p, i);
+                }
+                blocks[b].size = std::size_t(p - start);
+            });
+            for (std::size_t b = 0; b < batch; ++b) mText.append(blocks[b].chars.get(), blocks[b].size);
         }
         mText += ']';
     }
+
+    /// Room past an item's text that the writers below may overwrite.
+    static constexpr std::size_t kItemRoom = kShortestFloatRoom;
+    static char* put(char* p, const char* text, std::size_t n) {
+        std::memcpy(p, text, n);
+        return p + n;
+    }
+    /// std::to_chars' text of v (writes up to max(digits, 8) bytes).
+    static char* putNumber(char* p, std::uint32_t v) {
+        const int digits = decimalDigitCount(v);
+        writeDecimalDigits(p, v, digits);
+        return p + digits;
+    }
+    /// number(x)'s text, the tuple's: "(x, y, z)".
+    static char* putTuple(char* p, const Eigen::Vector3f& v) {
+        *p++ = '(';
+        p = writeShortestFloat(p, v[0]);
+        p = put(p, ", ", 2);
+        p = writeShortestFloat(p, v[1]);
+        p = put(p, ", ", 2);
+        p = writeShortestFloat(p, v[2]);
+        *p++ = ')';
+        return p;
+    }
+    static constexpr std::size_t kTupleChars = 3 * kShortestFloatMaxChars + 6;
 
 private:
     template <class T>
@@ -139,25 +192,35 @@ void writeMesh(UsdaText& t, const TriangleMesh& mesh) {
             t.str() += ']';
         });
     }
-    t.attribute(2, "int[] faceVertexCounts", [&] { t.array(mesh.triangles.size(), [&](std::size_t) { t.str() += '3'; }); });
+    // The long arrays formatted in parallel (UsdaText::parallelArray): the same text as
+    // array(), tuple() and number() give.
+    const std::size_t triangles = mesh.triangles.size();
+    t.attribute(2, "int[] faceVertexCounts", [&] { t.parallelArray(triangles, 1, [](char* p, std::size_t) {
+        *p = '3';
+        return p + 1;
+    }); });
     t.attribute(2, "int[] faceVertexIndices", [&] {
-        t.array(mesh.triangles.size(), [&](std::size_t i) {
-            for (int k = 0; k < 3; ++k) {
-                if (k) t.str() += ", ";
-                t.number(mesh.triangles[i][k]);
-            }
+        t.parallelArray(triangles, 3 * 10 + 4, [&](char* p, std::size_t i) {
+            p = UsdaText::putNumber(p, mesh.triangles[i][0]);
+            p = UsdaText::put(p, ", ", 2);
+            p = UsdaText::putNumber(p, mesh.triangles[i][1]);
+            p = UsdaText::put(p, ", ", 2);
+            return UsdaText::putNumber(p, mesh.triangles[i][2]);
         });
     });
+    const auto tuples = [&t, n](const std::vector<Eigen::Vector3f>& values) {
+        t.parallelArray(n, UsdaText::kTupleChars, [&values](char* p, std::size_t i) { return UsdaText::putTuple(p, values[i]); });
+    };
     if (mesh.normals.size() == n) {
         t.line(2, "normal3f[] normals (");
         t.line(3, "interpolation = \"vertex\"");
         t.line(2, ")");
-        t.attribute(2, "normal3f[] normals", [&] { t.array(n, [&](std::size_t i) { t.tuple(mesh.normals[i]); }); });
+        t.attribute(2, "normal3f[] normals", [&] { tuples(mesh.normals); });
     }
-    t.attribute(2, "point3f[] points", [&] { t.array(n, [&](std::size_t i) { t.tuple(mesh.vertices[i]); }); });
+    t.attribute(2, "point3f[] points", [&] { tuples(mesh.vertices); });
     t.line(2, "uniform token subdivisionScheme = \"none\"");
     if (n > 0 && mesh.velocities.size() == n)
-        t.attribute(2, "vector3f[] velocities", [&] { t.array(n, [&](std::size_t i) { t.tuple(mesh.velocities[i]); }); });
+        t.attribute(2, "vector3f[] velocities", [&] { tuples(mesh.velocities); });
     t.attribute(2, "double3 xformOp:translate", [&] { t.tuple(mesh.origin); });
     t.line(2, "uniform token[] xformOpOrder = [\"xformOp:translate\"]");
     t.line(1, "}");
