@@ -152,9 +152,18 @@ int BloscLz4::compress(const char* data, std::size_t bytes, char* out) {
     const int n = int(bytes), stream = n / kTypeSize, maxBytes = n + kHeader;
     // The byte shuffle: byte j of every value, j = 0 .. 3, one stream each.
     mShuffled.resize(bytes);
-    const std::uint8_t* in = reinterpret_cast<const std::uint8_t*>(data);
-    for (int i = 0; i < stream; ++i)
-        for (int j = 0; j < kTypeSize; ++j) mShuffled[std::size_t(j * stream + i)] = in[kTypeSize * i + j];
+    std::uint8_t* const s0 = mShuffled.data();
+    std::uint8_t* const s1 = s0 + stream;
+    std::uint8_t* const s2 = s1 + stream;
+    std::uint8_t* const s3 = s2 + stream;
+    for (int i = 0; i < stream; ++i) {  // little-endian: byte j of value i is bits 8j .. 8j + 7
+        std::uint32_t v;
+        std::memcpy(&v, data + std::size_t(kTypeSize) * std::size_t(i), 4);
+        s0[i] = std::uint8_t(v);
+        s1[i] = std::uint8_t(v >> 8);
+        s2[i] = std::uint8_t(v >> 16);
+        s3[i] = std::uint8_t(v >> 24);
+    }
     std::uint8_t* const dest = reinterpret_cast<std::uint8_t*>(out);
     // The header: format 2, LZ4 format 1, flags (byte shuffle, split, LZ4 = 1 << 5), type size,
     // sizes; then the one block's start, then each stream's size and bytes (blosc_c).
