@@ -192,8 +192,8 @@ void writeMesh(UsdaText& t, const TriangleMesh& mesh) {
             t.str() += ']';
         });
     }
-    // The long arrays formatted in parallel (UsdaText::parallelArray): the same text as
-    // array(), tuple() and number() give.
+    // The long arrays formatted in parallel (UsdaText::parallelArray): the same text as tuple()
+    // and number() give (std::to_chars).
     const std::size_t triangles = mesh.triangles.size();
     t.attribute(2, "int[] faceVertexCounts", [&] { t.parallelArray(triangles, 1, [](char* p, std::size_t) {
         *p = '3';

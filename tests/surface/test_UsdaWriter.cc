@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <random>
 
 using namespace aniso;
 
@@ -102,4 +105,50 @@ TEST_F(UsdaWriter, RefusesWhatUsdCannotHold) {
     writeUsda(triangle(), file("a.usda"), o);
     EXPECT_NE(slurp(file("a.usda")).find("asset filePath = @@@./a@b.vdb@@@"), std::string::npos);
     EXPECT_THROW(writeUsda(triangle(), file("a.usda") + "/x.usda", UsdFrameOptions{}), OutputError);  // a file as folder
+}
+
+// The long arrays, formatted in parallel blocks (8,192 items, 16 blocks a batch), are the text
+// std::to_chars gives item by item: a mesh of 140,000 vertices (past one batch) with floats of
+// many binades, signs and lengths, and indices of 1 to 6 digits.
+TEST_F(UsdaWriter, LongArraysAreToCharsTextInOrder) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> mantissa(1, 2);
+    std::uniform_int_distribution<int> exponent(-30, 20), sign(0, 1);
+    const auto value = [&] {
+        const float v = std::ldexp(mantissa(rng), exponent(rng));
+        return sign(rng) ? -v : v;
+    };
+    TriangleMesh m;
+    const std::size_t n = 140000;
+    for (std::size_t i = 0; i < n; ++i) {
+        m.vertices.emplace_back(value(), value(), i % 97 == 0 ? 0.0f : value());
+        m.normals.emplace_back(value(), value(), value());
+        m.velocities.emplace_back(value(), value(), value());
+    }
+    std::uniform_int_distribution<std::uint32_t> index(0, std::uint32_t(n - 1));
+    for (std::size_t t = 0; t < n + 7; ++t) m.triangles.push_back({index(rng), std::uint32_t(t % 10), index(rng)});
+    writeUsda(m, file("long.usda"), UsdFrameOptions());
+    const std::string text = slurp(file("long.usda"));
+
+    const auto number = [](auto v) {
+        char buffer[32];
+        return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, v).ptr);
+    };
+    const auto tuples = [&](const std::vector<Eigen::Vector3f>& values) {
+        std::string s = "[";
+        for (std::size_t i = 0; i < values.size(); ++i)
+            s += (i ? ", (" : "(") + number(values[i][0]) + ", " + number(values[i][1]) + ", " + number(values[i][2]) + ")";
+        return s + "]\n";
+    };
+    std::string counts = "[", indices = "[";
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        counts += t ? ", 3" : "3";
+        indices += (t ? ", " : "") + number(m.triangles[t][0]) + ", " + number(m.triangles[t][1]) + ", " +
+                   number(m.triangles[t][2]);
+    }
+    EXPECT_NE(text.find("int[] faceVertexCounts = " + counts + "]\n"), std::string::npos);
+    EXPECT_NE(text.find("int[] faceVertexIndices = " + indices + "]\n"), std::string::npos);
+    EXPECT_NE(text.find("normal3f[] normals = " + tuples(m.normals)), std::string::npos);
+    EXPECT_NE(text.find("point3f[] points = " + tuples(m.vertices)), std::string::npos);
+    EXPECT_NE(text.find("vector3f[] velocities = " + tuples(m.velocities)), std::string::npos);
 }
