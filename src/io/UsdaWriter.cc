@@ -6,7 +6,9 @@
 #include "core/Errors.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -74,17 +76,21 @@ public:
     /// bytes of room past them, and returns the end of its text.
     template <class WriteItem>
     void parallelArray(std::size_t n, std::size_t maxItemChars, const WriteItem& write) {
-        constexpr std::size_t kItemsPerBlock = 8192, kBlocksPerBatch = 16;
+        // Two blocks a thread at once (at most 16): on two threads at most 4 blocks' text, 1.7 MB
+        // of tuples, beside the file's text (16 held 3 MiB more at the demo's peak).
+        constexpr std::size_t kItemsPerBlock = 8192;
+        const std::size_t blocksPerBatch =
+            std::clamp<std::size_t>(2 * std::size_t(tbb::this_task_arena::max_concurrency()), 2, 16);
         const std::size_t blockCount = (n + kItemsPerBlock - 1) / kItemsPerBlock;
-        const std::size_t blockChars = kItemsPerBlock * (maxItemChars + 2) + kItemRoom;
+        const std::size_t blockChars = std::min(n, kItemsPerBlock) * (maxItemChars + 2) + kItemRoom;
         struct Block {
             std::unique_ptr<char[]> chars;
             std::size_t size = 0;
         };
-        std::vector<Block> blocks(std::min(blockCount, kBlocksPerBatch));  // at most 16 blocks' text at once
+        std::vector<Block> blocks(std::min(blockCount, blocksPerBatch));
         mText += '[';
-        for (std::size_t first = 0; first < blockCount; first += kBlocksPerBatch) {
-            const std::size_t batch = std::min(kBlocksPerBatch, blockCount - first);
+        for (std::size_t first = 0; first < blockCount; first += blocksPerBatch) {
+            const std::size_t batch = std::min(blocksPerBatch, blockCount - first);
             tbb::parallel_for(std::size_t(0), batch, [&](std::size_t b) {
                 const std::size_t begin = (first + b) * kItemsPerBlock, end = std::min(n, begin + kItemsPerBlock);
                 if (!blocks[b].chars) blocks[b].chars.reset(new char[blockChars]);

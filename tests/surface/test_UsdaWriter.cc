@@ -107,7 +107,7 @@ TEST_F(UsdaWriter, RefusesWhatUsdCannotHold) {
     EXPECT_THROW(writeUsda(triangle(), file("a.usda") + "/x.usda", UsdFrameOptions{}), OutputError);  // a file as folder
 }
 
-// The long arrays, formatted in parallel blocks (8,192 items, 16 blocks a batch), are the text
+// The long arrays, formatted in parallel blocks (8,192 items, 2 blocks a thread a batch), are the text
 // std::to_chars gives item by item: a mesh of 140,000 vertices (past one batch) with floats of
 // many binades, signs and lengths, and indices of 1 to 6 digits.
 TEST_F(UsdaWriter, LongArraysAreToCharsTextInOrder) {
