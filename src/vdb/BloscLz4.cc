@@ -102,7 +102,11 @@ int BloscLz4::lz4Block(const std::uint8_t* const src, const int size, std::uint8
                 } else {
                     *token = std::uint8_t(litLength << kMlBits);
                 }
-                std::memcpy(op, anchor, litLength);
+                // LZ4_wildCopy8: 8 bytes at a time, up to 7 past the literals (within the input,
+                // which goes on for at least MFLIMIT bytes, and within the room checked above).
+                const std::uint8_t* from = anchor;
+                for (std::uint8_t *to = op, *const end = op + litLength; to < end; to += 8, from += 8)
+                    std::memcpy(to, from, 8);
                 op += litLength;
             }
             for (;;) {  // _next_match: the offset, the match length
