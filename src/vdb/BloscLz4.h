@@ -3,7 +3,7 @@
 //
 // Blosc (1.21) splits the shuffled buffer into 4 streams and LZ4_compress_fast (1.9.4) compresses
 // each with a fresh state: a 16 KB hash table zeroed per stream, 64 KB of memset for a leaf of 2 KB
-// (LZ4_initStream was 237 M of a demo frame's 497 M `write vdb` instructions, bench/vdb_budget.md).
+// (in time about 0.5 % of violent_splash's one-thread run, perf; bench/vdb_budget.md).
 // Here LZ4's compressor (LZ4_compress_generic for its 64 KB table type, no dictionary, limited
 // output, acceleration 1) runs on one table kept across calls: each entry carries the number of
 // the call that wrote it, and an entry of another call reads as a zeroed one (position 0), so
