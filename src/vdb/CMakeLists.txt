@@ -21,7 +21,6 @@ aniso_add_library(aniso_vdb vdb
   TilePartial.cc
   MergeTiles.cc
   VdbWriter.cc
-  BloscLz4.cc
   DensityFog.cc
   VelocityField.cc)
 target_link_libraries(aniso_vdb PUBLIC aniso_surface aniso_io aniso_core OpenVDB::openvdb)

@@ -6,10 +6,9 @@
 // those goes through std::ostream::write (a sentry, a virtual xsputn) into a growing buffer, and
 // bloscToStream and writeCompressedValues allocate a buffer per call: on violent_splash that
 // stream and allocation overhead was as large as LZ4's own work (bench/vdb_write.md). Here the
-// same bytes are appended to a std::vector<char> with the leaf's scratch arrays reused, and Blosc's
-// bytes as bloscToStream calls it (blosc_compress_ctx, level 9, byte shuffle, type size 4, LZ4,
-// one block, one thread) come from vdb/BloscLz4.h (Blosc itself for the buffers it leaves). Zip
-// is not handled (the caller keeps OpenVDB's path for it).
+// same bytes are appended to a std::vector<char> with the leaf's scratch arrays reused, and Blosc
+// is called as bloscToStream calls it (blosc_compress_ctx, level 9, byte shuffle, type size 4,
+// LZ4, one block, one thread). Zip is not handled (the caller keeps OpenVDB's path for it).
 // Tested byte for byte against LeafNode::writeBuffers for every mask-compression case, with and
 // without half floats (tests/vdb/test_LeafBufferBytes.cc).
 // Included only by VdbWriter.cc (through ParallelBuffersGrid.h) and its test.
@@ -19,8 +18,6 @@
 #include <openvdb/openvdb.h>
 
 #ifdef ANISO_HAVE_BLOSC
-#include "vdb/BloscLz4.h"
-
 #include <blosc.h>
 #endif
 
@@ -40,13 +37,9 @@ inline bool leafBufferBytesHandle(std::uint32_t compression) {
 #endif
 }
 
-/// One thread's reused arrays (the gathered values, their half floats, Blosc's output) and its
-/// compressor (Blosc's bytes without a fresh LZ4 table per call, vdb/BloscLz4.h).
+/// One thread's reused arrays (the gathered values, their half floats, Blosc's output).
 struct LeafBufferScratch {
     std::vector<char> values, half, compressed;
-#ifdef ANISO_HAVE_BLOSC
-    BloscLz4 lz4;
-#endif
 };
 
 inline void appendBytes(std::vector<char>& out, const void* data, std::size_t size) {
@@ -72,13 +65,11 @@ inline void appendData(std::vector<char>& out, const char* data, std::size_t byt
         return;
     }
 #ifdef ANISO_HAVE_BLOSC
-    const std::size_t room = bytes + BLOSC_MAX_OVERHEAD;
-    if (scratch.compressed.size() < room) scratch.compressed.resize(room);
-    int outBytes = scratch.lz4.compress(data, bytes, scratch.compressed.data());  // Blosc's bytes, or -1
-    if (outBytes < 0)
-        outBytes = blosc_compress_ctx(/*clevel=*/9, /*doshuffle=*/true, /*typesize=*/sizeof(float), bytes, data,
-                                      scratch.compressed.data(), room, BLOSC_LZ4_COMPNAME, /*blocksize=*/bytes,
-                                      /*numthreads=*/1);
+    int outBytes = int(bytes) + BLOSC_MAX_OVERHEAD;
+    if (scratch.compressed.size() < std::size_t(outBytes)) scratch.compressed.resize(std::size_t(outBytes));
+    outBytes = blosc_compress_ctx(/*clevel=*/9, /*doshuffle=*/true, /*typesize=*/sizeof(float), bytes, data,
+                                  scratch.compressed.data(), std::size_t(outBytes), BLOSC_LZ4_COMPNAME,
+                                  /*blocksize=*/bytes, /*numthreads=*/1);
     if (outBytes <= 0) {
         const std::int64_t negBytes = -std::int64_t(bytes);
         appendBytes(out, &negBytes, 8);

@@ -1,7 +1,7 @@
 aniso_add_test(test_vdb
   SOURCES test_Rasterise.cc test_RasteriseParts.cc test_KernelSetup.cc test_SurfaceShapes.cc test_Invariance.cc test_Velocity.cc test_VdbWriter.cc
           test_MeshLevelSet.cc test_DensityFog.cc test_AdaptiveMesh.cc test_LeafBuckets.cc test_ShellBlocks.cc test_MeshField.cc test_SeedBox.cc
-          test_LeafBufferBytes.cc test_BloscLz4.cc
+          test_LeafBufferBytes.cc
   LIBS aniso_vdb)
 target_include_directories(test_vdb PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 if(TARGET Blosc::blosc)  # vdb/LeafBufferBytes.h with Blosc, as src/vdb/CMakeLists.txt builds it
