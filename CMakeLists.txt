@@ -26,6 +26,9 @@ include(GNUInstallDirs)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(FindOpenVDBModule)                            # pitfall 2: Debian's FindOpenVDB.cmake
 find_package(OpenVDB REQUIRED)
+# FindOpenVDB.cmake sets BUILD_SHARED_LIBS ON as a plain variable (for Boost), which hides the
+# cache option above: -DBUILD_SHARED_LIBS=OFF gave shared libraries. Drop that variable.
+unset(BUILD_SHARED_LIBS)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)          # needs project(... C CXX) (pitfall 4)
 find_package(CLI11 CONFIG QUIET)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)      # stats JSON, scene files, rigid-body files
