@@ -21,6 +21,13 @@ function(aniso_add_library name export_name)
   get_target_property(type ${name} TYPE)
   if(type STREQUAL "SHARED_LIBRARY" AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
     target_link_options(${name} PRIVATE "LINKER:-z,now")
+    # Only the aniso:: API exported (cmake/AnisoExports.map): the template instantiations of
+    # OpenVDB & co. bind inside the library at link time instead of by the loader at every
+    # start (libaniso_vdb: 8,205 -> ~580 dynamic symbols, 9,288 -> ~1,350 symbol look-ups;
+    # bench/profile.md "Process start-up").
+    set(map ${PROJECT_SOURCE_DIR}/cmake/AnisoExports.map)
+    target_link_options(${name} PRIVATE "LINKER:--version-script=${map}")
+    set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS ${map})
   endif()
   get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   install(TARGETS ${name} EXPORT VdbAnisoMeshTargets

@@ -1,60 +1,78 @@
 #include "LoaderPages.h"
 
+#include <elf.h>
+#include <link.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
+#include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <string>
-#include <vector>
 
 namespace aniso::tool {
 
 namespace {
-struct Mapping {
-    std::uintptr_t begin = 0, end = 0;
-    bool readOnlyPrivateFile = false;  ///< "r--p" with a path
-    long rssKiB = 0, privateDirtyKiB = 0, anonymousKiB = 0;
+/// Read-only segments smaller than this are left alone (bytes): the loader's tables of the
+/// large libraries are what matters, and each madvise is a system call.
+constexpr std::uintptr_t kMinSegmentBytes = std::uintptr_t(1) << 20;
+
+struct Walk {
+    std::uintptr_t pageBytes = 4096;
+    std::uintptr_t advisedBytes = 0;
 };
 
-/// Every mapping of /proc/self/smaps with the fields releaseLoaderPages needs.
-std::vector<Mapping> readMappings() {
-    std::vector<Mapping> maps;
-    std::ifstream smaps("/proc/self/smaps");
-    std::string line;
-    while (std::getline(smaps, line)) {
-        unsigned long long begin = 0, end = 0;
-        char perms[8] = {0};
-        unsigned long long offset = 0;
-        int pathAt = 0;
-        if (std::sscanf(line.c_str(), "%llx-%llx %7s %llx %*s %*s %n", &begin, &end, perms, &offset, &pathAt) >= 4 &&
-            line.find(':') > line.find(' ')) {  // a header line ("Rss:" lines have ':' before any space)
-            Mapping m;
-            m.begin = begin;
-            m.end = end;
-            m.readOnlyPrivateFile = std::strcmp(perms, "r--p") == 0 && pathAt > 0 &&
-                                    pathAt < int(line.size()) && line[pathAt] == '/';
-            maps.push_back(m);
-            continue;
+/// True when the loader wrote into the object's read-only segments (text relocations): those
+/// pages are private copies, which MADV_DONTNEED would discard.
+bool hasTextRelocations(const dl_phdr_info& object) {
+    for (int i = 0; i < object.dlpi_phnum; ++i) {
+        const ElfW(Phdr)& segment = object.dlpi_phdr[i];
+        if (segment.p_type != PT_DYNAMIC) continue;
+        for (auto* entry = reinterpret_cast<const ElfW(Dyn)*>(object.dlpi_addr + segment.p_vaddr);
+             entry->d_tag != DT_NULL; ++entry) {
+            if (entry->d_tag == DT_TEXTREL) return true;
+            if (entry->d_tag == DT_FLAGS && (entry->d_un.d_val & DF_TEXTREL) != 0) return true;
         }
-        if (maps.empty()) continue;
-        long kib = 0;
-        if (std::sscanf(line.c_str(), "Rss: %ld kB", &kib) == 1) maps.back().rssKiB = kib;
-        else if (std::sscanf(line.c_str(), "Private_Dirty: %ld kB", &kib) == 1) maps.back().privateDirtyKiB = kib;
-        else if (std::sscanf(line.c_str(), "Anonymous: %ld kB", &kib) == 1) maps.back().anonymousKiB = kib;
     }
-    return maps;
+    return false;
+}
+
+/// True when [begin, end) overlaps the object's RELRO range (relocated, then made read-only).
+bool overlapsRelro(const dl_phdr_info& object, std::uintptr_t begin, std::uintptr_t end) {
+    for (int i = 0; i < object.dlpi_phnum; ++i) {
+        const ElfW(Phdr)& segment = object.dlpi_phdr[i];
+        if (segment.p_type != PT_GNU_RELRO) continue;
+        const std::uintptr_t relroBegin = object.dlpi_addr + segment.p_vaddr;
+        if (begin < relroBegin + segment.p_memsz && relroBegin < end) return true;
+    }
+    return false;
+}
+
+/// dl_iterate_phdr's callback: drops the whole pages of every large read-only, non-executable
+/// loaded segment of one object (its symbol and string tables, hash tables, read-only data).
+int releaseObject(dl_phdr_info* object, std::size_t, void* data) {
+    Walk& walk = *static_cast<Walk*>(data);
+    if (object->dlpi_name == nullptr || hasTextRelocations(*object)) return 0;
+    for (int i = 0; i < object->dlpi_phnum; ++i) {
+        const ElfW(Phdr)& segment = object->dlpi_phdr[i];
+        if (segment.p_type != PT_LOAD || (segment.p_flags & (PF_W | PF_X)) != 0 ||
+            segment.p_filesz < kMinSegmentBytes)
+            continue;
+        const std::uintptr_t first = object->dlpi_addr + segment.p_vaddr;
+        const std::uintptr_t begin = (first + walk.pageBytes - 1) & ~(walk.pageBytes - 1);
+        const std::uintptr_t end = (first + segment.p_filesz) & ~(walk.pageBytes - 1);  // file-backed part
+        if (end <= begin || overlapsRelro(*object, begin, end)) continue;
+        if (madvise(reinterpret_cast<void*>(begin), end - begin, MADV_DONTNEED) == 0)
+            walk.advisedBytes += end - begin;
+    }
+    return 0;
 }
 }  // namespace
 
 double releaseLoaderPages() {
-    long released = 0;
-    for (const Mapping& m : readMappings()) {
-        if (!m.readOnlyPrivateFile || m.privateDirtyKiB != 0 || m.anonymousKiB != 0 || m.rssKiB < 1024) continue;
-        if (madvise(reinterpret_cast<void*>(m.begin), m.end - m.begin, MADV_DONTNEED) == 0) released += m.rssKiB;
-    }
-    return double(released) / 1024.0;
+    Walk walk;
+    const long pageBytes = sysconf(_SC_PAGESIZE);
+    if (pageBytes > 0) walk.pageBytes = static_cast<std::uintptr_t>(pageBytes);
+    dl_iterate_phdr(releaseObject, &walk);
+    return double(walk.advisedBytes) / (1024.0 * 1024.0);
 }
 
 }  // namespace aniso::tool

@@ -7,11 +7,13 @@ namespace aniso::tool {
 /// relocations in; for libopenvdb (21 MiB of mangled template names in .dynstr) that pages in
 /// about 25 MiB, which then count in the process's resident set (and its peak, what `time -v`,
 /// SLURM's MaxRSS and --stats report) for the whole run, although nothing reads them again.
-/// This drops them from the resident set: madvise(MADV_DONTNEED) on every read-only private
-/// file mapping that holds no private (written) page, read from /proc/self/smaps. Such a mapping
-/// holds clean file pages only, so nothing is lost: a later read faults the page back from the
-/// page cache (where it stays, shared with other processes). Writable, executable and relocated
-/// (RELRO) mappings are left alone. Returns the MiB released (0 where /proc is unavailable).
+/// This drops them from the resident set: madvise(MADV_DONTNEED) on the whole pages of every
+/// loaded object's read-only, non-executable segment of 1 MiB or more (found with
+/// dl_iterate_phdr, from the program headers: no /proc read, which cost ~6 ms of CPU at every
+/// start). Such a segment holds clean file pages only, so nothing is lost: a later read faults
+/// the page back from the page cache (where it stays, shared with other processes). Writable,
+/// executable and relocated (RELRO) segments, and objects with text relocations, are left
+/// alone. Returns the MiB advised (the resident part of it is what is released).
 /// Call once, early in main, before any thread is started.
 double releaseLoaderPages();
 
