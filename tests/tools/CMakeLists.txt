@@ -3,6 +3,7 @@
 # Unit tests: SurfaceSettings.cc, ObjWriter.cc and PlyWriter.cc (no OpenVDB: builds in seconds).
 aniso_add_test(test_settings
   SOURCES test_settings.cc test_settings_table.cc test_obj_writer.cc test_shortest_float.cc test_mesh_spill.cc test_ply_writer.cc test_memory_limit.cc ../../tools/common/MemoryLimit.cc
+    test_loader_pages.cc ../../tools/common/LoaderPages.cc
   LIBS aniso_surface aniso_io)
 
 # End-to-end tests: run the built binary on tiny caches written by make_test_cache.

@@ -11,11 +11,8 @@
 namespace aniso::tool {
 
 namespace {
-/// Read-only segments smaller than this are left alone (bytes): the loader's tables of the
-/// large libraries are what matters, and each madvise is a system call.
-constexpr std::uintptr_t kMinSegmentBytes = std::uintptr_t(1) << 20;
-
 struct Walk {
+    std::uintptr_t minSegmentBytes = 0;
     std::uintptr_t pageBytes = 4096;
     std::uintptr_t advisedBytes = 0;
 };
@@ -54,7 +51,7 @@ int releaseObject(dl_phdr_info* object, std::size_t, void* data) {
     for (int i = 0; i < object->dlpi_phnum; ++i) {
         const ElfW(Phdr)& segment = object->dlpi_phdr[i];
         if (segment.p_type != PT_LOAD || (segment.p_flags & (PF_W | PF_X)) != 0 ||
-            segment.p_filesz < kMinSegmentBytes)
+            segment.p_filesz < walk.minSegmentBytes)
             continue;
         const std::uintptr_t first = object->dlpi_addr + segment.p_vaddr;
         const std::uintptr_t begin = (first + walk.pageBytes - 1) & ~(walk.pageBytes - 1);
@@ -67,8 +64,9 @@ int releaseObject(dl_phdr_info* object, std::size_t, void* data) {
 }
 }  // namespace
 
-double releaseLoaderPages() {
+double releaseLoaderPages(std::size_t minSegmentBytes) {
     Walk walk;
+    walk.minSegmentBytes = minSegmentBytes;
     const long pageBytes = sysconf(_SC_PAGESIZE);
     if (pageBytes > 0) walk.pageBytes = static_cast<std::uintptr_t>(pageBytes);
     dl_iterate_phdr(releaseObject, &walk);
