@@ -42,6 +42,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   target_sources(aniso_vdb PRIVATE ShepardRowAvx2.cc)
   set_source_files_properties(ShepardRowAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
   set_source_files_properties(VelocityField.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_SHEPARD)
+  # The level set's seeds (vdb/SeedBox.h) likewise: SeedBoxAvx2.cc alone in AVX2, the same bits.
+  target_sources(aniso_vdb PRIVATE SeedBoxAvx2.cc)
+  set_source_files_properties(SeedBoxAvx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+  set_source_files_properties(SeedBox.cc PROPERTIES COMPILE_DEFINITIONS ANISO_HAVE_AVX2_SEEDS COMPILE_OPTIONS -ffp-contract=off)
 endif()
 
 # aniso_vdb_points: the OpenVDB points reader (.vdb PointDataGrid -> ParticleFrame), registered

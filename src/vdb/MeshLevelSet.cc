@@ -102,6 +102,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
     //    each leaf from the triangles whose range meets it, with the signed distance (voxels).
     // Each triangle's voxelRange is asked twice (here and per leaf below) rather than kept: an
     // array of them (24 B a triangle) raised the peak of a 933,000-triangle frame by 7 MiB.
+    const seeds::SeedBoxFunction seedBox = seeds::fastestSeedBox();  // AVX2 where it runs: the same bits
     const LeafBuckets buckets = bucketByLeaf(mesh.triangles.size(), [&](std::size_t t) { return seeding.voxelRange(t); });
     const std::size_t leafCount = buckets.leafCount();
     std::vector<std::unique_ptr<SeedLeaf>> seeds(leafCount);
@@ -128,7 +129,7 @@ openvdb::FloatGrid::Ptr meshToSurfaceLevelSet(const TriangleMesh& mesh, const Co
                     local.lo[k] = box.min()[k] - leafOrigin[k];
                     local.hi[k] = box.max()[k] - leafOrigin[k];
                 }
-                seeds::seedBox(prepared.back(), std::uint32_t(prepared.size() - 1), local, *best);
+                seedBox(prepared.back(), std::uint32_t(prepared.size() - 1), local, *best);
             }
             auto seedLeaf = std::make_unique<SeedLeaf>();
             seedLeaf->origin = leafOrigin;

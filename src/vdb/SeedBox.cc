@@ -1,6 +1,8 @@
-// The seeds of a box (vdb/SeedBox.h): Ericson's closest point a voxel at a time, and the
-// triangle's preparation.
+// The seeds of a box (vdb/SeedBox.h): Ericson's closest point a voxel at a time, the
+// triangle's preparation, and the choice of the version (SeedBoxAvx2.cc where it runs).
 #include "vdb/SeedBox.h"
+
+#include "core/CpuFeatures.h"
 
 #include <cmath>
 
@@ -80,7 +82,27 @@ PreparedTriangle prepareTriangle(const double a[3], const double b[3], const dou
     return t;
 }
 
+#if defined(ANISO_HAVE_AVX2_SEEDS)
+void seedBoxAvx2(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best);
+#endif
+
+SeedBoxFunction seedBoxAvx2IfRuns() {
+#if defined(ANISO_HAVE_AVX2_SEEDS)
+    if (cpuRunsAvx2()) return &seedBoxAvx2;
+#endif
+    return nullptr;
+}
+
+SeedBoxFunction fastestSeedBox() {
+    static const SeedBoxFunction fastest = seedBoxAvx2IfRuns() ? seedBoxAvx2IfRuns() : &seedBoxScalar;
+    return fastest;
+}
+
 void seedBox(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
+    fastestSeedBox()(t, triangle, box, best);
+}
+
+void seedBoxScalar(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best) {
     for (int x = box.lo[0]; x <= box.hi[0]; ++x)
         for (int y = box.lo[1]; y <= box.hi[1]; ++y) {
             const RowTerms row(t, (box.origin[0] + x) - t.a[0], (box.origin[1] + y) - t.a[1]);

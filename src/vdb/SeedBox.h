@@ -46,4 +46,13 @@ struct SeedBox {
 /// below the bound): the rest take Ericson's Voronoi regions in his order.
 void seedBox(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best);
 
+/// seedBox's versions, all giving the same bits: a voxel at a time in plain double arithmetic,
+/// and four voxels at a time in AVX2 (SeedBoxAvx2.cc, masks in place of the branches).
+using SeedBoxFunction = void (*)(const PreparedTriangle&, std::uint32_t, const SeedBox&, SeedLeafBest&);
+void seedBoxScalar(const PreparedTriangle& t, std::uint32_t triangle, const SeedBox& box, SeedLeafBest& best);
+/// The AVX2 version where this build has it and this processor runs it, else nullptr.
+SeedBoxFunction seedBoxAvx2IfRuns();
+/// The fastest version this processor runs (asked once: seedBox calls it through this).
+SeedBoxFunction fastestSeedBox();
+
 }  // namespace aniso::seeds

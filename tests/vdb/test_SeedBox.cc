@@ -179,3 +179,67 @@ TEST(SeedBox, SeedsAreTheClosestPoints) {
         EXPECT_GT(reached, 200u);
     }
 }
+
+namespace {
+
+/// Every field of the two leaves' seeds, bit for bit (unreached voxels: their bound only).
+void expectSameSeeds(const SeedLeafBest& a, const SeedLeafBest& b, const char* what) {
+    for (int o = 0; o < kLeafVoxels; ++o) {
+        ASSERT_TRUE(sameBits(a.distanceSquared[o], b.distanceSquared[o])) << what << ", voxel " << o;
+        if (!(a.distanceSquared[o] < kBound)) continue;
+        ASSERT_EQ(a.triangle[o], b.triangle[o]) << what << ", voxel " << o;
+        ASSERT_TRUE(sameBits(a.v[o], b.v[o])) << what << ", voxel " << o;
+        ASSERT_TRUE(sameBits(a.w[o], b.w[o])) << what << ", voxel " << o;
+        ASSERT_EQ(a.interior[o], b.interior[o]) << what << ", voxel " << o;
+    }
+}
+
+std::unique_ptr<SeedLeafBest> seedsWith(SeedBoxFunction f, const std::vector<Triangle>& mesh, const Point& leafOrigin,
+                                        const std::vector<SeedBox>& boxes) {
+    auto best = std::make_unique<SeedLeafBest>();
+    best->reset(kBound);
+    for (std::size_t i = 0; i < mesh.size(); ++i) {
+        const Triangle& t = mesh[i];
+        f(prepareTriangle(t[0].data(), t[1].data(), t[2].data()), std::uint32_t(i), boxes[i], *best);
+    }
+    return best;
+}
+
+}  // namespace
+
+// The AVX2 version gives the scalar's bits on the tied meshes (lattice corners, slivers,
+// degenerate triangles, repeated triangles: the first nearest still wins) and on random boxes
+// of every shape (1 to 8 voxels a side, the lanes past a box's end masked off).
+TEST(SeedBox, Avx2GivesTheScalarBits) {
+    const SeedBoxFunction avx2 = seedBoxAvx2IfRuns();
+    if (!avx2) GTEST_SKIP() << "no AVX2 version in this build or on this processor";
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> corner(0, kLeafDim - 1);
+    std::size_t reached = 0;
+    for (const Point& origin : {Point{0, 0, 0}, Point{-8, 16, 24}, Point{4096, -8192, 1048576}}) {
+        for (unsigned seed = 1; seed <= 4; ++seed) {
+            std::vector<Triangle> mesh = tiedMesh(origin, seed);
+            const std::size_t n = mesh.size();
+            for (std::size_t i = 0; i < n; ++i) mesh.push_back(mesh[i]);  // ties with the first copy
+            std::vector<SeedBox> asked, random;
+            for (const Triangle& t : mesh) {
+                SeedBox box = boxOf(t, origin);
+                for (int k = 0; k < 3; ++k) box.hi[k] = std::max(box.hi[k], box.lo[k] - 1);  // empty stays empty
+                asked.push_back(box);
+                SeedBox any{{origin[0], origin[1], origin[2]}, {}, {}};
+                for (int k = 0; k < 3; ++k) {
+                    const int a = corner(rng), b = corner(rng);
+                    any.lo[k] = std::min(a, b);
+                    any.hi[k] = std::max(a, b);
+                }
+                random.push_back(any);
+            }
+            const auto scalarAsked = seedsWith(&seedBoxScalar, mesh, origin, asked);
+            expectSameSeeds(*scalarAsked, *seedsWith(avx2, mesh, origin, asked), "the triangles' boxes");
+            expectSameSeeds(*seedsWith(&seedBoxScalar, mesh, origin, random), *seedsWith(avx2, mesh, origin, random),
+                            "random boxes");
+            for (int o = 0; o < kLeafVoxels; ++o) reached += scalarAsked->distanceSquared[o] < kBound;
+        }
+    }
+    EXPECT_GT(reached, 3000u);
+}
