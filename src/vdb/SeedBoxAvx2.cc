@@ -159,7 +159,7 @@ void seedBoxAvx2(const PreparedTriangle& t, std::uint32_t triangle, const SeedBo
                 const __m256d bound = _mm256_maskload_pd(best.distanceSquared + first, _mm256_castpd_si256(valid[c]));
                 const __m256d h = add(rowH, n2az[c]);  // the z term added last, as the scalar adds it
                 const int near = _mm256_movemask_pd(both(valid[c], _mm256_cmp_pd(mul(h, h), bound, _CMP_NGE_UQ)));
-                if (near == 0) continue;
+                // (packed whatever near is, none where 0: a branch here is mispredicted often)
                 const __m256i pack = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLeftPack.index[near]));
                 const auto put = [&](double* to, __m256d v) {
                     _mm256_storeu_pd(to + packed, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), pack)));
@@ -204,8 +204,8 @@ void seedBoxAvx2(const PreparedTriangle& t, std::uint32_t triangle, const SeedBo
         _mm256_store_pd(v, q.v);
         _mm256_store_pd(w, q.w);
         const int interior = _mm256_movemask_pd(q.interior);
-        for (int lane = 0; lane < 4; ++lane) {
-            if (!(nearer & (1 << lane))) continue;
+        for (int lanes = nearer; lanes != 0; lanes &= lanes - 1) {
+            const int lane = __builtin_ctz(unsigned(lanes));
             const auto o = pOffset[k + lane];
             best.distanceSquared[o] = d[lane];
             best.v[o] = v[lane];
