@@ -185,6 +185,14 @@ void AtomicFile::writeAt(std::size_t offset, const void* data, std::size_t size)
     }
 }
 
+void AtomicFile::startWriteBack(std::size_t offset, std::size_t size) noexcept {
+#if defined(__linux__)
+    if (!mDirect && size > 0) ::sync_file_range(mFd, off64_t(offset), off64_t(size), SYNC_FILE_RANGE_WRITE);
+#else
+    (void)offset, (void)size;
+#endif
+}
+
 void AtomicFile::sync() {
     if (mDirect || mSynced) return;
     if (::fsync(mFd) != 0) throw OutputError(mFinalPath + ": cannot flush to disk: " + errorText(errno));

@@ -53,6 +53,10 @@ public:
     /// for formats that seek back to fill in what they learn later. Not for direct() targets
     /// (std::logic_error). Throws OutputError as write().
     void writeAt(std::size_t offset, const void* data, std::size_t size);
+    /// Starts the write-back to disk of bytes [offset, offset + size) already written, without
+    /// waiting (Linux sync_file_range), so that the fsync of sync() or commit() finds less left to
+    /// do. A hint only: nothing for direct targets or elsewhere than Linux, errors ignored.
+    void startWriteBack(std::size_t offset, std::size_t size) noexcept;
     /// Flushes the bytes written so far to disk (fsync) now, so that a later commit() only
     /// closes and renames: several outputs of one frame are flushed while the others are still
     /// being written, then renamed together (job/MeshFrame.cc). Direct targets: nothing to do.

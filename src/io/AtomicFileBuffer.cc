@@ -4,10 +4,6 @@
 #include <cstring>
 #include <stdexcept>
 
-#if defined(__linux__)
-#include <fcntl.h>  // sync_file_range
-#endif
-
 namespace aniso {
 
 AtomicFileBuffer::AtomicFileBuffer(AtomicFile& file, std::size_t bufferBytes) : mFile(file) {
@@ -20,11 +16,7 @@ bool AtomicFileBuffer::flushBuffer() {
     try {
         if (!mBuffer.empty()) {
             mFile.writeAt(mBufferStart, mBuffer.data(), mBuffer.size());
-#if defined(__linux__)
-            // The bytes' write-back to disk started now, without waiting (a hint, as the OBJ
-            // writer gives): the fsync of AtomicFile::sync then finds less left to write.
-            ::sync_file_range(mFile.fd(), off64_t(mBufferStart), off64_t(mBuffer.size()), SYNC_FILE_RANGE_WRITE);
-#endif
+            mFile.startWriteBack(mBufferStart, mBuffer.size());  // the later fsync finds less to write
         }
     } catch (...) {
         mError = std::current_exception();

@@ -14,8 +14,6 @@
 
 #include <tbb/parallel_for.h>
 
-#include <fcntl.h>  // sync_file_range (Linux)
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -93,7 +91,7 @@ private:
 };
 
 /// The OBJ's bytes into its AtomicFile. On a regular file each write also starts its write-back
-/// to disk without waiting (Linux sync_file_range), so that the fsync of AtomicFile::commit
+/// to disk without waiting (AtomicFile::startWriteBack), so that the fsync of AtomicFile::commit
 /// finds little left to do: 31 ms -> 3 ms for the 65 MB of the hilbert frame.
 class ObjFile {
 public:
@@ -102,10 +100,7 @@ public:
     void write(const char* data, std::size_t n) {
         if (!n) return;
         mFile.write(data, n);  // all of it, or OutputError (disk full, file size limit)
-#if defined(__linux__)
-        if (!mFile.direct())
-            ::sync_file_range(mFile.fd(), off64_t(mWritten), off64_t(n), SYNC_FILE_RANGE_WRITE);  // a hint only
-#endif
+        mFile.startWriteBack(mWritten, n);
         mWritten += n;
     }
     void write(const std::string& text) { write(text.data(), text.size()); }
