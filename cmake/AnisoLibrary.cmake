@@ -6,6 +6,7 @@
 function(aniso_add_library name export_name)
   add_library(${name} ${ARGN})
   add_library(VdbAnisoMesh::${export_name} ALIAS ${name})
+  set_property(GLOBAL APPEND PROPERTY ANISO_LIBRARIES ${name})  # every layer, for tests/library.exports
   set_target_properties(${name} PROPERTIES
     POSITION_INDEPENDENT_CODE ON
     EXPORT_NAME ${export_name}

@@ -35,12 +35,8 @@ set_tests_properties(repo.shellcheck PROPERTIES SKIP_RETURN_CODE 77)
 # The shared libraries export only the aniso:: API (cmake/AnisoExports.map: start-up time,
 # bench/profile.md "Process start-up").
 if(Python3_Interpreter_FOUND AND BUILD_SHARED_LIBS AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  set(shared_libraries)
-  foreach(library aniso_core aniso_surface aniso_io aniso_cache aniso_formats aniso_vdb aniso_vdb_points aniso_job aniso_sph_lib)
-    if(TARGET ${library})
-      list(APPEND shared_libraries $<TARGET_FILE:${library}>)
-    endif()
-  endforeach()
+  get_property(libraries GLOBAL PROPERTY ANISO_LIBRARIES)  # cmake/AnisoLibrary.cmake
+  list(TRANSFORM libraries REPLACE "(.+)" "$<TARGET_FILE:\\1>" OUTPUT_VARIABLE shared_libraries)
   add_test(NAME library.exports
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/library_exports.py ${shared_libraries})
   set_tests_properties(library.exports PROPERTIES SKIP_RETURN_CODE 77 LABELS library)
