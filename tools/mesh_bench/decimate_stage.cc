@@ -8,6 +8,7 @@
 //   decimate_stage mesh.obj --error WORLD_UNITS [--runs 5] [--threads N] [--out o.obj]
 #include "CpuSeconds.h"
 #include "ObjReader.h"
+#include "RunFigures.h"
 #include "io/MeshWriter.h"
 #include "surface/MeshDecimation.h"
 
@@ -21,23 +22,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-namespace {
-
-/// FNV-1a, 64 bits, over the bytes of `values`, continuing from `h`.
-template <typename T>
-std::uint64_t fnv1a(const std::vector<T>& values, std::uint64_t h) {
-    const auto* bytes = reinterpret_cast<const unsigned char*>(values.data());
-    for (std::size_t i = 0; i < values.size() * sizeof(T); ++i) h = (h ^ bytes[i]) * 1099511628211ull;
-    return h;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
     if (argc < 2) {
@@ -69,9 +53,9 @@ int main(int argc, char** argv) {
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         cpu.push_back(aniso::cpuSeconds(CLOCK_PROCESS_CPUTIME_ID) - c0);
     }
-    const std::uint64_t hash = fnv1a(mesh.vertices, fnv1a(mesh.triangles, 14695981039346656037ull));
+    const std::uint64_t hash = mesh_bench::fnv1a(mesh.vertices, mesh_bench::fnv1a(mesh.triangles));
     std::printf("%zu -> %zu triangles, hash %016llx: cpu median %.4f min %.4f s, wall median %.4f min %.4f s\n",
-                input.triangles.size(), mesh.triangles.size(), static_cast<unsigned long long>(hash), median(cpu),
-                *std::min_element(cpu.begin(), cpu.end()), median(wall), *std::min_element(wall.begin(), wall.end()));
+                input.triangles.size(), mesh.triangles.size(), static_cast<unsigned long long>(hash), mesh_bench::median(cpu),
+                *std::min_element(cpu.begin(), cpu.end()), mesh_bench::median(wall), *std::min_element(wall.begin(), wall.end()));
     if (!out.empty()) aniso::writeObj(mesh, out);
 }

@@ -8,6 +8,7 @@
 // To /dev/null (a device: no temporary, no fsync) it times the formatting and the writes; to a
 // file in a folder it times the whole stage with the fsync and the rename.
 #include "ObjReader.h"
+#include "RunFigures.h"
 #include "io/MeshWriter.h"
 
 #include <tbb/global_control.h>
@@ -58,11 +59,7 @@ int main(int argc, char** argv) {
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         cpu.push_back(processCpuSeconds() - c0);
     }
-    const auto median = [](std::vector<double> v) {
-        std::sort(v.begin(), v.end());
-        return v[v.size() / 2];
-    };
     std::printf("%zu vertices, %zu triangles: cpu median %.4f min %.4f s, wall median %.4f min %.4f s\n",
-                mesh.vertices.size(), mesh.triangles.size(), median(cpu), *std::min_element(cpu.begin(), cpu.end()),
-                median(wall), *std::min_element(wall.begin(), wall.end()));
+                mesh.vertices.size(), mesh.triangles.size(), mesh_bench::median(cpu), *std::min_element(cpu.begin(), cpu.end()),
+                mesh_bench::median(wall), *std::min_element(wall.begin(), wall.end()));
 }

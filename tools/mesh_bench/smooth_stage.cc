@@ -7,6 +7,7 @@
 //
 //   smooth_stage FILE [--radius R] [--runs 7] [--threads 1]
 #include "CpuSeconds.h"
+#include "RunFigures.h"
 #include "formats/ParticleFileReader.h"
 #include "surface/FieldSplats.h"
 #include "surface/MeshSmoothing.h"
@@ -26,19 +27,6 @@ using namespace aniso;
 
 namespace {
 double processCpuSeconds() { return cpuSeconds(CLOCK_PROCESS_CPUTIME_ID); }
-
-/// FNV-1a, 64 bits, over the bytes of `values`, continuing from `h`.
-template <typename T>
-std::uint64_t fnv1a(const std::vector<T>& values, std::uint64_t h) {
-    const auto* bytes = reinterpret_cast<const unsigned char*>(values.data());
-    for (std::size_t i = 0; i < values.size() * sizeof(T); ++i) h = (h ^ bytes[i]) * 1099511628211ull;
-    return h;
-}
-
-double median(std::vector<double> s) {
-    std::sort(s.begin(), s.end());
-    return s[s.size() / 2];
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -73,11 +61,11 @@ int main(int argc, char** argv) {
         smoothMesh(mesh, settings.meshSmoothing);
         wall.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
         cpu.push_back(processCpuSeconds() - c0);
-        hash = fnv1a(mesh.normals, fnv1a(mesh.vertices, 14695981039346656037ull));
+        hash = mesh_bench::fnv1a(mesh.normals, mesh_bench::fnv1a(mesh.vertices));
     }
     std::printf("%s: %zu vertices, %zu triangles, %d threads, %d runs: median %.4f s CPU (min %.4f), "
                 "%.4f s wall (min %.4f); hash %016llx\n",
-                file.c_str(), meshed.vertices.size(), meshed.triangles.size(), threads, runs, median(cpu),
-                *std::min_element(cpu.begin(), cpu.end()), median(wall), *std::min_element(wall.begin(), wall.end()),
+                file.c_str(), meshed.vertices.size(), meshed.triangles.size(), threads, runs, mesh_bench::median(cpu),
+                *std::min_element(cpu.begin(), cpu.end()), mesh_bench::median(wall), *std::min_element(wall.begin(), wall.end()),
                 static_cast<unsigned long long>(hash));
 }
