@@ -280,31 +280,31 @@ private:
         fixed_[v] = !oneFan;
     }
 
-    /// The targets of free vertex u within the bound, cheapest first (ties: lower index). On a
-    /// manifold fan every neighbour is the next corner of exactly one of u's triangles.
-    void targets(std::uint32_t u, std::vector<std::pair<double, std::uint32_t>>& out) {
-        out.clear();
+    /// f(e, v) for every target v of free vertex u within the bound, e the squared error of
+    /// u -> v. On a manifold fan every neighbour is the next corner of exactly one of u's triangles.
+    template <typename F>
+    void forEachTarget(std::uint32_t u, const F& f) {
         const Quadric& q = quadrics_[u];
         forEachCorner(u, [&](std::uint32_t c) {
             const std::uint32_t v = after(c);
             if (fixed_[v]) return;
             const double e = squaredError(q, quadrics_[v], selfError_[v], position(v));
-            if (e <= bound2_) out.emplace_back(e, v);
+            if (e <= bound2_) f(e, v);
         });
+    }
+
+    /// The targets of free vertex u within the bound, cheapest first (ties: lower index).
+    void targets(std::uint32_t u, std::vector<std::pair<double, std::uint32_t>>& out) {
+        out.clear();
+        forEachTarget(u, [&](double e, std::uint32_t v) { out.emplace_back(e, v); });
         std::sort(out.begin(), out.end());
     }
 
-    /// The cost of u's cheapest target within the bound (ties: lower index), or a negative value.
+    /// The cost of u's cheapest target within the bound, or a negative value (targets(u)'s first,
+    /// without the list).
     double cheapest(std::uint32_t u) {
-        const Quadric& q = quadrics_[u];
         double best = -1;
-        std::uint32_t bestVertex = kNone;
-        forEachCorner(u, [&](std::uint32_t c) {
-            const std::uint32_t v = after(c);
-            if (fixed_[v]) return;
-            const double e = squaredError(q, quadrics_[v], selfError_[v], position(v));
-            if (e <= bound2_ && (best < 0 || e < best || (e == best && v < bestVertex))) best = e, bestVertex = v;
-        });
+        forEachTarget(u, [&](double e, std::uint32_t) { best = best < 0 || e < best ? e : best; });
         return best;
     }
 
