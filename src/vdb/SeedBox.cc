@@ -94,7 +94,8 @@ SeedBoxFunction seedBoxAvx2IfRuns() {
 }
 
 SeedBoxFunction fastestSeedBox() {
-    static const SeedBoxFunction fastest = seedBoxAvx2IfRuns() ? seedBoxAvx2IfRuns() : &seedBoxScalar;
+    static const SeedBoxFunction avx2 = seedBoxAvx2IfRuns();
+    static const SeedBoxFunction fastest = avx2 ? avx2 : &seedBoxScalar;
     return fastest;
 }
 
